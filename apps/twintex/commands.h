@@ -1,0 +1,24 @@
+// Subcommands of the twintex CLI. Each Register* adds a CLI11 subcommand whose callback runs it.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <memory>
+
+#include "twintex/scene/scene_loader.h"
+
+namespace twintex::cli {
+
+// The scene options every command shares: a positional SCENE folder, or --images/--cameras
+// [--mesh]. Explicit options override what the folder provides.
+struct SceneArgs {
+  std::filesystem::path scene_dir, images, cameras, mesh;
+  void Add(CLI::App* app, bool mesh_option = true);
+  SceneInput Resolve() const;
+};
+
+void RegisterInfo(CLI::App* app);
+void RegisterConvert(CLI::App* app);
+void RegisterSynth(CLI::App* app);
+
+}  // namespace twintex::cli

@@ -1,0 +1,43 @@
+// twintex: photo-real textures for piece-wise planar building proxies (TwinTex, TOG 2023).
+#include <fmt/format.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+
+#include "commands.h"
+#include "twintex/core/error.h"
+#include "twintex/core/progress.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"twintex: textures for abstracted building models from calibrated photos"};
+  app.require_subcommand(1);
+  bool quiet = false, verbose = false;
+  app.add_flag("-q,--quiet", quiet, "Only errors and warnings on stderr");
+  app.add_flag("-v,--verbose", verbose, "More detail on stderr");
+  app.set_version_flag("--version", "twintex 0.1.0");
+  spdlog::set_default_logger(spdlog::stderr_color_st("twintex"));
+  spdlog::set_pattern("%^[%l]%$ %v");
+  app.parse_complete_callback([&] {
+    twintex::SetVerbosity(quiet     ? twintex::Verbosity::kQuiet
+                          : verbose ? twintex::Verbosity::kVerbose
+                                    : twintex::Verbosity::kNormal);
+  });
+  twintex::cli::RegisterInfo(&app);
+  twintex::cli::RegisterConvert(&app);
+  twintex::cli::RegisterSynth(&app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  } catch (const twintex::InputError& e) {
+    std::fprintf(stderr, "twintex: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "twintex: internal error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

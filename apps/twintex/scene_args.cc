@@ -1,0 +1,30 @@
+#include "commands.h"
+#include "twintex/core/error.h"
+
+namespace twintex::cli {
+
+void SceneArgs::Add(CLI::App* app, bool mesh_option) {
+  app->add_option("scene", scene_dir,
+                  "Scene folder: TwinTex layout (Scene/, Mesh/), COLMAP workspace (images/, "
+                  "sparse/, proxy.ply) or a ../shared/datasets scene");
+  app->add_option("--images", images, "Folder of photos");
+  app->add_option("--cameras", cameras,
+                  "Calibration: COLMAP model folder (text or binary), or a folder of .cam or "
+                  ".camera files (paired with images by file stem)");
+  if (mesh_option) app->add_option("--mesh", mesh, "Proxy mesh (.ply or .obj)");
+}
+
+SceneInput SceneArgs::Resolve() const {
+  SceneInput in;
+  if (!scene_dir.empty()) in = ResolveSceneFolder(scene_dir);
+  if (!images.empty()) in.images = images;
+  if (!cameras.empty()) in.cameras = cameras;
+  if (!mesh.empty()) in.mesh = mesh;
+  if (in.cameras.empty())
+    throw InputError("twintex", "no scene given: pass SCENE or --images DIR --cameras PATH");
+  // .cam/.camera files beside the images: --cameras alone is enough.
+  if (in.images.empty()) in.images = std::filesystem::is_directory(in.cameras) ? in.cameras : "";
+  return in;
+}
+
+}  // namespace twintex::cli

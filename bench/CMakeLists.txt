@@ -1,0 +1,2 @@
+add_executable(bench_mesh_io mesh_io_bench.cc)
+target_link_libraries(bench_mesh_io PRIVATE twintex benchmark::benchmark)

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Installs every Debian package twintex needs to build, test and run.
+# Idempotent: silent when everything is present; runs `apt-get update` only when something is missing.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake pkg-config git
+  libopencv-dev libopencv-contrib-dev
+  libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev
+  libembree-dev libtbb-dev libmaxflow-dev
+  libtinygltf-dev libstb-dev
+  libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
+  libspdlog-dev libfmt-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  nodejs npm
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  # nodejs may come from another repository with npm bundled; accept a working `npm` for npm.
+  if [[ "$p" == npm ]] && command -v npm >/dev/null 2>&1; then continue; fi
+  if [[ "$p" == nodejs ]] && command -v node >/dev/null 2>&1; then continue; fi
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+SUDO=""
+if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
+
+if ((${#missing[@]})); then
+  echo "install-deps: installing ${missing[*]}" >&2
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq >/dev/null
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# The Khronos glTF validator (npm package gltf-validator), used by the GLB writer's test.
+TOOLS_DIR="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/build/tools"
+if command -v npm >/dev/null 2>&1 && [[ ! -f "$TOOLS_DIR/node_modules/gltf-validator/package.json" ]]; then
+  mkdir -p "$TOOLS_DIR"
+  if ! npm install --prefix "$TOOLS_DIR" --silent --no-audit --no-fund gltf-validator@2.0.0-dev.3.10 >/dev/null 2>&1; then
+    echo "install-deps: warning: could not install gltf-validator from npm; the GLB validation test will be skipped" >&2
+  fi
+fi

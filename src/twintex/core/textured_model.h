@@ -1,0 +1,20 @@
+// TexturedModel: the output of the pipeline, a polygon mesh with UVs and texture atlases.
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "twintex/core/mesh.h"
+
+namespace twintex {
+
+struct TexturedModel {
+  // Vertices in the local frame, faces with per-corner texcoords (OBJ convention, v up) and
+  // face_material indexing `atlases`.
+  PolygonMesh mesh;
+  std::vector<cv::Mat> atlases;  // 8-bit BGR, one per material
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // X_world = X_local + origin
+};
+
+}  // namespace twintex

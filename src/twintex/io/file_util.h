@@ -1,0 +1,90 @@
+// Small file helpers shared by the readers and writers: whole-file reads with clear errors,
+// a binary cursor that reports truncation, number parsing, and staged output folders.
+#pragma once
+
+#include <bit>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "twintex/core/error.h"
+
+namespace twintex {
+
+// Reads the whole file; InputError if it is missing, unreadable or (when `allow_empty` is
+// false) empty.
+std::string ReadFileBytes(const std::filesystem::path& path, bool allow_empty = false);
+
+// Sequential reader over a byte buffer: every read past the end throws InputError "truncated".
+class BinaryCursor {
+ public:
+  BinaryCursor(std::string_view data, std::filesystem::path path, bool big_endian = false)
+      : data_(data), path_(std::move(path)), big_endian_(big_endian) {}
+  template <typename T>
+  T Read() {
+    Need(sizeof(T));
+    T value;
+    std::memcpy(&value, data_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    if (big_endian_ != (std::endian::native == std::endian::big)) value = ByteSwap(value);
+    return value;
+  }
+  // Null-terminated string.
+  std::string ReadCString();
+  void Skip(size_t n) {
+    Need(n);
+    pos_ += n;
+  }
+  size_t Position() const { return pos_; }
+  size_t Remaining() const { return data_.size() - pos_; }
+  const std::filesystem::path& path() const { return path_; }
+  void Need(size_t n) const;
+
+ private:
+  template <typename T>
+  static T ByteSwap(T value) {
+    char bytes[sizeof(T)];
+    std::memcpy(bytes, &value, sizeof(T));
+    for (size_t i = 0; i < sizeof(T) / 2; ++i) std::swap(bytes[i], bytes[sizeof(T) - 1 - i]);
+    std::memcpy(&value, bytes, sizeof(T));
+    return value;
+  }
+  std::string_view data_;
+  std::filesystem::path path_;
+  bool big_endian_;
+  size_t pos_ = 0;
+};
+
+// Splits on blanks (spaces, tabs, CR).
+std::vector<std::string_view> SplitWhitespace(std::string_view line);
+// Strict number parsing: the whole token must be a number. NaN/inf are parsed (callers decide).
+bool ParseDouble(std::string_view token, double* value);
+bool ParseInt64(std::string_view token, int64_t* value);
+bool ParseUint64(std::string_view token, uint64_t* value);
+
+std::string ToLower(std::string_view s);
+// Finds `name` in `dir` ignoring case (exact match preferred). Empty path if absent.
+std::filesystem::path FindCaseInsensitive(const std::filesystem::path& dir, std::string_view name);
+
+// An output folder written under a temporary name and renamed into place by Commit(), so that a
+// failed run leaves nothing at the destination. Without Commit() the temporary folder is removed.
+class StagedOutputDir {
+ public:
+  // InputError if `destination` exists and is not an empty folder, unless `overwrite`.
+  StagedOutputDir(std::filesystem::path destination, bool overwrite);
+  ~StagedOutputDir();
+  StagedOutputDir(const StagedOutputDir&) = delete;
+  StagedOutputDir& operator=(const StagedOutputDir&) = delete;
+  const std::filesystem::path& path() const { return staging_; }
+  void Commit();
+
+ private:
+  std::filesystem::path destination_;
+  std::filesystem::path staging_;
+  bool committed_ = false;
+};
+
+}  // namespace twintex

@@ -1,0 +1,26 @@
+// Textured model files: OBJ + MTL + PNG, and binary glTF (GLB) with embedded textures.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "twintex/core/textured_model.h"
+
+namespace twintex {
+
+// Writes DIR/NAME.obj, DIR/NAME.mtl and DIR/NAME_atlas_K.png. Vertices in world coordinates
+// (origin restored, 17 significant digits). UVs as stored (OBJ convention: v up).
+void WriteTexturedObj(const std::filesystem::path& dir, const std::string& name,
+                      const TexturedModel& model);
+
+// Writes a GLB: polygons triangulated, one primitive per atlas, flat normals, PNG textures in
+// the binary chunk, unlit materials (KHR_materials_unlit). Float positions are relative to the
+// local origin, which goes into the root node's translation, so georeferenced models keep
+// precision. UVs are flipped to glTF's convention (origin top-left).
+void WriteGlb(const std::filesystem::path& path, const TexturedModel& model);
+
+// Reads a GLB written by WriteGlb (or any triangle glTF with TEXCOORD_0): triangles, UVs back in
+// OBJ convention, decoded textures, origin from the root node translation. InputError on failure.
+TexturedModel ReadGlb(const std::filesystem::path& path);
+
+}  // namespace twintex

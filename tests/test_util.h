@@ -1,0 +1,38 @@
+// Helpers for tests: temporary folders, running the CLI, the shared datasets.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace twintex::test {
+
+// A fresh folder under the system temp dir, removed at destruction.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+// Runs the twintex CLI with `args` (a shell-quoted string).
+CommandResult RunCli(const std::string& args);
+
+// ../shared/datasets/NAME, or empty when absent (tests then GTEST_SKIP with a message).
+std::filesystem::path Dataset(const std::string& name);
+
+// Writes `text` to `path`.
+void WriteText(const std::filesystem::path& path, const std::string& text);
+std::string ReadText(const std::filesystem::path& path);
+// Recursive copy.
+void CopyTree(const std::filesystem::path& from, const std::filesystem::path& to);
+
+}  // namespace twintex::test
