@@ -173,9 +173,10 @@ PolygonMesh ReadPly(const fs::path& path) {
       throw InputError(path, "PLY vertex element lacks x, y or z");
     if (is_face && face_prop < 0) throw InputError(path, "PLY face element lacks vertex_indices");
     // Guard against absurd counts before reserving memory.
+    // (ASCII: at least one digit and one separator per value.)
     size_t min_record = 0;
-    for (const auto& p : e.properties) min_record += p.is_list ? PlyTypeSize(p.count_type) : PlyTypeSize(p.type);
-    if (!ascii) min_record = std::max<size_t>(min_record, 1);
+    for (const auto& p : e.properties)
+      min_record += ascii ? 2 : p.is_list ? PlyTypeSize(p.count_type) : PlyTypeSize(p.type);
     const size_t remaining = ascii ? data.size() - pos : bin.Remaining();
     if (e.count > remaining / std::max<size_t>(min_record, 1) + 1)
       throw InputError(path, fmt::format("truncated: element '{}' declares {} records but the file "

@@ -184,6 +184,8 @@ bool Camera::CamFromImg(const Eigen::Vector2d& pixel, Eigen::Vector2d* normalize
     converged = step.squaredNorm() < 1e-28 * std::max(1.0, p.squaredNorm()) || f.norm() < 1e-15;
   }
   if (!p.allFinite()) return false;
+  // Fisheye pixels beyond 90 degrees from the axis have no pinhole (x/z, y/z) coordinates.
+  if (info.fisheye && p.norm() >= M_PI / 2) return false;
   *normalized = info.fisheye ? NormalFromFisheye(p) : p;
   return converged;
 }
