@@ -356,7 +356,7 @@ void WritePly(const fs::path& path, const PolygonMesh& mesh, PlyFormat format,
     if (face.size() > 255) throw std::runtime_error("WritePly: face with more than 255 corners");
     if (format == PlyFormat::kAscii) {
       out += std::to_string(face.size());
-      for (uint32_t i : face) out += " " + std::to_string(i);
+      for (uint32_t i : face) fmt::format_to(std::back_inserter(out), " {}", i);
       out += '\n';
     } else {
       put(static_cast<uint8_t>(face.size()));
