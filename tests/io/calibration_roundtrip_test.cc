@@ -172,7 +172,10 @@ TEST_P(DatasetCalibrationTest, ConvertToCamMatchesColmapProjection) {
   in.cameras = tmp / "cams";
   const Scene cams = LoadScene(in);
   size_t n = 0;
-  EXPECT_LT(MaxProjectionDifference(colmap, cams, &n), 1e-6);
+  const double worst = MaxProjectionDifference(colmap, cams, &n);
+  EXPECT_LT(worst, 1e-6);
+  std::printf("%s: COLMAP -> .cam, %zu projections, max difference %.3g px\n", GetParam().c_str(),
+              n, worst);
   EXPECT_GT(n, colmap.points3d.size());  // every point, in every photo it falls in
 
   // The dataset's own cams/ and strecha/ files describe the same cameras (to their printed
