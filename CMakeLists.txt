@@ -22,6 +22,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
 find_package(TinyGLTF REQUIRED)
+find_package(embree 3 REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 

@@ -1,0 +1,251 @@
+#include "twintex/render/renderer.h"
+
+#include <embree3/rtcore.h>
+#include <fmt/format.h>
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+#include "twintex/core/triangulate.h"
+
+namespace twintex {
+namespace {
+
+struct Triangle {
+  std::array<Eigen::Vector2f, 3> uv;  // texel coordinates of mip level 0, image convention
+  int32_t material = -1;
+  int32_t face = -1;
+  float texel_size = 0;  // world units per level-0 texel
+  Eigen::Vector3f normal;
+};
+
+// Bilinear sample at continuous pixel coordinates (pixel (0,0) covers [0,1)^2), edge-clamped.
+cv::Vec3f SampleBilinear(const cv::Mat& img, float x, float y) {
+  x -= 0.5f;
+  y -= 0.5f;
+  const int w = img.cols, h = img.rows;
+  const float fx = std::floor(x), fy = std::floor(y);
+  const float ax = x - fx, ay = y - fy;
+  const int x0 = std::clamp(static_cast<int>(fx), 0, w - 1), x1 = std::clamp(static_cast<int>(fx) + 1, 0, w - 1);
+  const int y0 = std::clamp(static_cast<int>(fy), 0, h - 1), y1 = std::clamp(static_cast<int>(fy) + 1, 0, h - 1);
+  const cv::Vec3b* r0 = img.ptr<cv::Vec3b>(y0);
+  const cv::Vec3b* r1 = img.ptr<cv::Vec3b>(y1);
+  cv::Vec3f out;
+  for (int c = 0; c < 3; ++c) {
+    const float top = r0[x0][c] + ax * (r0[x1][c] - r0[x0][c]);
+    const float bottom = r1[x0][c] + ax * (r1[x1][c] - r1[x0][c]);
+    out[c] = top + ay * (bottom - top);
+  }
+  return out;
+}
+
+}  // namespace
+
+struct Renderer::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  std::vector<Triangle> triangles;
+  std::vector<std::vector<cv::Mat>> pyramids;  // per material: level 0, 1, ...
+
+  cv::Vec3f SampleTexture(const Triangle& tri, float b1, float b2, float footprint) const {
+    const std::vector<cv::Mat>& levels = pyramids[tri.material];
+    const Eigen::Vector2f uv = (1 - b1 - b2) * tri.uv[0] + b1 * tri.uv[1] + b2 * tri.uv[2];
+    float lod = 0;
+    if (footprint > 0 && tri.texel_size > 0) lod = std::log2(std::max(footprint / tri.texel_size, 1.0f));
+    lod = std::min(lod, static_cast<float>(levels.size() - 1));
+    const int l0 = static_cast<int>(lod);
+    const float a = lod - l0;
+    auto at_level = [&](int l) {
+      const cv::Mat& img = levels[l];  // sizes halve, rounded up
+      return SampleBilinear(img, uv.x() * img.cols / levels[0].cols,
+                            uv.y() * img.rows / levels[0].rows);
+    };
+    const cv::Vec3f c0 = at_level(l0);
+    if (a <= 0 || l0 + 1 >= static_cast<int>(levels.size())) return c0;
+    return c0 * (1 - a) + at_level(l0 + 1) * a;
+  }
+};
+
+std::string RenderOptions::Check() const {
+  if (supersampling < 1 || supersampling > 16) return "supersampling must be in 1..16";
+  return {};
+}
+
+Renderer::Renderer(const TexturedModel& model) : impl_(std::make_unique<Impl>()), origin_(model.origin) {
+  const PolygonMesh& m = model.mesh;
+  impl_->device = rtcNewDevice("threads=0");
+  if (!impl_->device) throw std::runtime_error("Embree: cannot create device");
+  impl_->scene = rtcNewScene(impl_->device);
+  rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
+
+  for (const cv::Mat& atlas : model.atlases) {
+    std::vector<cv::Mat> levels = {atlas};
+    while (levels.back().cols > 1 || levels.back().rows > 1) {
+      cv::Mat next;
+      cv::resize(levels.back(), next,
+                 cv::Size((levels.back().cols + 1) / 2, (levels.back().rows + 1) / 2), 0, 0,
+                 cv::INTER_AREA);
+      levels.push_back(next);
+    }
+    impl_->pyramids.push_back(std::move(levels));
+  }
+
+  std::vector<Eigen::Vector3f> positions(m.vertices.size());
+  for (size_t i = 0; i < m.vertices.size(); ++i) positions[i] = m.vertices[i].cast<float>();
+  std::vector<std::array<uint32_t, 3>> indices;
+  for (size_t f = 0; f < m.NumFaces(); ++f) {
+    const auto face = m.Face(f);
+    std::vector<Eigen::Vector3d> corners;
+    for (uint32_t v : face) corners.push_back(m.vertices[v]);
+    const int32_t material = m.face_material.empty() ? -1 : m.face_material[f];
+    const bool textured = material >= 0 && material < static_cast<int32_t>(model.atlases.size()) &&
+                          m.HasTexcoords();
+    for (const auto& t : TriangulatePolygon(corners)) {
+      Triangle tri;
+      tri.face = static_cast<int32_t>(f);
+      tri.material = textured ? material : -1;
+      const Eigen::Vector3d e1 = corners[t[1]] - corners[t[0]], e2 = corners[t[2]] - corners[t[0]];
+      tri.normal = e1.cross(e2).normalized().cast<float>();
+      if (textured) {
+        const cv::Mat& atlas = model.atlases[material];
+        for (int k = 0; k < 3; ++k) {
+          const Eigen::Vector2d uv = m.texcoords[m.FaceTexcoords(f)[t[k]]];
+          tri.uv[k] = Eigen::Vector2f(static_cast<float>(uv.x() * atlas.cols),
+                                      static_cast<float>((1.0 - uv.y()) * atlas.rows));
+        }
+        const Eigen::Vector2f t1 = tri.uv[1] - tri.uv[0], t2 = tri.uv[2] - tri.uv[0];
+        const double uv_area = 0.5 * std::abs(t1.x() * t2.y() - t1.y() * t2.x());
+        const double world_area = 0.5 * e1.cross(e2).norm();
+        tri.texel_size = uv_area > 0 ? static_cast<float>(std::sqrt(world_area / uv_area)) : 0.f;
+      }
+      impl_->triangles.push_back(tri);
+      indices.push_back({face[t[0]], face[t[1]], face[t[2]]});
+    }
+  }
+  if (!indices.empty()) {
+    RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+        geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), positions.size()));
+    for (size_t i = 0; i < positions.size(); ++i)
+      for (int a = 0; a < 3; ++a) vb[3 * i + a] = positions[i][a];
+    unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+        geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), indices.size()));
+    for (size_t i = 0; i < indices.size(); ++i)
+      for (int a = 0; a < 3; ++a) ib[3 * i + a] = indices[i][a];
+    rtcCommitGeometry(geom);
+    rtcAttachGeometry(impl_->scene, geom);
+    rtcReleaseGeometry(geom);
+  }
+  rtcCommitScene(impl_->scene);
+}
+
+Renderer::~Renderer() {
+  if (impl_->scene) rtcReleaseScene(impl_->scene);
+  if (impl_->device) rtcReleaseDevice(impl_->device);
+}
+
+size_t Renderer::NumTriangles() const { return impl_->triangles.size(); }
+
+RayHit Renderer::Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float footprint_per_distance,
+                       float t_min, float t_max) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh;
+  rh.ray.org_x = o.x();
+  rh.ray.org_y = o.y();
+  rh.ray.org_z = o.z();
+  rh.ray.dir_x = d.x();
+  rh.ray.dir_y = d.y();
+  rh.ray.dir_z = d.z();
+  rh.ray.tnear = t_min;
+  rh.ray.tfar = t_max;
+  rh.ray.mask = 0xFFFFFFFF;
+  rh.ray.flags = 0;
+  rh.ray.time = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &context, &rh);
+  RayHit hit;
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return hit;
+  const Triangle& tri = impl_->triangles[rh.hit.primID];
+  hit.hit = true;
+  hit.distance = rh.ray.tfar;
+  hit.face = tri.face;
+  hit.normal = tri.normal;
+  if (tri.material >= 0) {
+    hit.textured = true;
+    const float dn = std::abs(d.normalized().dot(tri.normal));
+    const float footprint = footprint_per_distance * hit.distance / std::max(dn, 0.05f);
+    hit.color = impl_->SampleTexture(tri, rh.hit.u, rh.hit.v, footprint);
+  }
+  return hit;
+}
+
+RenderResult Renderer::Render(const Camera& camera, const View& view_in,
+                              const Eigen::Vector3d& view_origin, const RenderOptions& options) const {
+  const std::string problem = options.Check();
+  if (!problem.empty()) throw std::invalid_argument("RenderOptions: " + problem);
+  const View view = ChangeViewOrigin(view_in, view_origin, origin_);
+  const int w = camera.width, h = camera.height, n = options.supersampling;
+  RenderResult r;
+  r.color = cv::Mat(h, w, CV_32FC3, cv::Scalar::all(0));
+  r.coverage = cv::Mat(h, w, CV_32FC1, cv::Scalar(0));
+  r.textured = cv::Mat(h, w, CV_32FC1, cv::Scalar(0));
+  r.depth = cv::Mat(h, w, CV_32FC1, cv::Scalar(0));
+  r.face_id = cv::Mat(h, w, CV_32SC1, cv::Scalar(-1));
+  const Eigen::Matrix3d Rt = view.R.transpose();
+  const Eigen::Vector3f C = view.Center().cast<float>();
+  const bool pinhole = camera.IsPinhole();
+  const double fx = camera.FocalX(), fy = camera.FocalY(), cx = camera.PrincipalX(), cy = camera.PrincipalY();
+  const float footprint = options.mipmaps ? static_cast<float>(1.0 / (std::sqrt(fx * fy) * n)) : 0.f;
+  const Eigen::Vector3d axis = view.R.row(2).transpose();
+  tbb::parallel_for(0, h, [&](int y) {
+    cv::Vec3f* color = r.color.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < w; ++x) {
+      int hits = 0, textured = 0;
+      cv::Vec3f sum(0, 0, 0);
+      for (int sy = 0; sy < n; ++sy)
+        for (int sx = 0; sx < n; ++sx) {
+          const Eigen::Vector2d px(x + (sx + 0.5) / n, y + (sy + 0.5) / n);
+          Eigen::Vector2d nc((px.x() - cx) / fx, (px.y() - cy) / fy);
+          if (!pinhole && !camera.CamFromImg(px, &nc)) continue;
+          const Eigen::Vector3d dir = (Rt * Eigen::Vector3d(nc.x(), nc.y(), 1.0)).normalized();
+          const RayHit hit = Trace(C, dir.cast<float>(), footprint);
+          if (!hit.hit) continue;
+          ++hits;
+          if (hit.textured) {
+            ++textured;
+            sum += hit.color;
+          }
+          // The centre sample (or the one nearest to it) gives depth and face id.
+          if (sx == n / 2 && sy == n / 2) {
+            r.depth.at<float>(y, x) = static_cast<float>(hit.distance * dir.dot(axis));
+            r.face_id.at<int32_t>(y, x) = hit.face;
+          }
+        }
+      const float inv = 1.0f / (n * n);
+      color[x] = sum * inv;
+      r.coverage.at<float>(y, x) = hits * inv;
+      r.textured.at<float>(y, x) = textured * inv;
+    }
+  });
+  return r;
+}
+
+View ChangeViewOrigin(const View& view, const Eigen::Vector3d& from, const Eigen::Vector3d& to) {
+  View v = view;
+  v.t = view.t + view.R * (to - from);
+  return v;
+}
+
+cv::Mat ToBgr8(const cv::Mat& color) {
+  cv::Mat out;
+  color.convertTo(out, CV_8UC3);  // saturating, round to nearest
+  return out;
+}
+
+}  // namespace twintex
