@@ -185,11 +185,21 @@ RayHit Renderer::Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float
   return hit;
 }
 
-RenderResult Renderer::Render(const Camera& camera, const View& view_in,
+RenderResult Renderer::Render(const Camera& camera, const View& view,
                               const Eigen::Vector3d& view_origin, const RenderOptions& options) const {
+  return RenderLayers({this}, camera, view, view_origin, options);
+}
+
+RenderResult RenderLayers(const std::vector<const Renderer*>& layers, const Camera& camera,
+                          const View& view_in, const Eigen::Vector3d& view_origin,
+                          const RenderOptions& options) {
   const std::string problem = options.Check();
   if (!problem.empty()) throw std::invalid_argument("RenderOptions: " + problem);
-  const View view = ChangeViewOrigin(view_in, view_origin, origin_);
+  if (layers.empty()) throw std::invalid_argument("RenderLayers: no layers");
+  for (const Renderer* l : layers)
+    if (l->origin() != layers[0]->origin())
+      throw std::invalid_argument("RenderLayers: layers have different origins");
+  const View view = ChangeViewOrigin(view_in, view_origin, layers[0]->origin());
   const int w = camera.width, h = camera.height, n = options.supersampling;
   RenderResult r;
   r.color = cv::Mat(h, w, CV_32FC3, cv::Scalar::all(0));
@@ -200,7 +210,8 @@ RenderResult Renderer::Render(const Camera& camera, const View& view_in,
   const Eigen::Matrix3d Rt = view.R.transpose();
   const Eigen::Vector3f C = view.Center().cast<float>();
   const bool pinhole = camera.IsPinhole();
-  const double fx = camera.FocalX(), fy = camera.FocalY(), cx = camera.PrincipalX(), cy = camera.PrincipalY();
+  const double fx = camera.FocalX(), fy = camera.FocalY(), cx = camera.PrincipalX(),
+               cy = camera.PrincipalY();
   const float footprint = options.mipmaps ? static_cast<float>(1.0 / (std::sqrt(fx * fy) * n)) : 0.f;
   const Eigen::Vector3d axis = view.R.row(2).transpose();
   tbb::parallel_for(0, h, [&](int y) {
@@ -214,14 +225,22 @@ RenderResult Renderer::Render(const Camera& camera, const View& view_in,
           Eigen::Vector2d nc((px.x() - cx) / fx, (px.y() - cy) / fy);
           if (!pinhole && !camera.CamFromImg(px, &nc)) continue;
           const Eigen::Vector3d dir = (Rt * Eigen::Vector3d(nc.x(), nc.y(), 1.0)).normalized();
-          const RayHit hit = Trace(C, dir.cast<float>(), footprint);
+          RayHit hit;
+          float t_max = std::numeric_limits<float>::infinity();
+          for (const Renderer* l : layers) {
+            const RayHit h = l->Trace(C, dir.cast<float>(), footprint, 0, t_max);
+            if (h.hit) {
+              hit = h;
+              t_max = h.distance;
+            }
+          }
           if (!hit.hit) continue;
           ++hits;
           if (hit.textured) {
             ++textured;
             sum += hit.color;
           }
-          // The centre sample (or the one nearest to it) gives depth and face id.
+          // The centre sample gives depth and face id.
           if (sx == n / 2 && sy == n / 2) {
             r.depth.at<float>(y, x) = static_cast<float>(hit.distance * dir.dot(axis));
             r.face_id.at<int32_t>(y, x) = hit.face;

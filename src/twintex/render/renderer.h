@@ -68,6 +68,12 @@ class Renderer {
   Eigen::Vector3d origin_;
 };
 
+// Renders several models together (each ray takes the nearest hit over `layers`), e.g. a static
+// scene and a moving object. All layers must share one origin.
+RenderResult RenderLayers(const std::vector<const Renderer*>& layers, const Camera& camera,
+                          const View& view, const Eigen::Vector3d& view_origin,
+                          const RenderOptions& options = {});
+
 // Moves a pose from the frame with origin `from` to the frame with origin `to`.
 View ChangeViewOrigin(const View& view, const Eigen::Vector3d& from, const Eigen::Vector3d& to);
 
