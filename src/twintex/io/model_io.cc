@@ -10,6 +10,8 @@
 
 #include "twintex/core/error.h"
 #include "twintex/core/triangulate.h"
+#include "twintex/io/file_util.h"
+#include "twintex/io/mesh_io.h"
 
 #include <tiny_gltf.h>
 
@@ -47,6 +49,52 @@ void WriteTexturedObj(const fs::path& dir, const std::string& name, const Textur
     }
     obj.print("\n");
   }
+}
+
+TexturedModel ReadTexturedObj(const fs::path& path) {
+  TexturedModel model;
+  model.mesh = ReadObj(path);
+  // mtllib statements, then newmtl / map_Kd pairs.
+  const std::string obj = ReadFileBytes(path);
+  std::map<std::string, fs::path> maps;
+  size_t pos = 0;
+  while ((pos = obj.find("mtllib", pos)) != std::string::npos) {
+    if (pos != 0 && obj[pos - 1] != '\n') {
+      pos += 6;
+      continue;
+    }
+    const size_t eol = obj.find('\n', pos);
+    const auto tok = SplitWhitespace(std::string_view(obj).substr(pos, eol - pos));
+    pos = eol;
+    if (tok.size() < 2) continue;
+    const fs::path mtl_path = path.parent_path() / std::string(tok[1]);
+    const std::string mtl = ReadFileBytes(mtl_path);
+    std::string current;
+    size_t p = 0;
+    while (p < mtl.size()) {
+      size_t e = mtl.find('\n', p);
+      if (e == std::string::npos) e = mtl.size();
+      const auto t = SplitWhitespace(std::string_view(mtl).substr(p, e - p));
+      p = e + 1;
+      if (t.size() >= 2 && t[0] == "newmtl") current = std::string(t[1]);
+      if (t.size() >= 2 && t[0] == "map_Kd") maps[current] = mtl_path.parent_path() / std::string(t.back());
+    }
+  }
+  for (const std::string& name : model.mesh.material_names) {
+    const auto it = maps.find(name);
+    if (it == maps.end()) throw InputError(path, "material '" + name + "' has no map_Kd texture");
+    cv::Mat img = cv::imread(it->second.string(), cv::IMREAD_COLOR);
+    if (img.empty()) throw InputError(it->second, "cannot read texture");
+    model.atlases.push_back(img);
+  }
+  return model;
+}
+
+TexturedModel ReadTexturedModel(const fs::path& path) {
+  const std::string ext = ToLower(path.extension().string());
+  if (ext == ".obj") return ReadTexturedObj(path);
+  if (ext == ".glb") return ReadGlb(path);
+  throw InputError(path, "unknown model format (expected .obj or .glb)");
 }
 
 namespace {

@@ -13,6 +13,13 @@ namespace twintex {
 void WriteTexturedObj(const std::filesystem::path& dir, const std::string& name,
                       const TexturedModel& model);
 
+// Reads an OBJ with its MTL (map_Kd textures): materials in `usemtl` order. InputError on
+// missing or unreadable files.
+TexturedModel ReadTexturedObj(const std::filesystem::path& path);
+
+// Reads a textured model by extension (.obj or .glb).
+TexturedModel ReadTexturedModel(const std::filesystem::path& path);
+
 // Writes a GLB: polygons triangulated, one primitive per atlas, flat normals, PNG textures in
 // the binary chunk, unlit materials (KHR_materials_unlit). Float positions are relative to the
 // local origin, which goes into the root node's translation, so georeferenced models keep

@@ -29,7 +29,7 @@ struct SynthOptions {
   double white_balance_range = 0.1; // per-channel gain in [1 - r, 1 + r]
   double vignetting = 0.25;         // brightness falls by this fraction at the image corners
   double noise_sigma = 1.5;         // Gaussian sensor noise, digital numbers
-  int jpeg_quality = 92;
+  int jpeg_quality = 95;
 
   // The preset's defaults (facade: 12 views 1600x1200; building: 40 views 2000x1500; block:
   // 150 views 3000x2000, 8 buildings).
