@@ -20,5 +20,6 @@ struct SceneArgs {
 void RegisterInfo(CLI::App* app);
 void RegisterConvert(CLI::App* app);
 void RegisterSynth(CLI::App* app);
+void RegisterEval(CLI::App* app);
 
 }  // namespace twintex::cli

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   twintex::cli::RegisterInfo(&app);
   twintex::cli::RegisterConvert(&app);
   twintex::cli::RegisterSynth(&app);
+  twintex::cli::RegisterEval(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

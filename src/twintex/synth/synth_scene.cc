@@ -9,14 +9,15 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <atomic>
 #include <random>
 
 #include "twintex/core/progress.h"
+#include "twintex/eval/evaluate.h"
 #include "twintex/io/camera_files_io.h"
 #include "twintex/io/colmap_io.h"
 #include "twintex/io/mesh_io.h"
 #include "twintex/io/model_io.h"
+#include "twintex/render/orthographic.h"
 #include "twintex/render/renderer.h"
 #include "twintex/scene/scene.h"
 #include "twintex/synth/world.h"
@@ -124,12 +125,9 @@ View Perturb(const View& v, double deg, double dist, std::mt19937& rng) {
   return p;
 }
 
-struct PlaneFrame {
+struct PlaneFrame : PlaneRaster {
   std::string name;
-  Vec3 corner, u, v, normal;  // corner: world position of the texture's top-left
-  double texel = 0;
-  int width = 0, height = 0;
-  std::vector<Eigen::Vector2d> polygon;  // in (u, v) metres relative to `corner`
+  std::vector<Eigen::Vector2d> polygon;  // in (u, -v) metres relative to `corner`
 };
 
 PlaneFrame MakePlaneFrame(const PolygonMesh& proxy, size_t f, double texel, const std::string& name) {
@@ -181,32 +179,27 @@ bool InsidePolygon(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector
 
 // Ground-truth rectified texture of a proxy plane: an orthographic view of the true buildings
 // (no occluders) along the plane normal; mask = where the true surface coincides with the plane
-// (within 1 cm) and is not inside a solid.
-// Returns the number of texels inside the polygon.
+// (within 1 cm) and is not inside a solid. Returns the number of texels inside the polygon.
 size_t RenderPlaneTruth(const Renderer& buildings, const PlaneFrame& p, cv::Mat* texture, cv::Mat* mask) {
-  std::atomic<size_t> inside{0};
-  *texture = cv::Mat(p.height, p.width, CV_8UC3, cv::Scalar::all(0));
-  *mask = cv::Mat(p.height, p.width, CV_8UC1, cv::Scalar(0));
+  cv::Mat inside(p.height, p.width, CV_8UC1, cv::Scalar(0));
+  for (int r = 0; r < p.height; ++r)
+    for (int c = 0; c < p.width; ++c)
+      if (InsidePolygon(p.polygon, {(c + 0.5) * p.texel, (r + 0.5) * p.texel})) inside.at<uchar>(r, c) = 255;
   const double D = 2.5, tol = 0.01;
+  const OrthographicResult ortho = RenderOrthographic(buildings, p, D, inside);
+  *texture = ortho.color;
+  *mask = cv::Mat(p.height, p.width, CV_8UC1, cv::Scalar(0));
   const Eigen::Vector3f n = p.normal.cast<float>();
   tbb::parallel_for(0, p.height, [&](int r) {
     for (int c = 0; c < p.width; ++c) {
-      const Eigen::Vector2d q((c + 0.5) * p.texel, (r + 0.5) * p.texel);
-      if (!InsidePolygon(p.polygon, q)) continue;
-      ++inside;
-      const Vec3 X = p.corner + q.x() * p.u - q.y() * p.v;
-      const RayHit hit = buildings.Trace((X + D * p.normal).cast<float>(), -n, static_cast<float>(p.texel / D));
-      if (!hit.hit) continue;
-      texture->at<cv::Vec3b>(r, c) = cv::Vec3b(cv::saturate_cast<uchar>(hit.color[0]),
-                                               cv::saturate_cast<uchar>(hit.color[1]),
-                                               cv::saturate_cast<uchar>(hit.color[2]));
-      if (std::abs(hit.distance - D) > tol) continue;
+      if (!ortho.hit.at<uchar>(r, c) || std::abs(ortho.distance.at<float>(r, c) - D) > tol) continue;
+      const Vec3 X = p.TexelCenter(c, r);
       const RayHit out = buildings.Trace((X + 1e-3 * p.normal).cast<float>(), n, 0, 0, 1e4f);
       if (out.hit && out.normal.dot(n) > 0) continue;  // inside a solid (ground under a house)
       mask->at<uchar>(r, c) = 255;
     }
   });
-  return inside;
+  return cv::countNonZero(inside);
 }
 
 nlohmann::json Json(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
@@ -448,8 +441,12 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
     }
     nlohmann::json doc = {{"pixel_to_world", "X = corner + (col + 0.5) * texel_size * u - (row + 0.5) * texel_size * v"},
                           {"planes", planes}};
-    auto out = fmt::output_file((dir / "gt" / "planes.json").string());
-    out.print("{}\n", doc.dump(1));
+    {
+      auto out = fmt::output_file((dir / "gt" / "planes.json").string());
+      out.print("{}\n", doc.dump(1));
+    }
+    // The proxy textured with the true plane textures: an oracle for eval comparisons.
+    WriteGlb(dir / "gt" / "oracle.glb", GroundTruthProxyModel(world.proxy, ReadGroundTruthPlanes(dir / "gt")));
   }
   {
     auto out = fmt::output_file((dir / "holdout.txt").string());

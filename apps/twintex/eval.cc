@@ -1,0 +1,163 @@
+// twintex eval: render a textured model from held-out views and compare with the photos.
+#include <fmt/format.h>
+#include <fmt/os.h>
+#include <spdlog/spdlog.h>
+
+#include <iostream>
+#include <set>
+
+#include "commands.h"
+#include "twintex/core/progress.h"
+#include "twintex/eval/evaluate.h"
+#include "twintex/io/file_util.h"
+#include "twintex/io/model_io.h"
+
+namespace twintex::cli {
+namespace fs = std::filesystem;
+namespace {
+
+std::set<std::string> ReadViewList(const fs::path& file) {
+  std::set<std::string> names;
+  const std::string text = ReadFileBytes(file, /*allow_empty=*/true);
+  size_t pos = 0;
+  while (pos < text.size()) {
+    size_t eol = text.find('\n', pos);
+    if (eol == std::string::npos) eol = text.size();
+    const auto tok = SplitWhitespace(std::string_view(text).substr(pos, eol - pos));
+    if (!tok.empty() && tok[0][0] != '#') names.insert(std::string(tok[0]));
+    pos = eol + 1;
+  }
+  return names;
+}
+
+std::string Fmt(double v, int decimals) {
+  if (std::isinf(v)) return "inf";
+  return std::isfinite(v) ? fmt::format("{:.{}f}", v, decimals) : std::string("n/a");
+}
+
+}  // namespace
+
+void RegisterEval(CLI::App* app) {
+  auto* cmd = app->add_subcommand(
+      "eval", "Render a textured model from held-out views and compare with the photos");
+  struct Args {
+    SceneArgs scene;
+    fs::path model, holdout, gt, out, lpips, renders;
+    std::vector<std::string> views;
+  };
+  auto a = std::make_shared<Args>();
+  a->scene.Add(cmd);
+  cmd->add_option("--model", a->model, "Textured model (.glb or .obj)")->required();
+  auto* views = cmd->add_option("--views", a->views, "Held-out view names")->delimiter(',');
+  auto* holdout = cmd->add_option("--holdout", a->holdout, "File with one held-out view name per line");
+  views->excludes(holdout);
+  cmd->add_option("--gt", a->gt, "Ground-truth folder of a synthetic scene (per-plane metrics)");
+  cmd->add_option("--out", a->out, "Write the metrics as JSON");
+  cmd->add_option("--renders", a->renders, "Write photo | render | difference pictures here");
+  cmd->add_option("--lpips", a->lpips, "TorchScript LPIPS network");
+  cmd->callback([a] {
+    if (!a->lpips.empty())
+      throw InputError(a->lpips, "LPIPS needs the libtorch backend, which this build does not "
+                                 "include; run without --lpips (LPIPS is reported as n/a)");
+    SceneInput input = a->scene.Resolve();
+    const Scene scene = LoadScene(input);
+    std::set<std::string> wanted(a->views.begin(), a->views.end());
+    if (!a->holdout.empty()) wanted = ReadViewList(a->holdout);
+    if (a->views.empty() && a->holdout.empty()) {
+      const fs::path guess = a->scene.scene_dir.empty() ? fs::path() : a->scene.scene_dir / "holdout.txt";
+      if (guess.empty() || !fs::exists(guess))
+        throw InputError("eval", "no held-out views: pass --views or --holdout");
+      wanted = ReadViewList(guess);
+    }
+    std::vector<const View*> selected;
+    for (const View& v : scene.views)
+      if (wanted.count(v.name)) selected.push_back(&v);
+    for (const std::string& w : wanted)
+      if (std::none_of(scene.views.begin(), scene.views.end(), [&](const View& v) { return v.name == w; }))
+        throw InputError(a->holdout.empty() ? fs::path("--views") : a->holdout,
+                         fmt::format("view '{}' is not in the scene", w));
+    if (selected.empty()) throw InputError("eval", "no held-out views selected");
+
+    const TexturedModel model = ReadTexturedModel(a->model);
+    const Renderer model_renderer(model);
+    std::unique_ptr<Renderer> proxy_renderer;
+    if (scene.mesh) {
+      TexturedModel proxy;
+      proxy.mesh = *scene.mesh;
+      proxy.origin = scene.origin;
+      proxy_renderer = std::make_unique<Renderer>(proxy);
+    } else {
+      spdlog::warn("no proxy mesh given: the mask is where the model itself is visible");
+    }
+    if (!a->renders.empty()) fs::create_directories(a->renders);
+
+    std::vector<ViewMetrics> view_metrics;
+    {
+      Progress progress("eval: views", selected.size(), "views");
+      for (const View* v : selected) {
+        const fs::path picture = a->renders.empty() ? fs::path() : a->renders / (fs::path(v->name).stem().string() + ".jpg");
+        view_metrics.push_back(EvaluateView(model_renderer, proxy_renderer.get(), scene, *v, picture));
+        progress.Step();
+      }
+    }
+    std::vector<PlaneMetrics> plane_metrics;
+    if (!a->gt.empty()) {
+      const auto planes = ReadGroundTruthPlanes(a->gt);
+      Progress progress("eval: planes", planes.size(), "planes");
+      for (const auto& p : planes) {
+        plane_metrics.push_back(EvaluatePlane(model_renderer, p));
+        progress.Step();
+      }
+    }
+
+    auto mean = [](const auto& items, auto field) {
+      double s = 0;
+      size_t n = 0;
+      for (const auto& m : items)
+        if (std::isfinite(m.*field)) s += m.*field, ++n;
+      return n ? s / n : std::numeric_limits<double>::quiet_NaN();
+    };
+    fmt::print("{:<16} {:>8} {:>7} {:>9} {:>6}\n", "view", "PSNR", "SSIM", "textured", "LPIPS");
+    for (const auto& m : view_metrics)
+      fmt::print("{:<16} {:>8} {:>7} {:>8}% {:>6}\n", m.name, Fmt(m.psnr, 2), Fmt(m.ssim, 4),
+                 Fmt(100 * m.textured_fraction, 1), "n/a");
+    fmt::print("{:<16} {:>8} {:>7} {:>8}% {:>6}\n", "mean", Fmt(mean(view_metrics, &ViewMetrics::psnr), 2),
+               Fmt(mean(view_metrics, &ViewMetrics::ssim), 4),
+               Fmt(100 * mean(view_metrics, &ViewMetrics::textured_fraction), 1), "n/a");
+    if (!plane_metrics.empty()) {
+      fmt::print("\n{:<22} {:>8} {:>7} {:>9} {:>11}\n", "plane (vs gt/)", "PSNR", "SSIM", "textured", "line err px");
+      for (const auto& m : plane_metrics)
+        fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11}\n", m.name, Fmt(m.psnr, 2), Fmt(m.ssim, 4),
+                   Fmt(100 * m.textured_fraction, 1), Fmt(m.line_error, 2));
+      fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11}\n", "mean", Fmt(mean(plane_metrics, &PlaneMetrics::psnr), 2),
+                 Fmt(mean(plane_metrics, &PlaneMetrics::ssim), 4),
+                 Fmt(100 * mean(plane_metrics, &PlaneMetrics::textured_fraction), 1),
+                 Fmt(mean(plane_metrics, &PlaneMetrics::line_error), 2));
+    }
+    if (!a->out.empty()) {
+      nlohmann::json j;
+      j["model"] = a->model.string();
+      j["lpips"] = "n/a (no --lpips network)";
+      for (const auto& m : view_metrics) j["views"].push_back(ToJson(m));
+      auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+      j["mean"] = {{"psnr", num(mean(view_metrics, &ViewMetrics::psnr))},
+                   {"ssim", num(mean(view_metrics, &ViewMetrics::ssim))},
+                   {"textured_fraction", num(mean(view_metrics, &ViewMetrics::textured_fraction))}};
+      for (const auto& m : plane_metrics) j["planes"].push_back(ToJson(m));
+      if (!plane_metrics.empty())
+        j["planes_mean"] = {{"psnr", num(mean(plane_metrics, &PlaneMetrics::psnr))},
+                            {"ssim", num(mean(plane_metrics, &PlaneMetrics::ssim))},
+                            {"textured_fraction", num(mean(plane_metrics, &PlaneMetrics::textured_fraction))},
+                            {"line_error_texels", num(mean(plane_metrics, &PlaneMetrics::line_error))}};
+      // Written next to the destination and renamed, so a failed run leaves no partial file.
+      const fs::path tmp = a->out.string() + ".tmp";
+      {
+        auto out = fmt::output_file(tmp.string());
+        out.print("{}\n", j.dump(2));
+      }
+      fs::rename(tmp, a->out);
+    }
+  });
+}
+
+}  // namespace twintex::cli

@@ -1,0 +1,163 @@
+#include "twintex/eval/evaluate.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "twintex/core/error.h"
+#include "twintex/eval/image_metrics.h"
+#include "twintex/io/file_util.h"
+#include "twintex/io/image_io.h"
+#include "twintex/scene/undistort.h"
+
+namespace twintex {
+namespace fs = std::filesystem;
+
+ViewMetrics EvaluateView(const Renderer& model, const Renderer* proxy, const Scene& scene,
+                         const View& view, const fs::path& picture) {
+  const Camera& camera = scene.CameraOf(view);
+  const Camera pinhole = camera.UndistortedPinhole();
+  const cv::Mat photo = UndistortImage(ReadImage(view.image_path), camera);
+  const RenderResult r = model.Render(pinhole, view, scene.origin);
+  const cv::Mat visible = proxy ? proxy->Render(pinhole, view, scene.origin).coverage : r.coverage;
+  const cv::Mat mask = visible >= 0.5f;
+  const cv::Mat render = ToBgr8(r.color);  // untextured samples contribute black
+  ViewMetrics m;
+  m.name = view.name;
+  m.mask_pixels = cv::countNonZero(mask);
+  if (m.mask_pixels == 0) {
+    m.psnr = m.ssim = m.textured_fraction = std::numeric_limits<double>::quiet_NaN();
+    return m;
+  }
+  m.psnr = Psnr(render, photo, mask);
+  m.ssim = Ssim(render, photo, mask);
+  m.textured_fraction = cv::mean(r.textured, mask)[0];
+  if (!picture.empty()) {
+    cv::Mat diff, masked_render = render.clone();
+    cv::absdiff(render, photo, diff);
+    diff.setTo(0, mask == 0);
+    masked_render.setTo(cv::Scalar(255, 0, 255), mask == 0);
+    cv::Mat row;
+    cv::hconcat(std::vector<cv::Mat>{photo, masked_render, diff}, row);
+    cv::imwrite(picture.string(), row);
+  }
+  return m;
+}
+
+std::vector<GroundTruthPlane> ReadGroundTruthPlanes(const fs::path& gt_dir) {
+  const fs::path file = gt_dir / "planes.json";
+  nlohmann::json doc;
+  try {
+    doc = nlohmann::json::parse(ReadFileBytes(file));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(file, std::string("invalid JSON: ") + e.what());
+  }
+  std::vector<GroundTruthPlane> planes;
+  try {
+    for (const auto& p : doc.at("planes")) {
+      GroundTruthPlane g;
+      g.name = p.at("name");
+      g.face = p.at("face");
+      auto vec = [&](const char* k) {
+        return Eigen::Vector3d(p.at(k)[0], p.at(k)[1], p.at(k)[2]);
+      };
+      g.raster.corner = vec("corner");
+      g.raster.u = vec("u");
+      g.raster.v = vec("v");
+      g.raster.normal = vec("normal");
+      g.raster.texel = p.at("texel_size");
+      g.raster.width = p.at("width");
+      g.raster.height = p.at("height");
+      const fs::path tex = gt_dir / std::string(p.at("texture")), msk = gt_dir / std::string(p.at("mask"));
+      g.texture = cv::imread(tex.string(), cv::IMREAD_COLOR);
+      g.mask = cv::imread(msk.string(), cv::IMREAD_GRAYSCALE);
+      if (g.texture.empty()) throw InputError(tex, "cannot read ground-truth texture");
+      if (g.mask.empty()) throw InputError(msk, "cannot read ground-truth mask");
+      if (g.texture.cols != g.raster.width || g.texture.rows != g.raster.height)
+        throw InputError(tex, "size differs from planes.json");
+      planes.push_back(std::move(g));
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(file, std::string("missing or bad field: ") + e.what());
+  }
+  return planes;
+}
+
+double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask, double cap) {
+  cv::Mat gt_gray, out_gray, gt_edges, out_edges;
+  cv::cvtColor(truth, gt_gray, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(output, out_gray, cv::COLOR_BGR2GRAY);
+  cv::Canny(gt_gray, gt_edges, 50, 150);
+  cv::Canny(out_gray, out_edges, 50, 150);
+  // Edges inside the mask only, away from its border (the mask boundary is not a facade line).
+  cv::Mat inner;
+  cv::erode(mask, inner, cv::Mat(), cv::Point(-1, -1), 3);
+  gt_edges.setTo(0, inner == 0);
+  cv::Mat dist;
+  cv::distanceTransform(out_edges == 0, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  double sum = 0;
+  size_t n = 0;
+  for (int r = 0; r < gt_edges.rows; ++r)
+    for (int c = 0; c < gt_edges.cols; ++c)
+      if (gt_edges.at<uchar>(r, c)) {
+        sum += std::min<double>(dist.at<float>(r, c), cap);
+        ++n;
+      }
+  return n ? sum / n : std::numeric_limits<double>::quiet_NaN();
+}
+
+PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane) {
+  // The whole raster, so that SSIM windows at the mask border see the same surroundings.
+  const OrthographicResult out = RenderOrthographic(model, plane.raster, 1.0);
+  PlaneMetrics m;
+  m.name = plane.name;
+  m.mask_texels = cv::countNonZero(plane.mask);
+  if (m.mask_texels == 0) {
+    m.psnr = m.ssim = m.textured_fraction = m.line_error = std::numeric_limits<double>::quiet_NaN();
+    return m;
+  }
+  m.psnr = Psnr(out.color, plane.texture, plane.mask);
+  m.ssim = Ssim(out.color, plane.texture, plane.mask);
+  m.textured_fraction = static_cast<double>(cv::countNonZero(out.hit & plane.mask)) / m.mask_texels;
+  m.line_error = LineAlignmentError(plane.texture, out.color, plane.mask);
+  return m;
+}
+
+TexturedModel GroundTruthProxyModel(const PolygonMesh& proxy, const std::vector<GroundTruthPlane>& planes) {
+  TexturedModel model;
+  for (const GroundTruthPlane& p : planes) {
+    if (p.face >= proxy.NumFaces()) throw std::invalid_argument("gt plane face out of range");
+    const auto face = proxy.Face(p.face);
+    std::vector<uint32_t> ids, uvs;
+    for (uint32_t v : face) {
+      const Eigen::Vector3d d = proxy.vertices[v] - p.raster.corner;
+      ids.push_back(static_cast<uint32_t>(model.mesh.vertices.size()));
+      model.mesh.vertices.push_back(proxy.vertices[v]);
+      uvs.push_back(static_cast<uint32_t>(model.mesh.texcoords.size()));
+      model.mesh.texcoords.emplace_back(d.dot(p.raster.u) / (p.raster.texel * p.raster.width),
+                                        1.0 + d.dot(p.raster.v) / (p.raster.texel * p.raster.height));
+    }
+    model.mesh.material_names.push_back(p.name);
+    model.atlases.push_back(p.texture);
+    model.mesh.AddFace(ids, uvs, -1, static_cast<int32_t>(model.atlases.size() - 1));
+  }
+  return model;
+}
+
+nlohmann::json ToJson(const ViewMetrics& m) {
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  return {{"view", m.name}, {"psnr", num(m.psnr)}, {"ssim", num(m.ssim)},
+          {"textured_fraction", num(m.textured_fraction)}, {"mask_pixels", m.mask_pixels},
+          {"lpips", nullptr}};
+}
+
+nlohmann::json ToJson(const PlaneMetrics& m) {
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  return {{"plane", m.name}, {"psnr", num(m.psnr)}, {"ssim", num(m.ssim)},
+          {"textured_fraction", num(m.textured_fraction)}, {"line_error_texels", num(m.line_error)},
+          {"mask_texels", m.mask_texels}};
+}
+
+}  // namespace twintex

@@ -1,0 +1,66 @@
+// Evaluation as in the paper (after Waechter et al. 2017): render the textured proxy from
+// held-out photos' cameras and compare with the photos; on synthetic scenes also compare each
+// plane's texture with the ground truth and measure how far its lines are from the true ones.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "twintex/core/textured_model.h"
+#include "twintex/render/orthographic.h"
+#include "twintex/render/renderer.h"
+#include "twintex/scene/scene.h"
+
+namespace twintex {
+
+struct ViewMetrics {
+  std::string name;
+  double psnr = 0, ssim = 0;
+  double textured_fraction = 0;  // of the mask where the proxy is visible
+  size_t mask_pixels = 0;
+};
+
+// Renders `model` from `view` and compares with its photo inside the mask where `proxy` (or the
+// model itself when null) is visible; untextured pixels count as black. Writes a side-by-side
+// picture (photo | render | absolute difference) to `picture` when given.
+ViewMetrics EvaluateView(const Renderer& model, const Renderer* proxy, const Scene& scene,
+                         const View& view, const std::filesystem::path& picture = {});
+
+// A plane of a synthetic scene's gt/planes.json with its texture and coincidence mask.
+struct GroundTruthPlane {
+  std::string name;
+  size_t face = 0;
+  PlaneRaster raster;
+  cv::Mat texture, mask;
+};
+std::vector<GroundTruthPlane> ReadGroundTruthPlanes(const std::filesystem::path& gt_dir);
+
+struct PlaneMetrics {
+  std::string name;
+  double psnr = 0, ssim = 0;
+  double textured_fraction = 0;  // of the gt mask
+  double line_error = 0;         // mean distance (texels) from true edges to the output's
+  size_t mask_texels = 0;
+};
+
+// Mean distance, in texels, from the edge pixels of `truth` (Canny, inside `mask`) to the
+// nearest edge pixel of `output`, each distance capped at `cap`. NaN without true edges.
+double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
+                          double cap = 10);
+
+// Rectifies `model` on the plane (orthographic, along its normal) and compares with the truth.
+PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane);
+
+// The proxy textured with the ground-truth plane textures: the best any method can do on the
+// coinciding parts (an oracle for comparisons). `proxy` in world coordinates.
+TexturedModel GroundTruthProxyModel(const PolygonMesh& proxy,
+                                    const std::vector<GroundTruthPlane>& planes);
+
+nlohmann::json ToJson(const ViewMetrics& m);
+nlohmann::json ToJson(const PlaneMetrics& m);
+
+}  // namespace twintex
