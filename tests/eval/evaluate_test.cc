@@ -1,0 +1,107 @@
+#include "twintex/eval/evaluate.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "test_util.h"
+#include "twintex/io/mesh_io.h"
+#include "twintex/io/model_io.h"
+#include "twintex/synth/procedural_texture.h"
+#include "twintex/synth/synth_scene.h"
+
+namespace twintex {
+namespace {
+namespace fs = std::filesystem;
+
+TEST(LineAlignmentTest, MeasuresAKnownShift) {
+  std::mt19937 rng(5);
+  const cv::Mat truth = synth::PaintFacade(synth::MakeFacadeLayout(12, 9, 3, true, rng), 0.02, 4);
+  const cv::Mat mask(truth.size(), CV_8UC1, cv::Scalar(255));
+  EXPECT_NEAR(LineAlignmentError(truth, truth, mask), 0.0, 1e-9);
+  auto shifted_error = [&](int shift) {
+    cv::Mat shifted(truth.size(), truth.type(), cv::Scalar::all(0));
+    truth(cv::Rect(0, 0, truth.cols - shift, truth.rows))
+        .copyTo(shifted(cv::Rect(shift, 0, truth.cols - shift, truth.rows)));
+    return LineAlignmentError(truth, shifted, mask);
+  };
+  // Vertical edges move by the shift, horizontal ones not at all: between 0 and the shift,
+  // growing with it.
+  const double e1 = shifted_error(1), e3 = shifted_error(3);
+  EXPECT_GT(e1, 0.2);
+  EXPECT_GT(e3, 2 * e1);
+  EXPECT_LT(e3, 3.0);
+  const cv::Mat blank(truth.size(), truth.type(), cv::Scalar::all(0));
+  EXPECT_NEAR(LineAlignmentError(truth, blank, mask, 10), 10.0, 1e-9);  // capped
+}
+
+class EvalCliTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    synth::SynthOptions o = synth::SynthOptions::ForPreset("facade");
+    o.width = 240;
+    o.height = 180;
+    o.views = 8;
+    o.holdout_fraction = 0.25;
+    WriteSynthScene(o, dir_->path());
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static nlohmann::json Eval(const fs::path& model) {
+    const fs::path out = *dir_ / "metrics.json";
+    const auto r = test::RunCli("eval " + dir_->path().string() + " --model " + model.string() +
+                                " --holdout " + (*dir_ / "holdout.txt").string() + " --gt " +
+                                (*dir_ / "gt").string() + " --out " + out.string());
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("LPIPS"), std::string::npos);
+    return nlohmann::json::parse(test::ReadText(out));
+  }
+  static test::TempDir* dir_;
+};
+test::TempDir* EvalCliTest::dir_ = nullptr;
+
+TEST_F(EvalCliTest, OracleBeatsShiftedBeatsUntextured) {
+  const fs::path oracle = *dir_ / "gt" / "oracle.glb";
+  const nlohmann::json best = Eval(oracle);
+  ASSERT_EQ(best["views"].size(), 2u);
+  EXPECT_GT(best["mean"]["textured_fraction"].get<double>(), 0.99);
+  EXPECT_GT(best["planes_mean"]["ssim"].get<double>(), 0.99);
+  EXPECT_LT(best["planes_mean"]["line_error_texels"].get<double>(), 0.1);
+
+  // The same model with every texture shifted by 4 texels.
+  TexturedModel shifted = ReadGlb(oracle);
+  for (auto& uv : shifted.mesh.texcoords) uv.x() += 4.0 / shifted.atlases[0].cols;
+  WriteGlb(*dir_ / "shifted.glb", shifted);
+  const nlohmann::json worse = Eval(*dir_ / "shifted.glb");
+  EXPECT_LT(worse["planes_mean"]["ssim"].get<double>(), best["planes_mean"]["ssim"].get<double>());
+  EXPECT_LT(worse["mean"]["ssim"].get<double>(), best["mean"]["ssim"].get<double>());
+  EXPECT_GT(worse["planes_mean"]["line_error_texels"].get<double>(), 1.0);
+
+  // The bare proxy: nothing textured, counted as black.
+  TexturedModel bare;
+  bare.mesh = ReadMesh(*dir_ / "proxy.ply");
+  WriteGlb(*dir_ / "bare.glb", bare);
+  const nlohmann::json none = Eval(*dir_ / "bare.glb");
+  EXPECT_LT(none["mean"]["textured_fraction"].get<double>(), 0.01);
+  EXPECT_LT(none["mean"]["psnr"].get<double>(), worse["mean"]["psnr"].get<double>());
+  EXPECT_TRUE(none["views"][0]["lpips"].is_null());
+}
+
+TEST_F(EvalCliTest, BadInputs) {
+  auto r = test::RunCli("eval " + dir_->path().string() + " --model " + (*dir_ / "gt/oracle.glb").string() +
+                        " --views 9999.jpg");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("view '9999.jpg' is not in the scene"), std::string::npos) << r.err;
+  r = test::RunCli("eval " + dir_->path().string() + " --model " + (*dir_ / "nope.glb").string() +
+                   " --views 0000.jpg");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("nope.glb"), std::string::npos) << r.err;
+  r = test::RunCli("eval " + dir_->path().string() + " --model " + (*dir_ / "gt/oracle.glb").string() +
+                   " --views 0000.jpg --lpips " + (*dir_ / "lpips.pt").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("LPIPS"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace twintex
