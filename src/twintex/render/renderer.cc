@@ -50,6 +50,23 @@ struct Renderer::Impl {
   std::vector<Triangle> triangles;
   std::vector<std::vector<cv::Mat>> pyramids;  // per material: level 0, 1, ...
 
+  RayHit Shade(unsigned prim, float b1, float b2, float distance, const Eigen::Vector3f& d,
+               float footprint_per_distance) const {
+    const Triangle& tri = triangles[prim];
+    RayHit hit;
+    hit.hit = true;
+    hit.distance = distance;
+    hit.face = tri.face;
+    hit.normal = tri.normal;
+    if (tri.material >= 0) {
+      hit.textured = true;
+      const float dn = std::abs(d.dot(tri.normal)) / d.norm();
+      const float footprint = footprint_per_distance * distance / std::max(dn, 0.05f);
+      hit.color = SampleTexture(tri, b1, b2, footprint);
+    }
+    return hit;
+  }
+
   cv::Vec3f SampleTexture(const Triangle& tri, float b1, float b2, float footprint) const {
     const std::vector<cv::Mat>& levels = pyramids[tri.material];
     const Eigen::Vector2f uv = (1 - b1 - b2) * tri.uv[0] + b1 * tri.uv[1] + b2 * tri.uv[2];
@@ -169,20 +186,41 @@ RayHit Renderer::Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(impl_->scene, &context, &rh);
-  RayHit hit;
-  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return hit;
-  const Triangle& tri = impl_->triangles[rh.hit.primID];
-  hit.hit = true;
-  hit.distance = rh.ray.tfar;
-  hit.face = tri.face;
-  hit.normal = tri.normal;
-  if (tri.material >= 0) {
-    hit.textured = true;
-    const float dn = std::abs(d.normalized().dot(tri.normal));
-    const float footprint = footprint_per_distance * hit.distance / std::max(dn, 0.05f);
-    hit.color = impl_->SampleTexture(tri, rh.hit.u, rh.hit.v, footprint);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return RayHit();
+  return impl_->Shade(rh.hit.primID, rh.hit.u, rh.hit.v, rh.ray.tfar, d, footprint_per_distance);
+}
+
+void Renderer::Trace4(const Eigen::Vector3f& o, const Eigen::Vector3f d[4], const bool valid[4],
+                      float footprint_per_distance, const float t_max[4], RayHit hits[4]) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  alignas(16) RTCRayHit4 rh;
+  alignas(16) int mask[4];
+  for (int i = 0; i < 4; ++i) {
+    mask[i] = valid[i] ? -1 : 0;
+    rh.ray.org_x[i] = o.x();
+    rh.ray.org_y[i] = o.y();
+    rh.ray.org_z[i] = o.z();
+    rh.ray.dir_x[i] = d[i].x();
+    rh.ray.dir_y[i] = d[i].y();
+    rh.ray.dir_z[i] = d[i].z();
+    rh.ray.tnear[i] = 0;
+    rh.ray.tfar[i] = t_max[i];
+    rh.ray.mask[i] = 0xFFFFFFFF;
+    rh.ray.flags[i] = 0;
+    rh.ray.time[i] = 0;
+    rh.ray.id[i] = i;
+    rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
   }
-  return hit;
+  rtcIntersect4(mask, impl_->scene, &context, &rh);
+  for (int i = 0; i < 4; ++i) {
+    hits[i] = RayHit();
+    if (!valid[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+    hits[i] = impl_->Shade(rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i], rh.ray.tfar[i], d[i],
+                           footprint_per_distance);
+  }
 }
 
 RenderResult Renderer::Render(const Camera& camera, const View& view,
@@ -219,33 +257,50 @@ RenderResult RenderLayers(const std::vector<const Renderer*>& layers, const Came
     for (int x = 0; x < w; ++x) {
       int hits = 0, textured = 0;
       cv::Vec3f sum(0, 0, 0);
-      for (int sy = 0; sy < n; ++sy)
-        for (int sx = 0; sx < n; ++sx) {
-          const Eigen::Vector2d px(x + (sx + 0.5) / n, y + (sy + 0.5) / n);
+      // Samples in packets of four (Embree rtcIntersect4).
+      for (int s0 = 0; s0 < n * n; s0 += 4) {
+        Eigen::Vector3f dirs[4];
+        bool valid[4];
+        float t_max[4];
+        RayHit best[4];
+        for (int k = 0; k < 4; ++k) {
+          const int s = s0 + k;
+          valid[k] = s < n * n;
+          t_max[k] = std::numeric_limits<float>::infinity();
+          dirs[k] = Eigen::Vector3f::UnitZ();
+          if (!valid[k]) continue;
+          const Eigen::Vector2d px(x + (s % n + 0.5) / n, y + (s / n + 0.5) / n);
           Eigen::Vector2d nc((px.x() - cx) / fx, (px.y() - cy) / fy);
-          if (!pinhole && !camera.CamFromImg(px, &nc)) continue;
-          const Eigen::Vector3d dir = (Rt * Eigen::Vector3d(nc.x(), nc.y(), 1.0)).normalized();
-          RayHit hit;
-          float t_max = std::numeric_limits<float>::infinity();
-          for (const Renderer* l : layers) {
-            const RayHit h = l->Trace(C, dir.cast<float>(), footprint, 0, t_max);
-            if (h.hit) {
-              hit = h;
-              t_max = h.distance;
-            }
+          if (!pinhole && !camera.CamFromImg(px, &nc)) {
+            valid[k] = false;
+            continue;
           }
-          if (!hit.hit) continue;
+          dirs[k] = (Rt * Eigen::Vector3d(nc.x(), nc.y(), 1.0)).normalized().cast<float>();
+        }
+        for (const Renderer* l : layers) {
+          RayHit h[4];
+          l->Trace4(C, dirs, valid, footprint, t_max, h);
+          for (int k = 0; k < 4; ++k)
+            if (h[k].hit) {
+              best[k] = h[k];
+              t_max[k] = h[k].distance;
+            }
+        }
+        for (int k = 0; k < 4; ++k) {
+          if (!best[k].hit) continue;
           ++hits;
-          if (hit.textured) {
+          if (best[k].textured) {
             ++textured;
-            sum += hit.color;
+            sum += best[k].color;
           }
           // The centre sample gives depth and face id.
-          if (sx == n / 2 && sy == n / 2) {
-            r.depth.at<float>(y, x) = static_cast<float>(hit.distance * dir.dot(axis));
-            r.face_id.at<int32_t>(y, x) = hit.face;
+          const int s = s0 + k;
+          if (s % n == n / 2 && s / n == n / 2) {
+            r.depth.at<float>(y, x) = static_cast<float>(best[k].distance * dirs[k].cast<double>().dot(axis));
+            r.face_id.at<int32_t>(y, x) = best[k].face;
           }
         }
+      }
       const float inv = 1.0f / (n * n);
       color[x] = sum * inv;
       r.coverage.at<float>(y, x) = hits * inv;

@@ -59,6 +59,11 @@ class Renderer {
                float footprint_per_distance = 0, float t_min = 0,
                float t_max = std::numeric_limits<float>::infinity()) const;
 
+  // Traces up to four rays from one origin as an Embree packet; `valid[i]` selects rays and
+  // `t_max[i]` bounds them (pass +inf). Results go to `hits`.
+  void Trace4(const Eigen::Vector3f& origin, const Eigen::Vector3f directions[4], const bool valid[4],
+              float footprint_per_distance, const float t_max[4], RayHit hits[4]) const;
+
   const Eigen::Vector3d& origin() const { return origin_; }
   size_t NumTriangles() const;
 

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <chrono>
 #include <random>
 
 #include "twintex/core/progress.h"
@@ -260,6 +261,12 @@ std::string SynthOptions::Check() const {
 }
 
 void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
+  auto t0 = std::chrono::steady_clock::now();
+  auto lap = [&t0](const char* stage) {
+    const auto now = std::chrono::steady_clock::now();
+    spdlog::debug("synth: {} took {:.2f} s", stage, std::chrono::duration<double>(now - t0).count());
+    t0 = now;
+  };
   const std::string problem = o.Check();
   if (!problem.empty()) throw std::invalid_argument("SynthOptions: " + problem);
   std::mt19937 rng(o.seed);
@@ -294,8 +301,10 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
   fs::create_directories(dir / "cams");
   fs::create_directories(dir / "gt" / "planes");
 
+  lap("world");
   // Photos.
   const Renderer static_renderer(truth.model());
+  lap("BVH");
   {
     Progress progress("synth: photos", n, "views");
     for (size_t i = 0; i < n; ++i) {
@@ -319,12 +328,15 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
         }
       });
       cv::Mat photo = ApplyPhotometric(r.color, photometric[i], o.vignetting);
-      cv::Mat noise(photo.size(), CV_32FC3);
-      cv::RNG noise_rng(o.seed * 1000003ull + i);
-      noise_rng.fill(noise, cv::RNG::NORMAL, 0.0, o.noise_sigma);
-      photo += noise;
-      cv::Mat photo8;
-      photo.convertTo(photo8, CV_8UC3);
+      // Sensor noise, one generator per row (deterministic whatever the thread count).
+      cv::Mat photo8(photo.size(), CV_8UC3);
+      tbb::parallel_for(0, o.height, [&](int y) {
+        cv::RNG row_rng(((o.seed * 1000003ull + i) << 16) ^ static_cast<uint64_t>(y));
+        cv::Mat noise(1, o.width, CV_32FC3);
+        row_rng.fill(noise, cv::RNG::NORMAL, 0.0, o.noise_sigma);
+        cv::Mat row = photo.row(y) + noise;
+        row.convertTo(photo8.row(y), CV_8UC3);
+      });
       if (!cv::imwrite((dir / "images" / views[i].name).string(), photo8,
                        {cv::IMWRITE_JPEG_QUALITY, o.jpeg_quality}))
         throw std::runtime_error("cannot write " + views[i].name);
@@ -332,6 +344,7 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
     }
   }
 
+  lap("photos");
   // Sparse points: samples of the true building surfaces, observed where visible.
   Scene scene;
   std::vector<View> written(n);
@@ -394,8 +407,10 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
     WriteCamFile(dir / "cams" / (fs::path(v.name).stem().string() + ".cam"), scene.CameraOf(v), v.R, v.t);
   WritePly(dir / "proxy.ply", world.proxy, PlyFormat::kAscii);
 
+  lap("sparse points");
   // Ground truth: true geometry, the moving car, photometric record, plane textures.
   WriteTexturedObj(dir / "gt", "truth", truth.model());
+  lap("gt/truth.obj");
   if (o.occluders) WriteTexturedObj(dir / "gt", "moving_car", world.moving_car.model.model());
   nlohmann::json photo_json;
   photo_json["vignetting"] = o.vignetting;
@@ -446,7 +461,9 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
       out.print("{}\n", doc.dump(1));
     }
     // The proxy textured with the true plane textures: an oracle for eval comparisons.
+    lap("gt planes");
     WriteGlb(dir / "gt" / "oracle.glb", GroundTruthProxyModel(world.proxy, ReadGroundTruthPlanes(dir / "gt")));
+    lap("gt/oracle.glb");
   }
   {
     auto out = fmt::output_file((dir / "holdout.txt").string());
