@@ -192,6 +192,12 @@ RayHit Renderer::Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float
 
 void Renderer::Trace4(const Eigen::Vector3f& o, const Eigen::Vector3f d[4], const bool valid[4],
                       float footprint_per_distance, const float t_max[4], RayHit hits[4]) const {
+  // Packets only pay off when full; Embree also asserts on sparse coherent packets.
+  if (!(valid[0] && valid[1] && valid[2] && valid[3])) {
+    for (int i = 0; i < 4; ++i)
+      hits[i] = valid[i] ? Trace(o, d[i], footprint_per_distance, 0, t_max[i]) : RayHit();
+    return;
+  }
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;

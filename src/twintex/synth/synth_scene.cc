@@ -82,6 +82,9 @@ std::vector<View> MakeViews(const SynthOptions& o, const World& w, const std::ve
     }
     return views;
   }
+  std::vector<const BuildingSpec*> fronts;  // street-facing parts
+  for (const BuildingSpec& s : specs)
+    if (s.street_front) fronts.push_back(&s);
   const int ground = o.views * 3 / 10, walls = o.preset == "block" ? o.views * 3 / 10 : 0;
   const int orbit = o.views - ground - walls;
   const double radius = 0.5 * (b.max - b.min).head<2>().norm() + (o.preset == "block" ? 20 : 14);
@@ -94,7 +97,7 @@ std::vector<View> MakeViews(const SynthOptions& o, const World& w, const std::ve
     add(C, target(Vec3(c.x(), c.y(), H * 0.4), (b.max - b.min).head<2>().norm() * 0.15));
   }
   for (int i = 0; i < walls; ++i) {
-    const BuildingSpec& s = specs[i % specs.size()];
+    const BuildingSpec& s = *fronts[i % fronts.size()];
     const Eigen::Matrix3d R = Eigen::AngleAxisd(s.heading, Vec3::UnitZ()).toRotationMatrix();
     const Vec3 x = R * Vec3::UnitX(), n = -(R * Vec3::UnitY());
     const Vec3 mid = Vec3(s.position.x(), s.position.y(), 0) + x * s.width / 2;
@@ -103,7 +106,7 @@ std::vector<View> MakeViews(const SynthOptions& o, const World& w, const std::ve
     add(C, target(mid + Vec3(0, 0, h / 2), 1.5));
   }
   for (int i = 0; i < ground; ++i) {
-    const BuildingSpec& s = specs[i % specs.size()];
+    const BuildingSpec& s = *fronts[i % fronts.size()];
     const Eigen::Matrix3d R = Eigen::AngleAxisd(s.heading, Vec3::UnitZ()).toRotationMatrix();
     const Vec3 x = R * Vec3::UnitX(), n = -(R * Vec3::UnitY());
     const Vec3 base = Vec3(s.position.x(), s.position.y(), 0);
@@ -480,7 +483,8 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
   j["pose_noise"] = {o.pose_noise_deg, o.pose_noise_dist};
   j["focal_noise"] = o.focal_noise;
   j["occluders"] = o.occluders;
-  j["buildings"] = specs.size();
+  j["buildings"] = o.preset == "block" ? o.buildings : 1;
+  j["building_parts"] = specs.size();
   j["facade_texel"] = o.facade_texel;
   j["supersampling"] = o.supersampling;
   j["holdout_fraction"] = o.holdout_fraction;

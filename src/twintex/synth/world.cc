@@ -310,12 +310,10 @@ World MakeWorld(const std::vector<BuildingSpec>& specs, const WorldOptions& opt)
     }
     return false;
   };
-  std::vector<std::pair<Vec3, Vec3>> streets;  // (point in front of a front wall, wall direction)
   for (size_t i = 0; i < specs.size(); ++i) {
     const Vec3 a = footprints[i][0], b = footprints[i][1];
     const Vec3 x = (b - a).normalized(), n = x.cross(Vec3::UnitZ());
-    streets.push_back({a + n * 0.0, x});
-    if (!opt.occluders) continue;
+    if (!opt.occluders || !specs[i].street_front) continue;
     const double len = (b - a).norm();
     for (double s = 2.0; s < len - 1.0; s += Uniform(rng, 5, 9)) {
       const Vec3 p = a + s * x + n * Uniform(rng, 3.0, 5.0);
@@ -357,57 +355,66 @@ std::vector<BuildingSpec> OneWallSpec() {
   return {s};
 }
 
-std::vector<BuildingSpec> OneBuildingSpec(std::mt19937& rng) {
-  // One building of three parts: a main block with a setback and a portico, a gabled wing, and
-  // an L-shaped annex.
-  BuildingSpec s;
-  s.width = 20;
-  s.depth = 12;
-  s.floors = 5;
-  s.setback = true;
-  s.portico = true;
-  s.heading = Uniform(rng, -0.3, 0.3);
+namespace {
+
+// One building of three parts on a lot: a main block (flat with a setback, gabled, or
+// L-shaped), a wing on its right, and an annex behind a 4 m courtyard. `fixed` gives the
+// building preset's layout; otherwise the parts vary.
+std::vector<BuildingSpec> CompositeBuilding(const Eigen::Vector2d& origin, double heading, bool fixed,
+                                            std::mt19937& rng) {
+  const Eigen::Matrix2d R = Eigen::Rotation2Dd(heading).toRotationMatrix();
+  BuildingSpec main;
+  main.heading = heading;
+  main.position = origin;
+  main.width = fixed ? 20 : Uniform(rng, 14, 20);
+  main.depth = fixed ? 12 : Uniform(rng, 10, 13);
+  main.floors = fixed ? 5 : 3 + static_cast<int>(rng() % 4);
+  const int kind = fixed ? 0 : static_cast<int>(rng() % 3);
+  main.setback = kind == 0;
+  main.gabled = kind == 1;
+  main.l_shape = kind == 2;
+  main.wing_width = main.width * 0.45;
+  main.wing_depth = 4;
+  main.portico = fixed || rng() % 3 == 0;
   BuildingSpec wing;
-  wing.width = 9;
-  wing.depth = 8;
-  wing.floors = 3;
-  wing.gabled = true;
-  wing.heading = s.heading;
-  const Eigen::Matrix2d R = Eigen::Rotation2Dd(s.heading).toRotationMatrix();
-  wing.position = R * Eigen::Vector2d(s.width + 0.0, 2.0);
-  // An L-shaped annex behind a 4 m courtyard: 21 proxy planes in all with the ground.
+  wing.heading = heading;
+  wing.width = fixed ? 9 : Uniform(rng, 7, 10);
+  wing.depth = fixed ? 8 : Uniform(rng, 7, 9);
+  wing.floors = fixed ? 3 : std::max(2, main.floors - 1 - static_cast<int>(rng() % 2));
+  wing.gabled = fixed || rng() % 2 == 0;
+  wing.position = origin + R * Eigen::Vector2d(main.width, 2.0);
   BuildingSpec annex;
-  annex.l_shape = true;
-  annex.width = 14;
-  annex.depth = 7;
-  annex.wing_width = 6;
-  annex.wing_depth = 6;
-  annex.floors = 3;
-  annex.heading = s.heading;
-  annex.position = R * Eigen::Vector2d(2.0, s.depth + 4.0);
-  return {s, wing, annex};
+  annex.heading = heading;
+  annex.l_shape = fixed || rng() % 2 == 0;
+  annex.width = fixed ? 14 : Uniform(rng, 10, main.width);
+  annex.depth = fixed ? 7 : Uniform(rng, 6, 8);
+  annex.wing_width = annex.width * 0.45;
+  annex.wing_depth = fixed ? 6 : Uniform(rng, 4, 6);
+  annex.floors = fixed ? 3 : 2 + static_cast<int>(rng() % 2);
+  annex.setback = !annex.l_shape && annex.floors >= 3;
+  const double main_depth = main.depth + (main.l_shape ? main.wing_depth : 0);
+  annex.position = origin + R * Eigen::Vector2d(2.0, main_depth + 4.0);
+  annex.street_front = false;
+  return {main, wing, annex};
+}
+
+}  // namespace
+
+std::vector<BuildingSpec> OneBuildingSpec(std::mt19937& rng) {
+  return CompositeBuilding(Eigen::Vector2d::Zero(), Uniform(rng, -0.3, 0.3), /*fixed=*/true, rng);
 }
 
 std::vector<BuildingSpec> BlockSpecs(int count, std::mt19937& rng) {
+  // `count` buildings of three parts each, in two rows facing each other across a 30 m street
+  // (fronts at y = 0 and y = 30), 34 m apart along the street.
   std::vector<BuildingSpec> specs;
   const int per_row = (count + 1) / 2;
   for (int i = 0; i < count; ++i) {
-    BuildingSpec s;
     const int row = i / per_row, col = i % per_row;
-    s.width = Uniform(rng, 12, 20);
-    s.depth = Uniform(rng, 9, 13);
-    s.floors = 2 + static_cast<int>(rng() % 5);
-    s.l_shape = rng() % 3 == 0;
-    s.gabled = !s.l_shape && rng() % 3 == 0;
-    s.setback = !s.l_shape && !s.gabled && rng() % 2 == 0;
-    s.portico = rng() % 4 == 0;
-    s.wing_width = s.width * 0.5;
-    s.wing_depth = Uniform(rng, 5, 8);
-    // Two rows facing each other across a 30 m street (fronts at y = 0 and y = 30).
-    s.heading = row == 0 ? M_PI : 0.0;
-    const double x = col * 26.0;
-    s.position = row == 0 ? Eigen::Vector2d(x + s.width, 0) : Eigen::Vector2d(x, 30.0);
-    specs.push_back(s);
+    const double x = col * 34.0;
+    const auto parts = row == 0 ? CompositeBuilding({x + 30.0, 0.0}, M_PI, false, rng)
+                                : CompositeBuilding({x, 30.0}, 0.0, false, rng);
+    specs.insert(specs.end(), parts.begin(), parts.end());
   }
   return specs;
 }

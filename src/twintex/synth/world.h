@@ -24,6 +24,7 @@ struct BuildingSpec {
   bool setback = false;  // top floors set back from the front (flat roofs, rectangular only)
   bool balconies = true;
   bool portico = false;
+  bool street_front = true;  // its front wall faces the street (views, occluders)
 };
 
 struct WorldOptions {
