@@ -23,6 +23,7 @@ find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(embree 3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 

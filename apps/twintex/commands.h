@@ -4,6 +4,8 @@
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <memory>
+#include <set>
+#include <string>
 
 #include "twintex/scene/scene_loader.h"
 
@@ -17,9 +19,13 @@ struct SceneArgs {
   SceneInput Resolve() const;
 };
 
+// View names listed one per line (first word; '#' comments), e.g. holdout.txt.
+std::set<std::string> ReadViewList(const std::filesystem::path& file);
+
 void RegisterInfo(CLI::App* app);
 void RegisterConvert(CLI::App* app);
 void RegisterSynth(CLI::App* app);
 void RegisterEval(CLI::App* app);
+void RegisterTexture(CLI::App* app);
 
 }  // namespace twintex::cli

@@ -16,20 +16,6 @@ namespace twintex::cli {
 namespace fs = std::filesystem;
 namespace {
 
-std::set<std::string> ReadViewList(const fs::path& file) {
-  std::set<std::string> names;
-  const std::string text = ReadFileBytes(file, /*allow_empty=*/true);
-  size_t pos = 0;
-  while (pos < text.size()) {
-    size_t eol = text.find('\n', pos);
-    if (eol == std::string::npos) eol = text.size();
-    const auto tok = SplitWhitespace(std::string_view(text).substr(pos, eol - pos));
-    if (!tok.empty() && tok[0][0] != '#') names.insert(std::string(tok[0]));
-    pos = eol + 1;
-  }
-  return names;
-}
-
 std::string Fmt(double v, int decimals) {
   if (std::isinf(v)) return "inf";
   return std::isfinite(v) ? fmt::format("{:.{}f}", v, decimals) : std::string("n/a");

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   });
   twintex::cli::RegisterInfo(&app);
   twintex::cli::RegisterConvert(&app);
+  twintex::cli::RegisterTexture(&app);
   twintex::cli::RegisterSynth(&app);
   twintex::cli::RegisterEval(&app);
   try {

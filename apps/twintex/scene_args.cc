@@ -1,5 +1,6 @@
 #include "commands.h"
 #include "twintex/core/error.h"
+#include "twintex/io/file_util.h"
 
 namespace twintex::cli {
 
@@ -25,6 +26,20 @@ SceneInput SceneArgs::Resolve() const {
   // .cam/.camera files beside the images: --cameras alone is enough.
   if (in.images.empty()) in.images = std::filesystem::is_directory(in.cameras) ? in.cameras : "";
   return in;
+}
+
+std::set<std::string> ReadViewList(const std::filesystem::path& file) {
+  std::set<std::string> names;
+  const std::string text = ReadFileBytes(file, /*allow_empty=*/true);
+  size_t pos = 0;
+  while (pos < text.size()) {
+    size_t eol = text.find('\n', pos);
+    if (eol == std::string::npos) eol = text.size();
+    const auto tok = SplitWhitespace(std::string_view(text).substr(pos, eol - pos));
+    if (!tok.empty() && tok[0][0] != '#') names.insert(std::string(tok[0]));
+    pos = eol + 1;
+  }
+  return names;
 }
 
 }  // namespace twintex::cli

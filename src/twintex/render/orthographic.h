@@ -5,20 +5,10 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "twintex/core/plane_raster.h"
 #include "twintex/render/renderer.h"
 
 namespace twintex {
-
-// A raster on a plane: texel (col, row) has its centre at
-// corner + (col + 0.5) * texel * u - (row + 0.5) * texel * v (world coordinates).
-struct PlaneRaster {
-  Eigen::Vector3d corner, u, v, normal;
-  double texel = 0;
-  int width = 0, height = 0;
-  Eigen::Vector3d TexelCenter(int col, int row) const {
-    return corner + (col + 0.5) * texel * u - (row + 0.5) * texel * v;
-  }
-};
 
 struct OrthographicResult {
   cv::Mat color;     // CV_8UC3 BGR, black where nothing textured was hit

@@ -1,0 +1,260 @@
+// twintex texture: the pipeline, one call per stage (paper §4 so far; §5 arrives with #5/#6).
+#include <fmt/format.h>
+#include <fmt/os.h>
+#include <spdlog/spdlog.h>
+#include <sys/resource.h>
+#include <tbb/parallel_for.h>
+#include <yaml-cpp/yaml.h>
+
+#include <chrono>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+
+#include "commands.h"
+#include "twintex/atlas/atlas.h"
+#include "twintex/core/progress.h"
+#include "twintex/io/file_util.h"
+#include "twintex/io/model_io.h"
+#include "twintex/io/mesh_io.h"
+#include "twintex/planes/plane.h"
+#include "twintex/scene/photo_cache.h"
+#include "twintex/scene/ray_caster.h"
+#include "twintex/views/view_selection.h"
+
+namespace twintex::cli {
+namespace fs = std::filesystem;
+namespace {
+
+struct TextureConfig {
+  PlaneOptions planes;
+  ViewOptions views;
+  SelectOptions select;
+  AtlasOptions atlas;
+  size_t cache_mb = 2048;
+};
+
+// YAML keys map one to one onto the options structs (docs/config.md).
+TextureConfig ReadConfig(const fs::path& path) {
+  TextureConfig c;
+  if (path.empty()) return c;
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path.string());
+  } catch (const std::exception& e) {
+    throw InputError(path, std::string("cannot read YAML: ") + e.what());
+  }
+  auto get = [&](const char* section, const char* key, auto* value) {
+    if (root[section] && root[section][key]) {
+      try {
+        *value = root[section][key].as<std::decay_t<decltype(*value)>>();
+      } catch (const std::exception&) {
+        throw InputError(path, fmt::format("{}.{}: bad value", section, key));
+      }
+    }
+  };
+  get("planes", "normal_cos", &c.planes.normal_cos);
+  get("planes", "distance_factor", &c.planes.distance_factor);
+  get("planes", "collinear_deg", &c.planes.collinear_deg);
+  get("views", "max_view_angle_deg", &c.views.max_view_angle_deg);
+  get("views", "max_texel_angle_deg", &c.views.max_texel_angle_deg);
+  get("views", "max_distance_factor", &c.views.max_distance_factor);
+  get("views", "max_texel_distance_factor", &c.views.max_texel_distance_factor);
+  get("views", "min_visible_fraction", &c.views.min_visible_fraction);
+  get("views", "texel_size", &c.views.texel_size);
+  get("views", "max_texture_size", &c.views.max_texture_size);
+  get("views", "visibility_cell", &c.views.visibility_cell);
+  get("select", "lambda_gradient", &c.select.lambda_gradient);
+  get("select", "lambda_consistency", &c.select.lambda_consistency);
+  get("select", "lambda_persp", &c.select.lambda_persp);
+  get("select", "lambda_smooth", &c.select.lambda_smooth);
+  get("select", "tau", &c.select.tau);
+  get("atlas", "max_texture_size", &c.atlas.max_texture_size);
+  get("atlas", "padding", &c.atlas.padding);
+  for (const std::string& p : {c.planes.Check(), c.views.Check(), c.select.Check(), c.atlas.Check()})
+    if (!p.empty()) throw InputError(path, p);
+  return c;
+}
+
+std::vector<bool> ExcludedViews(const Scene& scene, const fs::path& file) {
+  std::vector<bool> excluded(scene.views.size(), false);
+  if (file.empty()) return excluded;
+  const std::set<std::string> names = ReadViewList(file);
+  size_t found = 0;
+  for (size_t i = 0; i < scene.views.size(); ++i)
+    if (names.count(scene.views[i].name)) excluded[i] = true, ++found;
+  if (found != names.size())
+    throw InputError(file, fmt::format("{} of {} listed views are not in the scene", names.size() - found, names.size()));
+  return excluded;
+}
+
+// The scene's up direction: the mean image-up axis of the cameras (photos are mostly upright).
+Eigen::Vector3d EstimateUp(const Scene& scene) {
+  Eigen::Vector3d up = Eigen::Vector3d::Zero();
+  for (const View& v : scene.views) up -= v.R.row(1).transpose();
+  return up.norm() > 0 ? up.normalized() : Eigen::Vector3d::UnitZ();
+}
+
+void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCandidates& c,
+                        const Selection& s, const PlaneTexture& t) {
+  fs::create_directories(dir);
+  // Candidate coverage: how many candidates see each texel.
+  cv::Mat count(c.region.size(), CV_32F, cv::Scalar(0));
+  for (const auto& p : c.images) cv::add(count, 1.0f, count, p.mask);
+  double mx = 1;
+  cv::minMaxLoc(count, nullptr, &mx);
+  cv::Mat heat;
+  count.convertTo(heat, CV_8U, 255.0 / std::max(mx, 1.0));
+  cv::applyColorMap(heat, heat, cv::COLORMAP_VIRIDIS);
+  heat.setTo(cv::Scalar::all(0), c.region == 0);
+  cv::imwrite((dir / fmt::format("plane_{:03d}_candidates.png", plane.id)).string(), heat);
+  // Selection order (like the paper's Fig. 7): the texture tinted by the view that gave it.
+  cv::Mat order = t.image.clone();
+  const cv::Scalar colours[] = {{60, 60, 230}, {60, 200, 60}, {230, 120, 40}, {40, 200, 230},
+                                {200, 60, 200}, {200, 200, 60}, {120, 120, 120}, {20, 120, 250}};
+  cv::Mat done(c.region.size(), CV_8UC1, cv::Scalar(0));
+  for (size_t k = 0; k < s.steps.size(); ++k) {
+    const cv::Mat m = c.images[s.steps[k].candidate].mask & ~done;
+    cv::Mat tint(order.size(), CV_8UC3, colours[k % 8]);
+    cv::Mat blended;
+    cv::addWeighted(order, 0.55, tint, 0.45, 0, blended);
+    blended.copyTo(order, m);
+    done |= m;
+    cv::Moments mo = cv::moments(m, true);
+    if (mo.m00 > 0)
+      cv::putText(order, std::to_string(k + 1), {int(mo.m10 / mo.m00), int(mo.m01 / mo.m00)},
+                  cv::FONT_HERSHEY_SIMPLEX, std::max(0.6, order.cols / 400.0), cv::Scalar::all(255), 2);
+  }
+  cv::imwrite((dir / fmt::format("plane_{:03d}_selection.png", plane.id)).string(), order);
+  cv::imwrite((dir / fmt::format("plane_{:03d}_texture.png", plane.id)).string(), t.image);
+}
+
+}  // namespace
+
+void RegisterTexture(CLI::App* app) {
+  auto* cmd = app->add_subcommand("texture", "Texture the proxy from the photos");
+  struct Args {
+    SceneArgs scene;
+    fs::path out, config, exclude, occluder_mesh;
+    int plane = -1;
+    bool debug = false, overwrite = false;
+  };
+  auto a = std::make_shared<Args>();
+  a->scene.Add(cmd);
+  cmd->add_option("--out", a->out, "Output folder (model.obj/.mtl/.png, model.glb, report.json)")->required();
+  cmd->add_option("--config", a->config, "YAML configuration (docs/config.md)");
+  cmd->add_option("--exclude-views", a->exclude, "File of view names never used (e.g. holdout.txt)");
+  cmd->add_option("--occluder-mesh", a->occluder_mesh, "Dense mesh that occludes as well (e.g. the MVS mesh)");
+  cmd->add_option("--plane", a->plane, "Texture only this plane (debugging)");
+  cmd->add_flag("--debug", a->debug, "Write per-plane pictures to OUT/debug/");
+  cmd->add_flag("--overwrite", a->overwrite, "Replace an existing output folder");
+  cmd->callback([a] {
+    using clock = std::chrono::steady_clock;
+    nlohmann::json timings;
+    auto t0 = clock::now();
+    auto lap = [&](const char* stage) {
+      timings[stage] = std::chrono::duration<double>(clock::now() - t0).count();
+      t0 = clock::now();
+    };
+    const TextureConfig config = ReadConfig(a->config);
+    SceneInput input = a->scene.Resolve();
+    if (!a->occluder_mesh.empty()) input.occluder_mesh = a->occluder_mesh;
+    const Scene scene = LoadScene(input);
+    if (!scene.mesh) throw InputError("--mesh", "texture needs a proxy mesh");
+    const std::vector<bool> excluded = ExcludedViews(scene, a->exclude);
+    StagedOutputDir out(a->out, a->overwrite);
+    lap("load");
+
+    const std::vector<Plane> planes = SegmentPlanes(*scene.mesh, EstimateUp(scene), config.planes);
+    lap("planes");
+    PolygonMesh occluding = *scene.mesh;
+    if (!input.occluder_mesh.empty()) {
+      PolygonMesh dense = ReadMesh(input.occluder_mesh);
+      for (auto& x : dense.vertices) x -= scene.origin;
+      const uint32_t base = static_cast<uint32_t>(occluding.vertices.size());
+      occluding.vertices.insert(occluding.vertices.end(), dense.vertices.begin(), dense.vertices.end());
+      for (size_t f = 0; f < dense.NumFaces(); ++f) {
+        std::vector<uint32_t> ids;
+        for (uint32_t v : dense.Face(f)) ids.push_back(base + v);
+        occluding.AddFace(ids);
+      }
+    }
+    const RayCaster occluders(occluding);
+    const double scene_scale = scene.mesh->Bounds().Diagonal();
+    PhotoCache photos(scene, config.cache_mb << 20);
+    ViewOptions view_options = config.views;
+    view_options.max_texture_size = std::min(view_options.max_texture_size, config.atlas.max_texture_size) - 2 * config.atlas.padding;
+
+    std::vector<size_t> todo;
+    for (const Plane& p : planes)
+      if (a->plane < 0 || p.id == a->plane) todo.push_back(p.id);
+    if (a->plane >= 0 && todo.empty())
+      throw InputError("--plane", fmt::format("no plane {} (the proxy has {})", a->plane, planes.size()));
+    std::vector<PlaneTexture> textures(todo.size());
+    std::vector<nlohmann::json> reports(todo.size());
+    std::vector<bool> textured(todo.size(), false);
+    {
+      Progress progress("texture: planes", todo.size(), "planes");
+      tbb::parallel_for(size_t(0), todo.size(), [&](size_t k) {
+        const Plane& plane = planes[todo[k]];
+        const PlaneCandidates candidates = FindCandidates(plane, scene, excluded, occluders, scene_scale, &photos, view_options);
+        const Selection selection = SelectViews(candidates, config.select);
+        nlohmann::json r = {{"id", plane.id}, {"area", plane.area},
+                            {"normal", {plane.normal.x(), plane.normal.y(), plane.normal.z()}},
+                            {"faces", plane.faces.size()}, {"candidates", candidates.images.size()},
+                            {"coverage_candidates", selection.coverage_candidates},
+                            {"texel_size", candidates.raster.texel},
+                            {"texture_size", {candidates.raster.width, candidates.raster.height}}};
+        double coverage = 0;
+        for (const auto& st : selection.steps) {
+          const ProjectedImage& p = candidates.images[st.candidate];
+          r["selected"].push_back({{"view", p.name}, {"Q", st.q}, {"Q_photo", st.q_photo},
+                                   {"Q_persp", st.q_persp}, {"Q_smooth", st.q_smooth}, {"G", st.gradient},
+                                   {"C", st.consistency}, {"A_inc_over_A_unobs", st.incremental},
+                                   {"coverage_after", st.coverage_after}});
+          coverage = st.coverage_after;
+        }
+        r["coverage_selected"] = coverage;
+        if (!selection.steps.empty()) {
+          textures[k] = ComposeOverlay(plane, candidates, selection);
+          textured[k] = true;
+          if (a->debug) WriteDebugPictures(out.path() / "debug", plane, candidates, selection, textures[k]);
+        } else {
+          spdlog::debug("plane {}: no view sees it", plane.id);
+        }
+        reports[k] = std::move(r);
+        progress.Step();
+      });
+    }
+    lap("views");
+    std::vector<PlaneTexture> kept;
+    for (size_t k = 0; k < todo.size(); ++k)
+      if (textured[k]) kept.push_back(std::move(textures[k]));
+    const TexturedModel model = PackAtlases(*scene.mesh, planes, kept, scene.origin, config.atlas);
+    lap("atlas");
+    WriteTexturedObj(out.path(), "model", model);
+    WriteGlb(out.path() / "model.glb", model);
+    lap("write");
+
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    nlohmann::json report = {{"planes", reports}, {"timings_s", timings},
+                             {"peak_memory_mb", usage.ru_maxrss / 1024.0},
+                             {"photo_decodes", photos.decodes()},
+                             {"stages", "planes, view selection, overlay, atlas (stitching #5 and optimisation #6 not yet)"}};
+    size_t selected = 0, with_views = 0;
+    for (const auto& r : reports)
+      if (r.contains("selected")) selected += r["selected"].size(), ++with_views;
+    report["mean_selected_views"] = with_views ? double(selected) / with_views : 0.0;
+    {
+      auto f = fmt::output_file((out.path() / "report.json").string());
+      f.print("{}\n", report.dump(2));
+    }
+    out.Commit();
+    spdlog::info("textured {} of {} planes ({} photo decodes); model in {}", kept.size(), todo.size(),
+                 photos.decodes(), (a->out / "model.glb").string());
+  });
+}
+
+}  // namespace twintex::cli

@@ -1,0 +1,145 @@
+#include "twintex/atlas/atlas.h"
+
+#include <fmt/format.h>
+
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+#define STB_RECT_PACK_IMPLEMENTATION
+#include <stb/stb_rect_pack.h>
+
+namespace twintex {
+
+std::string AtlasOptions::Check() const {
+  if (max_texture_size < 64 || max_texture_size > 32768) return "atlas.max_texture_size must be 64..32768";
+  if (padding < 0 || padding > 64) return "atlas.padding must be 0..64";
+  return {};
+}
+
+PlaneTexture ComposeOverlay(const Plane& plane, const PlaneCandidates& c, const Selection& s) {
+  PlaneTexture t;
+  t.plane = plane.id;
+  t.raster = c.raster;
+  t.region = c.region;
+  t.image = cv::Mat(c.region.size(), CV_8UC3, cv::Scalar::all(0));
+  t.observed = cv::Mat(c.region.size(), CV_8UC1, cv::Scalar(0));
+  for (auto it = s.steps.rbegin(); it != s.steps.rend(); ++it) {
+    const ProjectedImage& p = c.images[it->candidate];
+    p.image.copyTo(t.image, p.mask);
+    t.observed |= p.mask;
+  }
+  return t;
+}
+
+namespace {
+
+// Every texel not in `valid` takes the colour of the nearest valid texel.
+cv::Mat FillFromNearest(const cv::Mat& image, const cv::Mat& valid) {
+  if (cv::countNonZero(valid) == 0) return image.clone();
+  cv::Mat dist, labels;
+  cv::distanceTransform(valid == 0, dist, labels, cv::DIST_L2, cv::DIST_MASK_5, cv::DIST_LABEL_PIXEL);
+  std::vector<cv::Point> where(cv::countNonZero(valid) + 1);
+  for (int r = 0; r < valid.rows; ++r)
+    for (int c = 0; c < valid.cols; ++c)
+      if (valid.at<uchar>(r, c)) where[labels.at<int>(r, c)] = {c, r};
+  cv::Mat out = image.clone();
+  for (int r = 0; r < valid.rows; ++r)
+    for (int c = 0; c < valid.cols; ++c)
+      if (!valid.at<uchar>(r, c)) out.at<cv::Vec3b>(r, c) = image.at<cv::Vec3b>(where[labels.at<int>(r, c)]);
+  return out;
+}
+
+}  // namespace
+
+TexturedModel PackAtlases(const PolygonMesh& mesh, const std::vector<Plane>& planes,
+                          const std::vector<PlaneTexture>& textures, const Eigen::Vector3d& origin,
+                          const AtlasOptions& o) {
+  const std::string problem = o.Check();
+  if (!problem.empty()) throw std::invalid_argument("AtlasOptions: " + problem);
+  TexturedModel model;
+  model.origin = origin;
+  model.mesh = mesh;
+  model.mesh.texcoords.clear();
+  model.mesh.face_texcoords.assign(mesh.face_vertices.size(), 0);
+  model.mesh.face_material.assign(mesh.NumFaces(), -1);
+  model.mesh.material_names.clear();
+  model.mesh.texcoords.emplace_back(0, 0);  // for untextured faces
+  const int pad = o.padding;
+  // Rectangles, packed page by page.
+  std::vector<stbrp_rect> rects;
+  for (size_t i = 0; i < textures.size(); ++i) {
+    const int w = textures[i].image.cols + 2 * pad, h = textures[i].image.rows + 2 * pad;
+    if (w > o.max_texture_size || h > o.max_texture_size)
+      throw std::invalid_argument(fmt::format("plane texture {}x{} exceeds the atlas size", w, h));
+    stbrp_rect r{};
+    r.id = static_cast<int>(i);
+    r.w = w;
+    r.h = h;
+    rects.push_back(r);
+  }
+  std::vector<int> page_of(textures.size(), -1);
+  std::vector<cv::Point> at(textures.size());
+  std::vector<cv::Size> page_size;
+  std::vector<stbrp_rect> todo = rects;
+  while (!todo.empty()) {
+    const int S = o.max_texture_size;
+    std::vector<stbrp_node> nodes(S);
+    stbrp_context ctx;
+    stbrp_init_target(&ctx, S, S, nodes.data(), static_cast<int>(nodes.size()));
+    stbrp_pack_rects(&ctx, todo.data(), static_cast<int>(todo.size()));
+    std::vector<stbrp_rect> rest;
+    cv::Size used(1, 1);
+    const int page = static_cast<int>(page_size.size());
+    for (const auto& r : todo) {
+      if (!r.was_packed) {
+        rest.push_back(r);
+        continue;
+      }
+      page_of[r.id] = page;
+      at[r.id] = {r.x, r.y};
+      used.width = std::max(used.width, r.x + r.w);
+      used.height = std::max(used.height, r.y + r.h);
+    }
+    if (rest.size() == todo.size()) throw std::runtime_error("atlas packing made no progress");
+    page_size.push_back(used);
+    todo = std::move(rest);
+  }
+  for (const cv::Size& s : page_size) {
+    model.atlases.emplace_back(s, CV_8UC3, cv::Scalar::all(0));
+    model.mesh.material_names.push_back(fmt::format("atlas_{}", model.atlases.size() - 1));
+  }
+  std::vector<int> texture_of_plane(planes.size(), -1);
+  for (size_t i = 0; i < textures.size(); ++i) texture_of_plane[textures[i].plane] = static_cast<int>(i);
+  for (size_t i = 0; i < textures.size(); ++i) {
+    const PlaneTexture& t = textures[i];
+    cv::Mat padded(t.image.rows + 2 * pad, t.image.cols + 2 * pad, CV_8UC3, cv::Scalar::all(0));
+    cv::Mat valid(padded.size(), CV_8UC1, cv::Scalar(0));
+    t.image.copyTo(padded(cv::Rect(pad, pad, t.image.cols, t.image.rows)));
+    t.observed.copyTo(valid(cv::Rect(pad, pad, t.image.cols, t.image.rows)));
+    padded = FillFromNearest(padded, valid);
+    padded.copyTo(model.atlases[page_of[i]](cv::Rect(at[i], padded.size())));
+  }
+  // UVs: each textured face's corners through its plane's raster.
+  for (const Plane& p : planes) {
+    const int ti = texture_of_plane[p.id];
+    if (ti < 0) continue;
+    const PlaneTexture& t = textures[ti];
+    const cv::Size page = page_size[page_of[ti]];
+    for (uint32_t f : p.faces) {
+      model.mesh.face_material[f] = page_of[ti];
+      const size_t begin = mesh.face_offsets[f];
+      for (size_t k = 0; k < mesh.FaceSize(f); ++k) {
+        const Eigen::Vector3d X = mesh.vertices[mesh.face_vertices[begin + k]];
+        // Project onto the plane (faces are only nearly coplanar) and into the raster.
+        const Eigen::Vector3d Xp = X - p.normal * (p.normal.dot(X) - p.offset);
+        const Eigen::Vector2d tc = t.raster.TexelOf(Xp);
+        const double px = at[ti].x + pad + tc.x(), py = at[ti].y + pad + tc.y();
+        model.mesh.face_texcoords[begin + k] = static_cast<uint32_t>(model.mesh.texcoords.size());
+        model.mesh.texcoords.emplace_back(px / page.width, 1.0 - py / page.height);
+      }
+    }
+  }
+  return model;
+}
+
+}  // namespace twintex

@@ -1,0 +1,79 @@
+#include "twintex/scene/ray_caster.h"
+
+#include <embree3/rtcore.h>
+
+#include <limits>
+#include <stdexcept>
+
+#include "twintex/core/triangulate.h"
+
+namespace twintex {
+
+struct RayCaster::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  std::vector<int32_t> triangle_face;
+};
+
+RayCaster::RayCaster(const PolygonMesh& mesh) : impl_(std::make_unique<Impl>()) {
+  impl_->device = rtcNewDevice("threads=0");
+  if (!impl_->device) throw std::runtime_error("Embree: cannot create device");
+  impl_->scene = rtcNewScene(impl_->device);
+  rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
+  std::vector<std::array<uint32_t, 3>> tris;
+  for (size_t f = 0; f < mesh.NumFaces(); ++f) {
+    const auto face = mesh.Face(f);
+    std::vector<Eigen::Vector3d> corners;
+    for (uint32_t v : face) corners.push_back(mesh.vertices[v]);
+    for (const auto& t : TriangulatePolygon(corners)) {
+      tris.push_back({face[t[0]], face[t[1]], face[t[2]]});
+      impl_->triangle_face.push_back(static_cast<int32_t>(f));
+    }
+  }
+  if (!tris.empty()) {
+    RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                            3 * sizeof(float), mesh.vertices.size()));
+    for (size_t i = 0; i < mesh.vertices.size(); ++i)
+      for (int a = 0; a < 3; ++a) vb[3 * i + a] = static_cast<float>(mesh.vertices[i][a]);
+    unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                  3 * sizeof(unsigned), tris.size()));
+    for (size_t i = 0; i < tris.size(); ++i)
+      for (int a = 0; a < 3; ++a) ib[3 * i + a] = tris[i][a];
+    rtcCommitGeometry(geom);
+    rtcAttachGeometry(impl_->scene, geom);
+    rtcReleaseGeometry(geom);
+  }
+  rtcCommitScene(impl_->scene);
+}
+
+RayCaster::~RayCaster() {
+  rtcReleaseScene(impl_->scene);
+  rtcReleaseDevice(impl_->device);
+}
+
+float RayCaster::FirstHit(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_min, float t_max,
+                          int32_t* face) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh;
+  rh.ray.org_x = o.x();
+  rh.ray.org_y = o.y();
+  rh.ray.org_z = o.z();
+  rh.ray.dir_x = d.x();
+  rh.ray.dir_y = d.y();
+  rh.ray.dir_z = d.z();
+  rh.ray.tnear = t_min;
+  rh.ray.tfar = t_max;
+  rh.ray.mask = 0xFFFFFFFF;
+  rh.ray.flags = 0;
+  rh.ray.time = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &context, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::numeric_limits<float>::infinity();
+  if (face) *face = impl_->triangle_face[rh.hit.primID];
+  return rh.ray.tfar;
+}
+
+}  // namespace twintex

@@ -1,0 +1,55 @@
+// Candidate views of a plane and their projections onto it (paper §4, "View selection": frustum
+// culling, visibility, angle and distance filters, then the projected regions R_j).
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "twintex/core/plane_raster.h"
+#include "twintex/planes/plane.h"
+#include "twintex/scene/photo_cache.h"
+#include "twintex/scene/ray_caster.h"
+#include "twintex/scene/scene.h"
+
+namespace twintex {
+
+struct ViewOptions {
+  double max_view_angle_deg = 85;        // views.max_angle_deg (filtering)
+  double max_texel_angle_deg = 75;       // views.max_angle_deg (per texel)
+  double max_distance_factor = 2.0;      // views.max_distance_factor (filtering), x scene scale
+  double max_texel_distance_factor = 1.5;  // same, per texel
+  double min_visible_fraction = 0.001;   // views.min_visible_fraction
+  double texel_size = 0;                 // scene units; 0: median ground sampling distance
+  int max_texture_size = 8192;           // texels along the longer side of a plane texture
+  int visibility_cell = 4;               // visibility is ray cast once per cell x cell texels
+  std::string Check() const;
+};
+
+// R_j: one candidate view rectified onto the plane's raster.
+struct ProjectedImage {
+  size_t view_index = 0;
+  std::string name;
+  cv::Mat image;  // CV_8UC3, the plane raster's size
+  cv::Mat mask;   // CV_8UC1, 255 where the texel is visible in this view
+  double visible_fraction = 0;         // of the plane's area
+  Eigen::Vector3d direction;           // unit viewing direction, camera centre to plane centre
+  double gsd = 0;                      // scene units per pixel at the plane centre
+};
+
+struct PlaneCandidates {
+  PlaneRaster raster;  // local frame
+  cv::Mat region;      // CV_8UC1, 255 inside the plane's polygon
+  std::vector<ProjectedImage> images;
+};
+
+// Finds the candidates of `plane` among the views not in `excluded` and projects them.
+// `scene_scale` is the proxy's bounding-box diagonal; `occluders` ray-casts the proxy (and a
+// dense mesh if given).
+PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
+                               const std::vector<bool>& excluded, const RayCaster& occluders,
+                               double scene_scale, PhotoCache* photos, const ViewOptions& options);
+
+}  // namespace twintex

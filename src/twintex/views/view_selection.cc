@@ -1,0 +1,157 @@
+#include "twintex/views/view_selection.h"
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+namespace twintex {
+
+std::string SelectOptions::Check() const {
+  if (lambda_gradient < 0 || lambda_consistency < 0 || lambda_persp < 0 || lambda_smooth < 0)
+    return "select.lambda_* must be >= 0";
+  if (!(tau >= 0 && tau < 1)) return "select.tau must be in [0, 1)";
+  if (consistency_cell < 1) return "select.consistency_cell must be >= 1";
+  return {};
+}
+
+namespace {
+
+// G: mean gradient magnitude (Sobel on luminance) over the projected region.
+double MeanGradient(const ProjectedImage& p) {
+  cv::Mat gray, gx, gy, mag;
+  cv::cvtColor(p.image, gray, cv::COLOR_BGR2GRAY);
+  gray.convertTo(gray, CV_32F);
+  cv::Sobel(gray, gx, CV_32F, 1, 0, 3);
+  cv::Sobel(gray, gy, CV_32F, 0, 1, 3);
+  cv::magnitude(gx, gy, mag);
+  cv::Mat inner;
+  cv::erode(p.mask, inner, cv::Mat(), cv::Point(-1, -1), 2);  // not the mask's own edge
+  if (cv::countNonZero(inner) == 0) return 0;
+  return cv::mean(mag, inner)[0];
+}
+
+// C: photo-consistency against all candidates with a multivariate Gaussian (after Waechter et
+// al. 2014): per cell, a robust mean and covariance of the candidates' mean colours; each
+// candidate's value is the Gaussian of its colour, averaged over its cells.
+std::vector<double> PhotoConsistency(const PlaneCandidates& c, int cell) {
+  const size_t n = c.images.size();
+  const int gw = (c.raster.width + cell - 1) / cell, gh = (c.raster.height + cell - 1) / cell;
+  std::vector<double> sum(n, 0.0);
+  std::vector<int> count(n, 0);
+  for (int gy = 0; gy < gh; ++gy)
+    for (int gx = 0; gx < gw; ++gx) {
+      const cv::Rect rect = cv::Rect(gx * cell, gy * cell, cell, cell) & cv::Rect(0, 0, c.raster.width, c.raster.height);
+      std::vector<Eigen::Vector3d> colours;
+      std::vector<size_t> who;
+      for (size_t i = 0; i < n; ++i) {
+        const cv::Mat m = c.images[i].mask(rect);
+        if (cv::countNonZero(m) < rect.area() / 2) continue;
+        const cv::Scalar mean = cv::mean(c.images[i].image(rect), m);
+        colours.emplace_back(mean[0] / 255, mean[1] / 255, mean[2] / 255);
+        who.push_back(i);
+      }
+      if (colours.size() < 2) continue;
+      // Robust mean: iteratively re-weighted (Gaussian weights on the distance to the mean).
+      Eigen::Vector3d mu = Eigen::Vector3d::Zero();
+      for (const auto& x : colours) mu += x;
+      mu /= colours.size();
+      for (int it = 0; it < 5; ++it) {
+        Eigen::Vector3d acc = Eigen::Vector3d::Zero();
+        double w = 0;
+        for (const auto& x : colours) {
+          const double wi = std::exp(-(x - mu).squaredNorm() / (2 * 0.1 * 0.1));
+          acc += wi * x;
+          w += wi;
+        }
+        if (w > 1e-12) mu = acc / w;
+      }
+      Eigen::Matrix3d cov = Eigen::Matrix3d::Identity() * 1e-3;  // regularised
+      for (const auto& x : colours) cov += (x - mu) * (x - mu).transpose() / colours.size();
+      const Eigen::Matrix3d inv = cov.inverse();
+      for (size_t k = 0; k < colours.size(); ++k) {
+        const Eigen::Vector3d d = colours[k] - mu;
+        sum[who[k]] += std::exp(-0.5 * d.dot(inv * d));
+        ++count[who[k]];
+      }
+    }
+  std::vector<double> out(n, 1.0);  // seen alone: no evidence against it
+  for (size_t i = 0; i < n; ++i)
+    if (count[i]) out[i] = sum[i] / count[i];
+  return out;
+}
+
+// D_c: mean normalised colour difference on the overlap with the selected views' composite.
+double ColourDifference(const ProjectedImage& p, const cv::Mat& composite, const cv::Mat& composite_mask) {
+  const cv::Mat overlap = p.mask & composite_mask;
+  if (cv::countNonZero(overlap) == 0) return -1;  // no overlap
+  cv::Mat diff;
+  cv::absdiff(p.image, composite, diff);
+  const cv::Scalar m = cv::mean(diff, overlap);
+  return (m[0] + m[1] + m[2]) / (3 * 255.0);
+}
+
+}  // namespace
+
+Selection SelectViews(const PlaneCandidates& c, const SelectOptions& o) {
+  Selection s;
+  const size_t n = c.images.size();
+  const double region = std::max(1, cv::countNonZero(c.region));
+  cv::Mat any(c.region.size(), CV_8UC1, cv::Scalar(0));
+  for (const auto& p : c.images) any |= p.mask;
+  s.coverage_candidates = cv::countNonZero(any) / region;
+  if (n == 0) return s;
+  // G and C, normalised by their maximum over the candidates.
+  std::vector<double> G(n), C = PhotoConsistency(c, o.consistency_cell);
+  for (size_t i = 0; i < n; ++i) G[i] = MeanGradient(c.images[i]);
+  const double gmax = *std::max_element(G.begin(), G.end()), cmax = *std::max_element(C.begin(), C.end());
+  for (size_t i = 0; i < n; ++i) {
+    G[i] = gmax > 0 ? G[i] / gmax : 0;
+    C[i] = cmax > 0 ? C[i] / cmax : 0;
+  }
+  cv::Mat observed(c.region.size(), CV_8UC1, cv::Scalar(0));
+  cv::Mat composite(c.region.size(), CV_8UC3, cv::Scalar::all(0));
+  std::vector<bool> used(n, false);
+  std::vector<Eigen::Vector3d> selected_dirs;
+  const double seen = cv::countNonZero(any);
+  while (true) {
+    const double unobserved = seen - cv::countNonZero(observed & any);
+    if (unobserved <= o.tau * seen) break;
+    int best = -1;
+    SelectionStep best_step;
+    for (size_t i = 0; i < n; ++i) {
+      if (used[i]) continue;
+      const double inc = cv::countNonZero(c.images[i].mask & ~observed);
+      if (inc <= 0) continue;
+      SelectionStep st;
+      st.candidate = i;
+      st.gradient = G[i];
+      st.consistency = C[i];
+      st.incremental = inc / unobserved;
+      const double dc = selected_dirs.empty() ? -1 : ColourDifference(c.images[i], composite, observed);
+      st.q_smooth = dc < 0 ? 1.0 : 1.0 - dc;
+      st.q_photo = (o.lambda_gradient * G[i] + o.lambda_consistency * C[i]) * st.incremental +
+                   o.lambda_smooth * st.q_smooth;
+      // Q_persp (Eq. 4): against the inverse normal, then the selected directions.
+      const Eigen::Vector3d& v = c.images[i].direction;
+      double dsum = 2 / M_PI * std::acos(std::clamp(v.dot(-c.raster.normal), -1.0, 1.0));
+      for (const auto& u : selected_dirs) dsum += 1 / M_PI * std::acos(std::clamp(v.dot(u), -1.0, 1.0));
+      st.q_persp = 1 - dsum / (selected_dirs.size() + 1);
+      st.q = st.q_photo + o.lambda_persp * st.q_persp;
+      if (best < 0 || st.q > best_step.q) {
+        best = static_cast<int>(i);
+        best_step = st;
+      }
+    }
+    if (best < 0) break;
+    used[best] = true;
+    const ProjectedImage& p = c.images[best];
+    p.image.copyTo(composite, p.mask & ~observed);  // first selected stays on top
+    observed |= p.mask;
+    selected_dirs.push_back(p.direction);
+    best_step.coverage_after = cv::countNonZero(observed) / region;
+    s.steps.push_back(best_step);
+  }
+  return s;
+}
+
+}  // namespace twintex

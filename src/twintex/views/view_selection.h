@@ -1,0 +1,38 @@
+// Greedy plane-oriented view selection (paper §4, Eqs. 1-4).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "twintex/views/projected_image.h"
+
+namespace twintex {
+
+struct SelectOptions {
+  double lambda_gradient = 0.90;     // λg
+  double lambda_consistency = 0.10;  // λc
+  double lambda_persp = 0.2;         // λp
+  double lambda_smooth = 0.05;       // λs
+  double tau = 0.01;                 // stop when the unobserved fraction of the seen area < τ
+  int consistency_cell = 16;         // texels per cell of the photo-consistency term
+  std::string Check() const;
+};
+
+// The Q terms of one selected view at the iteration it was chosen.
+struct SelectionStep {
+  size_t candidate = 0;  // index into PlaneCandidates::images
+  double q = 0, q_photo = 0, q_persp = 0, q_smooth = 0;
+  double gradient = 0, consistency = 0, incremental = 0;  // G, C (normalised), A_inc / A_unobs
+  double coverage_after = 0;  // fraction of the plane observed by the views selected so far
+};
+
+struct Selection {
+  std::vector<SelectionStep> steps;  // in selection order
+  double coverage_candidates = 0;    // fraction of the plane seen by any candidate
+};
+
+// Q = Q_photo + λp Q_persp, Q_photo = [λg G + λc C] A_inc / A_unobs + λs Q_smooth (§4).
+// G and C are normalised to [0, 1] over the candidates (docs/view_selection.md).
+Selection SelectViews(const PlaneCandidates& candidates, const SelectOptions& options);
+
+}  // namespace twintex
