@@ -200,7 +200,6 @@ void Renderer::Trace4(const Eigen::Vector3f& o, const Eigen::Vector3f d[4], cons
   }
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   alignas(16) RTCRayHit4 rh;
   alignas(16) int mask[4];
   for (int i = 0; i < 4; ++i) {
