@@ -17,15 +17,16 @@ build: deps
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
-# The demo: a synthetic building with ground truth (generated, no download), its summary, and
-# the evaluation table of the ground-truth "oracle" model (the proxy textured with the true
-# plane textures: the upper bound). With #4, `twintex texture` slots in before `eval`.
+# The demo: a synthetic building with ground truth (generated, no download), textured from
+# its photos without the held-out ones, then evaluated on those (and against the ground truth).
 demo: build
 	@$(BUILD)/bin/twintex synth --preset building --seed 1 --out demo/building --overwrite
-	@$(BUILD)/bin/twintex info demo/building
-	@$(BUILD)/bin/twintex eval demo/building --model demo/building/gt/oracle.glb \
-	  --gt demo/building/gt --out demo/building/oracle_metrics.json --renders demo/building/renders
-	@echo "demo: scene in demo/building, oracle model demo/building/gt/oracle.glb, metrics demo/building/oracle_metrics.json"
+	@$(BUILD)/bin/twintex texture demo/building --exclude-views demo/building/holdout.txt \
+	  --out demo/textured --overwrite
+	@$(BUILD)/bin/twintex eval demo/building --model demo/textured/model.glb \
+	  --holdout demo/building/holdout.txt --gt demo/building/gt --out demo/metrics.json \
+	  --renders demo/renders
+	@echo "demo: model demo/textured/model.glb (and model.obj), report demo/textured/report.json, metrics demo/metrics.json"
 
 bench: build
 	@bash bench/run.sh

@@ -192,40 +192,11 @@ RayHit Renderer::Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float
 
 void Renderer::Trace4(const Eigen::Vector3f& o, const Eigen::Vector3f d[4], const bool valid[4],
                       float footprint_per_distance, const float t_max[4], RayHit hits[4]) const {
-  // Packets only pay off when full; Embree also asserts on sparse coherent packets.
-  if (!(valid[0] && valid[1] && valid[2] && valid[3])) {
-    for (int i = 0; i < 4; ++i)
-      hits[i] = valid[i] ? Trace(o, d[i], footprint_per_distance, 0, t_max[i]) : RayHit();
-    return;
-  }
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  alignas(16) RTCRayHit4 rh;
-  alignas(16) int mask[4];
-  for (int i = 0; i < 4; ++i) {
-    mask[i] = valid[i] ? -1 : 0;
-    rh.ray.org_x[i] = o.x();
-    rh.ray.org_y[i] = o.y();
-    rh.ray.org_z[i] = o.z();
-    rh.ray.dir_x[i] = d[i].x();
-    rh.ray.dir_y[i] = d[i].y();
-    rh.ray.dir_z[i] = d[i].z();
-    rh.ray.tnear[i] = 0;
-    rh.ray.tfar[i] = t_max[i];
-    rh.ray.mask[i] = 0xFFFFFFFF;
-    rh.ray.flags[i] = 0;
-    rh.ray.time[i] = 0;
-    rh.ray.id[i] = i;
-    rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
-  }
-  rtcIntersect4(mask, impl_->scene, &context, &rh);
-  for (int i = 0; i < 4; ++i) {
-    hits[i] = RayHit();
-    if (!valid[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
-    hits[i] = impl_->Shade(rh.hit.primID[i], rh.hit.u[i], rh.hit.v[i], rh.ray.tfar[i], d[i],
-                           footprint_per_distance);
-  }
+  // Single rays: Debian's Embree 3.13.5 asserts (ray.valid()) in rtcIntersect4 under load on
+  // rays that pass every validity check we know of, so packets are not used until that is
+  // understood (see bench/RESULTS.md for the cost).
+  for (int i = 0; i < 4; ++i)
+    hits[i] = valid[i] ? Trace(o, d[i], footprint_per_distance, 0, t_max[i]) : RayHit();
 }
 
 RenderResult Renderer::Render(const Camera& camera, const View& view,

@@ -1,0 +1,81 @@
+// twintex texture end to end on a small synthetic building.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "test_util.h"
+#include "twintex/io/model_io.h"
+#include "twintex/synth/synth_scene.h"
+
+namespace twintex {
+namespace {
+namespace fs = std::filesystem;
+
+class TextureCliTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    synth::SynthOptions o = synth::SynthOptions::ForPreset("building");
+    o.width = 400;
+    o.height = 300;
+    o.views = 16;
+    o.holdout_fraction = 0.125;
+    WriteSynthScene(o, *dir_ / "scene");
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static test::TempDir* dir_;
+};
+test::TempDir* TextureCliTest::dir_ = nullptr;
+
+TEST_F(TextureCliTest, TexturesTheBuildingWithinTheIssueLimits) {
+  const fs::path scene = *dir_ / "scene", out = *dir_ / "out";
+  const auto r = test::RunCli("texture " + scene.string() + " --exclude-views " + (scene / "holdout.txt").string() +
+                              " --out " + out.string() + " --debug");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"model.obj", "model.mtl", "model_atlas_0.png", "model.glb", "report.json",
+                        "debug/plane_000_selection.png"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  const auto report = nlohmann::json::parse(test::ReadText(out / "report.json"));
+  const std::string holdout = test::ReadText(scene / "holdout.txt");
+  double seen = 0, covered = 0;
+  for (const auto& p : report["planes"]) {
+    seen += p["area"].get<double>() * p["coverage_candidates"].get<double>();
+    covered += p["area"].get<double>() * p["coverage_selected"].get<double>();
+    for (const auto& s : p.value("selected", nlohmann::json::array()))
+      EXPECT_EQ(holdout.find(s["view"].get<std::string>()), std::string::npos) << "held-out view used";
+  }
+  EXPECT_GE(covered / seen, 0.97);                       // #4 acceptance: coverage
+  EXPECT_LE(report["mean_selected_views"].get<double>(), 6.0);  // #4 acceptance: views per plane
+  EXPECT_GT(report["planes"].size(), 15u);
+  // The GLB reads back textured; eval runs on it.
+  const TexturedModel m = ReadGlb(out / "model.glb");
+  EXPECT_FALSE(m.atlases.empty());
+  const auto e = test::RunCli("eval " + scene.string() + " --model " + (out / "model.glb").string() +
+                              " --holdout " + (scene / "holdout.txt").string());
+  EXPECT_EQ(e.exit_code, 0) << e.err;
+}
+
+TEST_F(TextureCliTest, SinglePlaneAndBadInputs) {
+  const fs::path scene = *dir_ / "scene";
+  auto r = test::RunCli("texture " + scene.string() + " --plane 3 --out " + (*dir_ / "one").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto report = nlohmann::json::parse(test::ReadText(*dir_ / "one" / "report.json"));
+  ASSERT_EQ(report["planes"].size(), 1u);
+  EXPECT_EQ(report["planes"][0]["id"], 3);
+  r = test::RunCli("texture " + scene.string() + " --plane 999 --out " + (*dir_ / "bad").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_FALSE(fs::exists(*dir_ / "bad"));
+  test::WriteText(*dir_ / "bad.yaml", "select:\n  tau: 2\n");
+  r = test::RunCli("texture " + scene.string() + " --config " + (*dir_ / "bad.yaml").string() + " --out " +
+                   (*dir_ / "bad").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("select.tau"), std::string::npos) << r.err;
+  test::WriteText(*dir_ / "ex.txt", "nope.jpg\n");
+  r = test::RunCli("texture " + scene.string() + " --exclude-views " + (*dir_ / "ex.txt").string() + " --out " +
+                   (*dir_ / "bad").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_FALSE(fs::exists(*dir_ / "bad"));
+}
+
+}  // namespace
+}  // namespace twintex

@@ -1,0 +1,135 @@
+#include "twintex/views/view_selection.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "test_util.h"
+#include "twintex/eval/image_metrics.h"
+#include "twintex/io/mesh_io.h"
+#include "twintex/planes/plane.h"
+#include "twintex/scene/scene_loader.h"
+#include "twintex/synth/synth_scene.h"
+
+namespace twintex {
+namespace {
+namespace fs = std::filesystem;
+
+// A candidate covering columns [c0, c1) of a 100 x 50 raster, seen from `direction`.
+ProjectedImage Candidate(int c0, int c1, const Eigen::Vector3d& direction, uchar grey) {
+  ProjectedImage p;
+  p.image = cv::Mat(50, 100, CV_8UC3, cv::Scalar::all(grey));
+  for (int c = 0; c < 100; c += 10) p.image.col(c).setTo(cv::Scalar::all(grey + 50));  // equal G
+  p.mask = cv::Mat(50, 100, CV_8UC1, cv::Scalar(0));
+  p.mask(cv::Rect(c0, 0, c1 - c0, 50)).setTo(255);
+  p.direction = direction.normalized();
+  return p;
+}
+
+PlaneCandidates Candidates(std::vector<ProjectedImage> images) {
+  PlaneCandidates c;
+  c.raster.width = 100;
+  c.raster.height = 50;
+  c.raster.normal = Eigen::Vector3d(0, -1, 0);  // views look along +y
+  c.region = cv::Mat(50, 100, CV_8UC1, cv::Scalar(255));
+  c.images = std::move(images);
+  return c;
+}
+
+TEST(ViewSelectionTest, CoversThePlaneAndStops) {
+  const Eigen::Vector3d front(0, 1, 0);
+  auto c = Candidates({Candidate(0, 60, front, 100), Candidate(40, 100, front, 100),
+                       Candidate(10, 50, front, 100), Candidate(0, 100, Eigen::Vector3d(1, 1, 0), 100)});
+  const Selection s = SelectViews(c, SelectOptions());
+  EXPECT_NEAR(s.coverage_candidates, 1.0, 1e-12);
+  ASSERT_FALSE(s.steps.empty());
+  EXPECT_NEAR(s.steps.back().coverage_after, 1.0, 1e-12);
+  for (const auto& st : s.steps) EXPECT_GT(st.incremental, 0);  // never a useless view
+  EXPECT_LE(s.steps.size(), 2u);
+}
+
+TEST(ViewSelectionTest, PerspectiveTermFollowsEquation4) {
+  // Only Q_persp: the first pick is the most frontal; D_n uses 2/pi, D_theta 1/pi.
+  SelectOptions o;
+  o.lambda_gradient = o.lambda_consistency = o.lambda_smooth = 0;
+  o.lambda_persp = 1;
+  const Eigen::Vector3d front(0, 1, 0), oblique = Eigen::Vector3d(1, 1, 0).normalized();
+  auto c = Candidates({Candidate(0, 50, oblique, 100), Candidate(0, 50, front, 100),
+                       Candidate(50, 100, oblique, 100)});
+  const Selection s = SelectViews(c, o);
+  ASSERT_EQ(s.steps.size(), 2u);
+  EXPECT_EQ(s.steps[0].candidate, 1u);
+  EXPECT_NEAR(s.steps[0].q_persp, 1.0, 1e-12);
+  // Second: oblique (45 degrees): 1 - (2/pi * pi/4 + 1/pi * pi/4) / 2 = 1 - 3/8.
+  EXPECT_EQ(s.steps[1].candidate, 2u);
+  EXPECT_NEAR(s.steps[1].q_persp, 1 - 3.0 / 8, 1e-9);
+}
+
+TEST(ViewSelectionTest, SmoothnessPrefersConsistentColours) {
+  SelectOptions o;
+  o.lambda_persp = 0;
+  o.lambda_consistency = 0;  // Q_smooth alone decides between equal candidates
+  const Eigen::Vector3d front(0, 1, 0);
+  // After the first view, two candidates add the same area; the one matching the first on the
+  // overlap wins.
+  auto c = Candidates({Candidate(0, 60, front, 100), Candidate(40, 100, front, 200), Candidate(40, 100, front, 100)});
+  o.tau = 0;
+  const Selection s = SelectViews(c, o);
+  ASSERT_GE(s.steps.size(), 2u);
+  EXPECT_EQ(s.steps[0].candidate, 0u);
+  EXPECT_EQ(s.steps[1].candidate, 2u);
+  EXPECT_NEAR(s.steps[1].q_smooth, 1.0, 1e-9);
+}
+
+// The projection is geometrically right: a frontal candidate rectified on the ground-truth
+// raster matches the true texture where the wall coincides with the proxy.
+TEST(ProjectedImageTest, RectifiedPhotoMatchesGroundTruthTexture) {
+  test::TempDir tmp;
+  synth::SynthOptions o = synth::SynthOptions::ForPreset("facade");
+  o.width = 640;
+  o.height = 480;
+  o.views = 6;
+  o.occluders = false;
+  o.exposure_range = o.white_balance_range = o.vignetting = 0;
+  WriteSynthScene(o, tmp.path());
+  const Scene scene = LoadScene(ResolveSceneFolder(tmp.path()));
+  const auto planes = SegmentPlanes(*scene.mesh, Eigen::Vector3d::UnitZ());
+  const auto gt = nlohmann::json::parse(test::ReadText(tmp / "gt" / "planes.json"))["planes"];
+  // The front wall: normal -y.
+  const Plane* wall = nullptr;
+  for (const Plane& p : planes)
+    if (p.normal.y() < -0.99) wall = &p;
+  ASSERT_TRUE(wall);
+  const nlohmann::json* truth = nullptr;
+  for (const auto& g : gt)
+    if (g["normal"][1].get<double>() < -0.99 && std::string(g["name"]).find("wall") != std::string::npos) truth = &g;
+  ASSERT_TRUE(truth);
+  ViewOptions vo;
+  vo.texel_size = (*truth)["texel_size"];
+  const RayCaster occluders(*scene.mesh);
+  PhotoCache photos(scene, 1 << 30);
+  const PlaneCandidates c = FindCandidates(*wall, scene, {}, occluders, scene.mesh->Bounds().Diagonal(), &photos, vo);
+  ASSERT_EQ(c.raster.width, (*truth)["width"].get<int>());
+  ASSERT_EQ(c.raster.height, (*truth)["height"].get<int>());
+  ASSERT_FALSE(c.images.empty());
+  const cv::Mat texture = cv::imread((tmp / "gt" / std::string((*truth)["texture"])).string());
+  const cv::Mat mask = cv::imread((tmp / "gt" / std::string((*truth)["mask"])).string(), cv::IMREAD_GRAYSCALE);
+  double best = 0;
+  for (const ProjectedImage& p : c.images) {
+    const cv::Mat both = p.mask & mask;
+    if (cv::countNonZero(both) < both.total() / 4) continue;
+    best = std::max(best, Ssim(p.image, texture, both));
+    // A 3-texel shift of the same projection scores lower (the metric sees misalignment).
+    cv::Mat shifted;
+    cv::Mat M = (cv::Mat_<double>(2, 3) << 1, 0, 3, 0, 1, 0);
+    cv::warpAffine(p.image, shifted, M, p.image.size());
+    EXPECT_LT(Ssim(shifted, texture, both), Ssim(p.image, texture, both));
+  }
+  EXPECT_GT(best, 0.6);
+  EXPECT_EQ(photos.decodes(), c.images.size());  // each photo decoded once
+}
+
+}  // namespace
+}  // namespace twintex
