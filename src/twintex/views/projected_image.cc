@@ -1,6 +1,7 @@
 #include "twintex/views/projected_image.h"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -48,29 +49,51 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene, const std
   const Eigen::Vector3d centre = plane.ToWorld(0.5 * (plane.min + plane.max));
   const double cos_view = std::cos(o.max_view_angle_deg * M_PI / 180);
   const double cos_texel = std::cos(o.max_texel_angle_deg * M_PI / 180);
-  // View-level filters: in front of the plane, viewing angle, distance, plane in the frustum.
+  // View-level filters: in front of the plane, viewing angle, distance, plane in the frustum,
+  // tested at the centre, the corners and a 16 x 16 grid of points inside the polygon.
+  std::vector<Eigen::Vector3d> plane_samples = {centre};
+  for (const auto& loop : plane.loops)
+    for (const auto& p : loop) plane_samples.push_back(plane.ToWorld(p));
+  for (int gy = 0; gy < 16; ++gy)
+    for (int gx = 0; gx < 16; ++gx) {
+      const Eigen::Vector2d ab(plane.min.x() + (gx + 0.5) / 16 * (plane.max.x() - plane.min.x()),
+                               plane.min.y() + (gy + 0.5) / 16 * (plane.max.y() - plane.min.y()));
+      if (plane.Contains(ab)) plane_samples.push_back(plane.ToWorld(ab));
+    }
   std::vector<ViewGeometry> views;
   for (size_t i = 0; i < scene.views.size(); ++i) {
     if (i < excluded.size() && excluded[i]) continue;
     const View& v = scene.views[i];
     const Camera cam = scene.CameraOf(v).UndistortedPinhole();
     const Eigen::Vector3d C = v.Center();
+    if (plane.normal.dot(C) - plane.offset <= 0) continue;  // behind the plane
+    // A large plane (the ground) passes if some part of it is seen well enough; the per-texel
+    // filters below do the rest.
+    const std::vector<Eigen::Vector3d>& samples = plane_samples;
+    bool passes = false, any_in_frustum = false;
+    for (const Eigen::Vector3d& X : samples) {
+      const Eigen::Vector3d ray = X - C;
+      const double d = ray.norm();
+      if (-ray.dot(plane.normal) / d >= cos_view && d <= o.max_distance_factor * scene_scale) passes = true;
+      const auto px = v.Project(cam, X);
+      if (px && px->x() >= 0 && px->y() >= 0 && px->x() < cam.width && px->y() < cam.height) any_in_frustum = true;
+    }
+    // A plane can also fill the frustum with all samples outside: test the image centre ray.
+    if (!any_in_frustum) {
+      const Eigen::Vector3d axis = v.R.row(2).transpose();
+      const double denom = axis.dot(plane.normal);
+      if (denom < 0) {
+        const double t = (plane.offset - plane.normal.dot(C)) / denom;
+        any_in_frustum = t > 0 && plane.Contains(plane.ToPlane(C + t * axis));
+      }
+    }
+    if (!passes || !any_in_frustum) continue;
     const Eigen::Vector3d to_plane = centre - C;
     const double dist = to_plane.norm();
-    const double cos_angle = -to_plane.dot(plane.normal) / dist;
-    if (plane.normal.dot(C) - plane.offset <= 0) continue;  // behind the plane
-    if (cos_angle < cos_view || dist > o.max_distance_factor * scene_scale) continue;
-    bool any_in_frustum = false;
-    for (const auto& loop : plane.loops)
-      for (const auto& p : loop) {
-        const auto px = v.Project(cam, plane.ToWorld(p));
-        if (px && px->x() >= 0 && px->y() >= 0 && px->x() < cam.width && px->y() < cam.height) any_in_frustum = true;
-      }
-    const auto pc = v.Project(cam, centre);
-    if (pc && pc->x() >= 0 && pc->y() >= 0 && pc->x() < cam.width && pc->y() < cam.height) any_in_frustum = true;
-    if (!any_in_frustum) continue;
+    const double cos_angle = std::max(0.0, -to_plane.dot(plane.normal) / dist);
     views.push_back({i, dist, cos_angle, dist / (cam.FocalX() * std::max(cos_angle, 0.1))});
   }
+  spdlog::debug("plane {}: {} views pass the view-level filters", plane.id, views.size());
   // Texel size: given, or the median ground sampling distance of the candidates; capped so that
   // the texture fits max_texture_size.
   double texel = o.texel_size;
@@ -121,7 +144,10 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene, const std
     cv::resize(grid, mask, cv::Size(gw * cell, gh * cell), 0, 0, cv::INTER_NEAREST);
     mask = mask(cv::Rect(0, 0, R.width, R.height)) & out.region;
     const double fraction = cv::countNonZero(mask) / region_texels;
-    if (fraction < std::max(o.min_visible_fraction, 1e-9)) return;
+    if (fraction < std::max(o.min_visible_fraction, 1e-9)) {
+      spdlog::debug("plane {}: {} sees {:.4f} of it, below views.min_visible_fraction", plane.id, v.name, fraction);
+      return;
+    }
     // Decode at the reduction that keeps at least one photo pixel per texel.
     const double pixels_per_texel = texel / views[k].gsd;
     int reduction = 1;
