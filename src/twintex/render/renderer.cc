@@ -1,6 +1,5 @@
 #include "twintex/render/renderer.h"
 
-#include <embree3/rtcore.h>
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
 
@@ -9,7 +8,7 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
-#include "twintex/core/triangulate.h"
+#include "twintex/scene/ray_caster.h"
 
 namespace twintex {
 namespace {
@@ -45,9 +44,8 @@ cv::Vec3f SampleBilinear(const cv::Mat& img, float x, float y) {
 }  // namespace
 
 struct Renderer::Impl {
-  RTCDevice device = nullptr;
-  RTCScene scene = nullptr;
-  std::vector<Triangle> triangles;
+  std::unique_ptr<RayCaster> caster;
+  std::vector<Triangle> triangles;  // shading data, parallel to caster->triangles()
   std::vector<std::vector<cv::Mat>> pyramids;  // per material: level 0, 1, ...
 
   RayHit Shade(unsigned prim, float b1, float b2, float distance, const Eigen::Vector3f& d,
@@ -93,12 +91,6 @@ std::string RenderOptions::Check() const {
 
 Renderer::Renderer(const TexturedModel& model) : impl_(std::make_unique<Impl>()), origin_(model.origin) {
   const PolygonMesh& m = model.mesh;
-  impl_->device = rtcNewDevice("threads=0");
-  if (!impl_->device) throw std::runtime_error("Embree: cannot create device");
-  impl_->scene = rtcNewScene(impl_->device);
-  rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
-  rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
-
   for (const cv::Mat& atlas : model.atlases) {
     std::vector<cv::Mat> levels = {atlas};
     while (levels.back().cols > 1 || levels.back().rows > 1) {
@@ -110,84 +102,44 @@ Renderer::Renderer(const TexturedModel& model) : impl_(std::make_unique<Impl>())
     }
     impl_->pyramids.push_back(std::move(levels));
   }
-
-  std::vector<Eigen::Vector3f> positions(m.vertices.size());
-  for (size_t i = 0; i < m.vertices.size(); ++i) positions[i] = m.vertices[i].cast<float>();
-  std::vector<std::array<uint32_t, 3>> indices;
-  for (size_t f = 0; f < m.NumFaces(); ++f) {
+  impl_->caster = std::make_unique<RayCaster>(m);
+  for (const RayCaster::Triangle& t : impl_->caster->triangles()) {
+    const size_t f = static_cast<size_t>(t.face);
     const auto face = m.Face(f);
-    std::vector<Eigen::Vector3d> corners;
-    for (uint32_t v : face) corners.push_back(m.vertices[v]);
+    Triangle tri;
+    tri.face = t.face;
     const int32_t material = m.face_material.empty() ? -1 : m.face_material[f];
     const bool textured = material >= 0 && material < static_cast<int32_t>(model.atlases.size()) &&
                           m.HasTexcoords();
-    for (const auto& t : TriangulatePolygon(corners)) {
-      Triangle tri;
-      tri.face = static_cast<int32_t>(f);
-      tri.material = textured ? material : -1;
-      const Eigen::Vector3d e1 = corners[t[1]] - corners[t[0]], e2 = corners[t[2]] - corners[t[0]];
-      tri.normal = e1.cross(e2).normalized().cast<float>();
-      if (textured) {
-        const cv::Mat& atlas = model.atlases[material];
-        for (int k = 0; k < 3; ++k) {
-          const Eigen::Vector2d uv = m.texcoords[m.FaceTexcoords(f)[t[k]]];
-          tri.uv[k] = Eigen::Vector2f(static_cast<float>(uv.x() * atlas.cols),
-                                      static_cast<float>((1.0 - uv.y()) * atlas.rows));
-        }
-        const Eigen::Vector2f t1 = tri.uv[1] - tri.uv[0], t2 = tri.uv[2] - tri.uv[0];
-        const double uv_area = 0.5 * std::abs(t1.x() * t2.y() - t1.y() * t2.x());
-        const double world_area = 0.5 * e1.cross(e2).norm();
-        tri.texel_size = uv_area > 0 ? static_cast<float>(std::sqrt(world_area / uv_area)) : 0.f;
+    tri.material = textured ? material : -1;
+    const Eigen::Vector3d p0 = m.vertices[face[t.corner[0]]];
+    const Eigen::Vector3d e1 = m.vertices[face[t.corner[1]]] - p0, e2 = m.vertices[face[t.corner[2]]] - p0;
+    tri.normal = e1.cross(e2).normalized().cast<float>();
+    if (textured) {
+      const cv::Mat& atlas = model.atlases[material];
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector2d uv = m.texcoords[m.FaceTexcoords(f)[t.corner[k]]];
+        tri.uv[k] = Eigen::Vector2f(static_cast<float>(uv.x() * atlas.cols),
+                                    static_cast<float>((1.0 - uv.y()) * atlas.rows));
       }
-      impl_->triangles.push_back(tri);
-      indices.push_back({face[t[0]], face[t[1]], face[t[2]]});
+      const Eigen::Vector2f t1 = tri.uv[1] - tri.uv[0], t2 = tri.uv[2] - tri.uv[0];
+      const double uv_area = 0.5 * std::abs(t1.x() * t2.y() - t1.y() * t2.x());
+      const double world_area = 0.5 * e1.cross(e2).norm();
+      tri.texel_size = uv_area > 0 ? static_cast<float>(std::sqrt(world_area / uv_area)) : 0.f;
     }
+    impl_->triangles.push_back(tri);
   }
-  if (!indices.empty()) {
-    RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
-        geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), positions.size()));
-    for (size_t i = 0; i < positions.size(); ++i)
-      for (int a = 0; a < 3; ++a) vb[3 * i + a] = positions[i][a];
-    unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-        geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), indices.size()));
-    for (size_t i = 0; i < indices.size(); ++i)
-      for (int a = 0; a < 3; ++a) ib[3 * i + a] = indices[i][a];
-    rtcCommitGeometry(geom);
-    rtcAttachGeometry(impl_->scene, geom);
-    rtcReleaseGeometry(geom);
-  }
-  rtcCommitScene(impl_->scene);
 }
 
-Renderer::~Renderer() {
-  if (impl_->scene) rtcReleaseScene(impl_->scene);
-  if (impl_->device) rtcReleaseDevice(impl_->device);
-}
+Renderer::~Renderer() = default;
 
 size_t Renderer::NumTriangles() const { return impl_->triangles.size(); }
 
 RayHit Renderer::Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float footprint_per_distance,
                        float t_min, float t_max) const {
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  RTCRayHit rh;
-  rh.ray.org_x = o.x();
-  rh.ray.org_y = o.y();
-  rh.ray.org_z = o.z();
-  rh.ray.dir_x = d.x();
-  rh.ray.dir_y = d.y();
-  rh.ray.dir_z = d.z();
-  rh.ray.tnear = t_min;
-  rh.ray.tfar = t_max;
-  rh.ray.mask = 0xFFFFFFFF;
-  rh.ray.flags = 0;
-  rh.ray.time = 0;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(impl_->scene, &context, &rh);
-  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return RayHit();
-  return impl_->Shade(rh.hit.primID, rh.hit.u, rh.hit.v, rh.ray.tfar, d, footprint_per_distance);
+  const RayCastHit h = impl_->caster->Intersect(o, d, t_min, t_max);
+  if (!h.hit) return RayHit();
+  return impl_->Shade(h.triangle, h.b1, h.b2, h.distance, d, footprint_per_distance);
 }
 
 void Renderer::Trace4(const Eigen::Vector3f& o, const Eigen::Vector3f d[4], const bool valid[4],

@@ -12,7 +12,6 @@ namespace twintex {
 struct RayCaster::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
-  std::vector<int32_t> triangle_face;
 };
 
 RayCaster::RayCaster(const PolygonMesh& mesh) : impl_(std::make_unique<Impl>()) {
@@ -20,6 +19,7 @@ RayCaster::RayCaster(const PolygonMesh& mesh) : impl_(std::make_unique<Impl>()) 
   if (!impl_->device) throw std::runtime_error("Embree: cannot create device");
   impl_->scene = rtcNewScene(impl_->device);
   rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
   std::vector<std::array<uint32_t, 3>> tris;
   for (size_t f = 0; f < mesh.NumFaces(); ++f) {
     const auto face = mesh.Face(f);
@@ -27,7 +27,7 @@ RayCaster::RayCaster(const PolygonMesh& mesh) : impl_(std::make_unique<Impl>()) 
     for (uint32_t v : face) corners.push_back(mesh.vertices[v]);
     for (const auto& t : TriangulatePolygon(corners)) {
       tris.push_back({face[t[0]], face[t[1]], face[t[2]]});
-      impl_->triangle_face.push_back(static_cast<int32_t>(f));
+      triangles_.push_back({static_cast<int32_t>(f), t});
     }
   }
   if (!tris.empty()) {
@@ -52,8 +52,8 @@ RayCaster::~RayCaster() {
   rtcReleaseDevice(impl_->device);
 }
 
-float RayCaster::FirstHit(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_min, float t_max,
-                          int32_t* face) const {
+RayCastHit RayCaster::Intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_min,
+                                float t_max) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh;
@@ -71,9 +71,21 @@ float RayCaster::FirstHit(const Eigen::Vector3f& o, const Eigen::Vector3f& d, fl
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(impl_->scene, &context, &rh);
-  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::numeric_limits<float>::infinity();
-  if (face) *face = impl_->triangle_face[rh.hit.primID];
-  return rh.ray.tfar;
+  RayCastHit hit;
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return hit;
+  hit.hit = true;
+  hit.distance = rh.ray.tfar;
+  hit.triangle = rh.hit.primID;
+  hit.b1 = rh.hit.u;
+  hit.b2 = rh.hit.v;
+  return hit;
+}
+
+float RayCaster::FirstHit(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_min, float t_max,
+                          int32_t* face) const {
+  const RayCastHit hit = Intersect(o, d, t_min, t_max);
+  if (hit.hit && face) *face = triangles_[hit.triangle].face;
+  return hit.distance;
 }
 
 }  // namespace twintex
