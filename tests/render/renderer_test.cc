@@ -65,9 +65,9 @@ TEST(RendererTest, MipmapsRemoveAliasingFarAway) {
   without.supersampling = 1;
   const cv::Rect inner(170, 180, 60, 40);
   cv::Scalar mean, sd_with, sd_without;
-  cv::meanStdDev(r.Render(cam, LookDown(40), {}, with).color(inner), mean, sd_with);
+  cv::meanStdDev(r.Render(cam, LookDown(40), Eigen::Vector3d::Zero(), with).color(inner), mean, sd_with);
   EXPECT_NEAR(mean[0], 127.5, 10);
-  cv::meanStdDev(r.Render(cam, LookDown(40), {}, without).color(inner), mean, sd_without);
+  cv::meanStdDev(r.Render(cam, LookDown(40), Eigen::Vector3d::Zero(), without).color(inner), mean, sd_without);
   EXPECT_LT(sd_with[0], 10);
   EXPECT_GT(sd_without[0], 4 * sd_with[0]);
 }
@@ -81,8 +81,8 @@ TEST(RendererTest, DeterministicAndFrameIndependent) {
   const Renderer geo(Quad(tex, far));
   const Camera cam = Camera::Pinhole(120, 90, 80, 80, 60, 45);
   const View v = LookDown(6);
-  const RenderResult a = local.Render(cam, v, {});
-  const RenderResult b = local.Render(cam, v, {});
+  const RenderResult a = local.Render(cam, v, Eigen::Vector3d::Zero());
+  const RenderResult b = local.Render(cam, v, Eigen::Vector3d::Zero());
   EXPECT_EQ(cv::norm(a.color, b.color, cv::NORM_INF), 0.0);
   // The view expressed in a frame with origin `far` sees the same thing.
   const RenderResult c = geo.Render(cam, v, far);
@@ -98,8 +98,8 @@ TEST(RendererTest, DistortedCameraRendersDistortedImage) {
   const Renderer r(Quad(tex));
   const Camera pin = Camera::Pinhole(200, 200, 100, 100, 100, 100);
   const Camera dist{CameraModelId::kRadial, 200, 200, {100, 100, 100, -0.2, 0.0}};
-  const double pin_area = cv::sum(r.Render(pin, LookDown(5), {}).coverage)[0];
-  const double dist_area = cv::sum(r.Render(dist, LookDown(5), {}).coverage)[0];
+  const double pin_area = cv::sum(r.Render(pin, LookDown(5), Eigen::Vector3d::Zero()).coverage)[0];
+  const double dist_area = cv::sum(r.Render(dist, LookDown(5), Eigen::Vector3d::Zero()).coverage)[0];
   EXPECT_LT(dist_area, 0.97 * pin_area);  // barrel distortion shrinks the quad
 }
 

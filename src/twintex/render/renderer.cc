@@ -142,15 +142,6 @@ RayHit Renderer::Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float
   return impl_->Shade(h.triangle, h.b1, h.b2, h.distance, d, footprint_per_distance);
 }
 
-void Renderer::Trace4(const Eigen::Vector3f& o, const Eigen::Vector3f d[4], const bool valid[4],
-                      float footprint_per_distance, const float t_max[4], RayHit hits[4]) const {
-  // Single rays: Debian's Embree 3.13.5 asserts (ray.valid()) in rtcIntersect4 under load on
-  // rays that pass every validity check we know of, so packets are not used until that is
-  // understood (see bench/RESULTS.md for the cost).
-  for (int i = 0; i < 4; ++i)
-    hits[i] = valid[i] ? Trace(o, d[i], footprint_per_distance, 0, t_max[i]) : RayHit();
-}
-
 RenderResult Renderer::Render(const Camera& camera, const View& view,
                               const Eigen::Vector3d& view_origin, const RenderOptions& options) const {
   return RenderLayers({this}, camera, view, view_origin, options);
@@ -180,59 +171,79 @@ RenderResult RenderLayers(const std::vector<const Renderer*>& layers, const Came
                cy = camera.PrincipalY();
   const float footprint = options.mipmaps ? static_cast<float>(1.0 / (std::sqrt(fx * fy) * n)) : 0.f;
   const Eigen::Vector3d axis = view.R.row(2).transpose();
-  tbb::parallel_for(0, h, [&](int y) {
-    cv::Vec3f* color = r.color.ptr<cv::Vec3f>(y);
-    for (int x = 0; x < w; ++x) {
-      int hits = 0, textured = 0;
-      cv::Vec3f sum(0, 0, 0);
-      // Samples in packets of four (Embree rtcIntersect4).
-      for (int s0 = 0; s0 < n * n; s0 += 4) {
-        Eigen::Vector3f dirs[4];
-        bool valid[4];
-        float t_max[4];
-        RayHit best[4];
-        for (int k = 0; k < 4; ++k) {
-          const int s = s0 + k;
-          valid[k] = s < n * n;
-          t_max[k] = std::numeric_limits<float>::infinity();
-          dirs[k] = Eigen::Vector3f::UnitZ();
-          if (!valid[k]) continue;
-          const Eigen::Vector2d px(x + (s % n + 0.5) / n, y + (s / n + 0.5) / n);
-          Eigen::Vector2d nc((px.x() - cx) / fx, (px.y() - cy) / fy);
-          if (!pinhole && !camera.CamFromImg(px, &nc)) {
-            valid[k] = false;
-            continue;
-          }
-          dirs[k] = (Rt * Eigen::Vector3d(nc.x(), nc.y(), 1.0)).normalized().cast<float>();
+  // One ray through a continuous pixel position over all layers (nearest hit).
+  auto trace = [&](const Eigen::Vector2d& px, float fp, Eigen::Vector3f* dir_out) {
+    Eigen::Vector2d nc((px.x() - cx) / fx, (px.y() - cy) / fy);
+    if (!pinhole && !camera.CamFromImg(px, &nc)) return RayHit();
+    const Eigen::Vector3f dir = (Rt * Eigen::Vector3d(nc.x(), nc.y(), 1.0)).normalized().cast<float>();
+    if (dir_out) *dir_out = dir;
+    RayHit best;
+    float t_max = std::numeric_limits<float>::infinity();
+    for (const Renderer* l : layers) {
+      const RayHit hit = l->Trace(C, dir, fp, 0, t_max);
+      if (hit.hit) best = hit, t_max = hit.distance;
+    }
+    return best;
+  };
+  // Bands of rows, each with its own pixel-centre rays (plus one halo row on each side), so
+  // that memory stays small whatever the image size.
+  const float pixel_footprint = options.mipmaps ? static_cast<float>(1.0 / std::sqrt(fx * fy)) : 0.f;
+  const bool adaptive = options.adaptive && n > 1;
+  constexpr int kBand = 32;
+  tbb::parallel_for(0, (h + kBand - 1) / kBand, [&](int band) {
+    const int y0 = band * kBand, y1 = std::min(h, y0 + kBand);
+    const int c0 = std::max(0, y0 - 1), c1 = std::min(h, y1 + 1);
+    std::vector<RayHit> centre;
+    std::vector<Eigen::Vector3f> centre_dir;
+    if (adaptive) {
+      // Pass 1: pixel-centre rays (the pixel's own footprint for the mip level).
+      centre.resize(size_t(c1 - c0) * w);
+      centre_dir.resize(centre.size());
+      for (int y = c0; y < c1; ++y)
+        for (int x = 0; x < w; ++x)
+          centre[size_t(y - c0) * w + x] = trace({x + 0.5, y + 0.5}, pixel_footprint, &centre_dir[size_t(y - c0) * w + x]);
+    }
+    auto at = [&](int x, int y) -> const RayHit& { return centre[size_t(y - c0) * w + x]; };
+    auto on_edge = [&](int x, int y) {
+      const int32_t f = at(x, y).face;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+          if (at(std::clamp(x + dx, 0, w - 1), std::clamp(y + dy, c0, c1 - 1)).face != f) return true;
+      return false;
+    };
+    // Pass 2: n x n stratified samples (adaptive: only on edges).
+    for (int y = y0; y < y1; ++y) {
+      cv::Vec3f* color = r.color.ptr<cv::Vec3f>(y);
+      for (int x = 0; x < w; ++x) {
+        if (adaptive && !on_edge(x, y)) {
+          const RayHit& hit = at(x, y);
+          if (!hit.hit) continue;
+          r.coverage.at<float>(y, x) = 1;
+          r.textured.at<float>(y, x) = hit.textured ? 1 : 0;
+          if (hit.textured) color[x] = hit.color;
+          r.depth.at<float>(y, x) = static_cast<float>(hit.distance * centre_dir[size_t(y - c0) * w + x].cast<double>().dot(axis));
+          r.face_id.at<int32_t>(y, x) = hit.face;
+          continue;
         }
-        for (const Renderer* l : layers) {
-          RayHit h[4];
-          l->Trace4(C, dirs, valid, footprint, t_max, h);
-          for (int k = 0; k < 4; ++k)
-            if (h[k].hit) {
-              best[k] = h[k];
-              t_max[k] = h[k].distance;
-            }
-        }
-        for (int k = 0; k < 4; ++k) {
-          if (!best[k].hit) continue;
+        int hits = 0, textured = 0;
+        cv::Vec3f sum(0, 0, 0);
+        for (int s = 0; s < n * n; ++s) {
+          Eigen::Vector3f dir = Eigen::Vector3f::UnitZ();
+          const RayHit hit = trace({x + (s % n + 0.5) / n, y + (s / n + 0.5) / n}, footprint, &dir);
+          if (!hit.hit) continue;
           ++hits;
-          if (best[k].textured) {
-            ++textured;
-            sum += best[k].color;
-          }
+          if (hit.textured) ++textured, sum += hit.color;
           // The centre sample gives depth and face id.
-          const int s = s0 + k;
           if (s % n == n / 2 && s / n == n / 2) {
-            r.depth.at<float>(y, x) = static_cast<float>(best[k].distance * dirs[k].cast<double>().dot(axis));
-            r.face_id.at<int32_t>(y, x) = best[k].face;
+            r.depth.at<float>(y, x) = static_cast<float>(hit.distance * dir.cast<double>().dot(axis));
+            r.face_id.at<int32_t>(y, x) = hit.face;
           }
         }
+        const float inv = 1.0f / (n * n);
+        color[x] = sum * inv;
+        r.coverage.at<float>(y, x) = hits * inv;
+        r.textured.at<float>(y, x) = textured * inv;
       }
-      const float inv = 1.0f / (n * n);
-      color[x] = sum * inv;
-      r.coverage.at<float>(y, x) = hits * inv;
-      r.textured.at<float>(y, x) = textured * inv;
     }
   });
   return r;

@@ -16,6 +16,10 @@ namespace twintex {
 
 struct RenderOptions {
   int supersampling = 2;  // NxN stratified samples per pixel
+  // Supersample only pixels on geometric edges (a 3x3 neighbourhood of pixel-centre rays that
+  // do not all hit the same polygon); elsewhere one ray with a pixel-sized mip footprint, since
+  // mip-mapping already filters the texture.
+  bool adaptive = true;
   bool mipmaps = true;    // trilinear mip-mapping by the sample footprint (no aliasing far away)
   std::string Check() const;
 };
@@ -58,11 +62,6 @@ class Renderer {
   RayHit Trace(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction,
                float footprint_per_distance = 0, float t_min = 0,
                float t_max = std::numeric_limits<float>::infinity()) const;
-
-  // Traces up to four rays from one origin as an Embree packet; `valid[i]` selects rays and
-  // `t_max[i]` bounds them (pass +inf). Results go to `hits`.
-  void Trace4(const Eigen::Vector3f& origin, const Eigen::Vector3f directions[4], const bool valid[4],
-              float footprint_per_distance, const float t_max[4], RayHit hits[4]) const;
 
   const Eigen::Vector3d& origin() const { return origin_; }
   size_t NumTriangles() const;
