@@ -25,8 +25,11 @@ const TexturedModel& Scene10k() {
   return model;
 }
 
+// range(0): threads; range(1): 1 = adaptive supersampling (the default), 0 = every pixel 2x2
+// (then rays/s counts exactly the primary rays traced).
 void BM_PrimaryRays(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
+  const bool adaptive = state.range(1) != 0;
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
   const Renderer renderer(Scene10k());
   const Camera cam = Camera::Pinhole(1000, 750, 800, 800, 500, 375);
@@ -39,14 +42,16 @@ void BM_PrimaryRays(benchmark::State& state) {
   v.t = -v.R * C;
   RenderOptions ro;
   ro.supersampling = 2;
+  ro.adaptive = adaptive;
   for (auto _ : state) benchmark::DoNotOptimize(renderer.Render(cam, v, Eigen::Vector3d::Zero(), ro));
-  const double rays = 1000.0 * 750 * 4;
+  const double pixels = 1000.0 * 750;
   state.counters["triangles"] = static_cast<double>(renderer.NumTriangles());
-  state.counters["rays_per_s"] = benchmark::Counter(rays, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["rays_per_s_per_core"] =
-      benchmark::Counter(rays / threads, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["pixels_per_s"] = benchmark::Counter(pixels, benchmark::Counter::kIsIterationInvariantRate);
+  if (!adaptive)
+    state.counters["rays_per_s_per_core"] =
+        benchmark::Counter(4 * pixels / threads, benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_PrimaryRays)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PrimaryRays)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
