@@ -6,6 +6,7 @@
 #include <tbb/parallel_for.h>
 #include <yaml-cpp/yaml.h>
 
+#include <atomic>
 #include <chrono>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -14,6 +15,7 @@
 
 #include "commands.h"
 #include "twintex/atlas/atlas.h"
+#include "twintex/atlas/plane_texture_cache.h"
 #include "twintex/core/progress.h"
 #include "twintex/io/file_util.h"
 #include "twintex/io/model_io.h"
@@ -96,6 +98,17 @@ Eigen::Vector3d EstimateUp(const Scene& scene) {
   return up.norm() > 0 ? up.normalized() : Eigen::Vector3d::UnitZ();
 }
 
+// What the per-plane results depend on: configuration, excluded views, scene files.
+std::string CacheKey(const TextureConfig& c, const Scene& scene, const std::vector<bool>& excluded,
+                     const fs::path& config_file) {
+  std::string s = fmt::format("{}|{}|{}|{}|{}|", scene.cameras_path.string(), scene.images_dir.string(),
+                              scene.mesh_path.string(), scene.views.size(), scene.mesh ? scene.mesh->NumFaces() : 0);
+  s += config_file.empty() ? std::string("defaults") : ReadFileBytes(config_file, true);
+  s += fmt::format("|{}|{}|", c.views.max_texture_size, c.atlas.padding);
+  for (bool e : excluded) s += e ? '1' : '0';
+  return fmt::format("{:016x}", std::hash<std::string>{}(s));
+}
+
 void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCandidates& c,
                         const Selection& s, const PlaneTexture& t) {
   fs::create_directories(dir);
@@ -137,6 +150,7 @@ void RegisterTexture(CLI::App* app) {
   struct Args {
     SceneArgs scene;
     fs::path out, config, exclude, occluder_mesh;
+    std::string stages = "all";
     int plane = -1;
     bool debug = false, overwrite = false;
   };
@@ -147,6 +161,10 @@ void RegisterTexture(CLI::App* app) {
   cmd->add_option("--exclude-views", a->exclude, "File of view names never used (e.g. holdout.txt)");
   cmd->add_option("--occluder-mesh", a->occluder_mesh, "Dense mesh that occludes as well (e.g. the MVS mesh)");
   cmd->add_option("--plane", a->plane, "Texture only this plane (debugging)");
+  cmd->add_option("--stages", a->stages,
+                  "views: per-plane candidates, selection and textures into OUT/work/ (resumable); "
+                  "atlas: atlases and model files from OUT/work/; all: both")
+      ->check(CLI::IsMember({"all", "views", "atlas"}));
   cmd->add_flag("--debug", a->debug, "Write per-plane pictures to OUT/debug/");
   cmd->add_flag("--overwrite", a->overwrite, "Replace an existing output folder");
   cmd->callback([a] {
@@ -163,7 +181,6 @@ void RegisterTexture(CLI::App* app) {
     const Scene scene = LoadScene(input);
     if (!scene.mesh) throw InputError("--mesh", "texture needs a proxy mesh");
     const std::vector<bool> excluded = ExcludedViews(scene, a->exclude);
-    StagedOutputDir out(a->out, a->overwrite);
     lap("load");
 
     const std::vector<Plane> planes = SegmentPlanes(*scene.mesh, EstimateUp(scene), config.planes);
@@ -191,13 +208,33 @@ void RegisterTexture(CLI::App* app) {
       if (a->plane < 0 || p.id == a->plane) todo.push_back(p.id);
     if (a->plane >= 0 && todo.empty())
       throw InputError("--plane", fmt::format("no plane {} (the proxy has {})", a->plane, planes.size()));
+    // The output folder: OUT/work/ holds per-plane results (kept for resuming); the model files
+    // appear in OUT only when complete.
+    const bool has_products = fs::exists(a->out / "report.json") || fs::exists(a->out / "model.glb");
+    if (fs::exists(a->out) && !fs::is_directory(a->out)) throw InputError(a->out, "output exists and is not a folder");
+    if (has_products && !a->overwrite && a->stages != "atlas")
+      throw InputError(a->out, "output already exists (pass --overwrite to replace it)");
+    const fs::path work = a->out / "work";
+    fs::create_directories(work);
+    const std::string key = CacheKey(config, scene, excluded, a->config);
     std::vector<PlaneTexture> textures(todo.size());
     std::vector<nlohmann::json> reports(todo.size());
     std::vector<bool> textured(todo.size(), false);
+    std::atomic<size_t> reused{0};
     {
       Progress progress("texture: planes", todo.size(), "planes");
       tbb::parallel_for(size_t(0), todo.size(), [&](size_t k) {
         const Plane& plane = planes[todo[k]];
+        if (auto cached = ReadCachedPlane(work, plane.id, key)) {
+          textured[k] = !cached->texture.image.empty();
+          textures[k] = std::move(cached->texture);
+          reports[k] = std::move(cached->report);
+          ++reused;
+          progress.Step();
+          return;
+        }
+        if (a->stages == "atlas")
+          throw InputError(work, fmt::format("no result for plane {} (run --stages views first, with the same inputs and configuration)", plane.id));
         const PlaneCandidates candidates = FindCandidates(plane, scene, excluded, occluders, scene_scale, &photos, view_options);
         const Selection selection = SelectViews(candidates, config.select);
         nlohmann::json r = {{"id", plane.id}, {"area", plane.area},
@@ -219,20 +256,27 @@ void RegisterTexture(CLI::App* app) {
         if (!selection.steps.empty()) {
           textures[k] = ComposeOverlay(plane, candidates, selection);
           textured[k] = true;
-          if (a->debug) WriteDebugPictures(out.path() / "debug", plane, candidates, selection, textures[k]);
+          if (a->debug) WriteDebugPictures(a->out / "debug", plane, candidates, selection, textures[k]);
         } else {
           spdlog::debug("plane {}: no view sees it", plane.id);
         }
         reports[k] = std::move(r);
+        WriteCachedPlane(work, plane.id, key, CachedPlane{textures[k], reports[k]});
         progress.Step();
       });
     }
     lap("views");
+    if (reused) spdlog::info("{} of {} planes reused from {}", reused.load(), todo.size(), work.string());
+    if (a->stages == "views") {
+      spdlog::info("per-plane results in {}; run with --stages atlas to make the model", work.string());
+      return;
+    }
     std::vector<PlaneTexture> kept;
     for (size_t k = 0; k < todo.size(); ++k)
       if (textured[k]) kept.push_back(std::move(textures[k]));
     const TexturedModel model = PackAtlases(*scene.mesh, planes, kept, scene.origin, config.atlas);
     lap("atlas");
+    StagedOutputDir out(a->out / ".model", /*overwrite=*/true);
     WriteTexturedObj(out.path(), "model", model);
     WriteGlb(out.path() / "model.glb", model);
     lap("write");
@@ -247,11 +291,20 @@ void RegisterTexture(CLI::App* app) {
     for (const auto& r : reports)
       if (r.contains("selected")) selected += r["selected"].size(), ++with_views;
     report["mean_selected_views"] = with_views ? double(selected) / with_views : 0.0;
+    report["planes_reused_from_work"] = reused.load();
     {
       auto f = fmt::output_file((out.path() / "report.json").string());
       f.print("{}\n", report.dump(2));
     }
+    // Complete: move the products into OUT (replacing an older model's files).
     out.Commit();
+    for (const auto& entry : fs::directory_iterator(a->out))
+      if (entry.path().filename().string().rfind("model", 0) == 0 && entry.path().filename() != ".model" &&
+          entry.is_regular_file())
+        fs::remove(entry.path());
+    for (const auto& entry : fs::directory_iterator(a->out / ".model"))
+      fs::rename(entry.path(), a->out / entry.path().filename());
+    fs::remove(a->out / ".model");
     spdlog::info("textured {} of {} planes ({} photo decodes); model in {}", kept.size(), todo.size(),
                  photos.decodes(), (a->out / "model.glb").string());
   });

@@ -77,5 +77,31 @@ TEST_F(TextureCliTest, SinglePlaneAndBadInputs) {
   EXPECT_FALSE(fs::exists(*dir_ / "bad"));
 }
 
+TEST_F(TextureCliTest, StagesRunSeparatelyAndResume) {
+  const fs::path scene = *dir_ / "scene", out = *dir_ / "staged";
+  auto r = test::RunCli("texture " + scene.string() + " --stages views --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(out / "work" / "plane_0000_result.json"));
+  EXPECT_FALSE(fs::exists(out / "model.glb"));  // no model before the atlas stage
+  r = test::RunCli("texture " + scene.string() + " --stages atlas --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(out / "model.glb"));
+  auto report = nlohmann::json::parse(test::ReadText(out / "report.json"));
+  EXPECT_EQ(report["planes_reused_from_work"], report["planes"].size());
+  EXPECT_EQ(report["photo_decodes"], 0);
+  // Resume after losing one plane's result: only that plane is recomputed.
+  fs::remove(out / "work" / "plane_0002_result.json");
+  r = test::RunCli("texture " + scene.string() + " --overwrite --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  report = nlohmann::json::parse(test::ReadText(out / "report.json"));
+  EXPECT_EQ(report["planes_reused_from_work"].get<size_t>() + 1, report["planes"].size());
+  // Another configuration invalidates the cache; the atlas stage then refuses.
+  test::WriteText(*dir_ / "other.yaml", "select:\n  tau: 0.05\n");
+  r = test::RunCli("texture " + scene.string() + " --stages atlas --config " + (*dir_ / "other.yaml").string() +
+                   " --out " + out.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("run --stages views first"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace twintex
