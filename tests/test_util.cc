@@ -1,5 +1,7 @@
 #include "test_util.h"
 
+#include "twintex/synth/demo_scene.h"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -53,6 +55,22 @@ std::string ReadText(const fs::path& path) {
 
 void CopyTree(const fs::path& from, const fs::path& to) {
   fs::copy(from, to, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+}
+
+synth::SynthOptions SmallPreset(const std::string& preset, int width, int height, int views) {
+  synth::SynthOptions o = synth::SynthOptions::ForPreset(preset);
+  o.width = width;
+  o.height = height;
+  o.views = views;
+  return o;
+}
+
+void WriteSmallBoxScene(const fs::path& dir, int views) {
+  DemoSceneOptions o;
+  o.width = 64;
+  o.height = 48;
+  o.num_views = views;
+  WriteDemoScene(o, dir);
 }
 
 }  // namespace twintex::test

@@ -4,7 +4,14 @@
 #include <filesystem>
 #include <string>
 
+#include "twintex/synth/synth_scene.h"
+
 namespace twintex::test {
+
+// A preset's options at a small size, for fast tests.
+synth::SynthOptions SmallPreset(const std::string& preset, int width, int height, int views);
+// The minimal box scene (64x48 photos) written to `dir`.
+void WriteSmallBoxScene(const std::filesystem::path& dir, int views);
 
 // A fresh folder under the system temp dir, removed at destruction.
 class TempDir {

@@ -15,10 +15,7 @@ class TextureCliTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new test::TempDir();
-    synth::SynthOptions o = synth::SynthOptions::ForPreset("building");
-    o.width = 400;
-    o.height = 300;
-    o.views = 16;
+    synth::SynthOptions o = test::SmallPreset("building", 400, 300, 16);
     o.holdout_fraction = 0.125;
     WriteSynthScene(o, *dir_ / "scene");
   }

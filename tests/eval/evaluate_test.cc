@@ -40,10 +40,7 @@ class EvalCliTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new test::TempDir();
-    synth::SynthOptions o = synth::SynthOptions::ForPreset("facade");
-    o.width = 240;
-    o.height = 180;
-    o.views = 8;
+    synth::SynthOptions o = test::SmallPreset("facade", 240, 180, 8);
     o.holdout_fraction = 0.25;
     WriteSynthScene(o, dir_->path());
   }

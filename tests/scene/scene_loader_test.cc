@@ -16,11 +16,7 @@ using test::TempDir;
 TEST(SceneLoaderTest, RecognisesTwinTexLayoutCaseInsensitively) {
   // The authors' layout: Scene/NAME.JPG + Scene/NAME.CAM, Mesh/simplify_mesh.ply.
   TempDir tmp;
-  DemoSceneOptions o;
-  o.width = 64;
-  o.height = 48;
-  o.num_views = 3;
-  WriteDemoScene(o, tmp / "demo");
+  test::WriteSmallBoxScene(tmp / "demo", 3);
   fs::create_directories(tmp / "tt" / "Scene");
   fs::create_directories(tmp / "tt" / "Mesh");
   for (const char* stem : {"0000", "0001", "0002"}) {
@@ -45,11 +41,7 @@ TEST(SceneLoaderTest, RecognisesTwinTexLayoutCaseInsensitively) {
 
 TEST(SceneLoaderTest, CamFilesBesideTheImages) {
   TempDir tmp;
-  DemoSceneOptions o;
-  o.width = 64;
-  o.height = 48;
-  o.num_views = 2;
-  WriteDemoScene(o, tmp / "demo");
+  test::WriteSmallBoxScene(tmp / "demo", 2);
   for (const auto& e : fs::directory_iterator(tmp / "demo" / "cams"))
     fs::copy_file(e.path(), tmp / "demo" / "images" / e.path().filename());
   SceneInput in;
@@ -78,11 +70,7 @@ TEST(SceneLoaderTest, RadialCamRoundTripsExactly) {
 
 TEST(SceneLoaderTest, OrdinarySceneKeepsZeroOrigin) {
   TempDir tmp;
-  DemoSceneOptions o;
-  o.width = 64;
-  o.height = 48;
-  o.num_views = 2;
-  WriteDemoScene(o, tmp / "demo");
+  test::WriteSmallBoxScene(tmp / "demo", 2);
   EXPECT_TRUE(LoadScene(ResolveSceneFolder(tmp / "demo")).origin.isZero());
 }
 

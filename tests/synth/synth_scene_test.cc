@@ -65,10 +65,7 @@ std::vector<double> GroundTruthPsnr(const fs::path& dir) {
 TEST(SynthSceneTest, GroundTruthReproducesEveryPhoto) {
   for (const std::string preset : {"facade", "building"}) {
     test::TempDir tmp;
-    synth::SynthOptions o = synth::SynthOptions::ForPreset(preset);
-    o.width = 320;
-    o.height = 240;
-    o.views = preset == "facade" ? 6 : 10;
+    const synth::SynthOptions o = test::SmallPreset(preset, 320, 240, preset == "facade" ? 6 : 10);
     WriteSynthScene(o, tmp.path());
     const auto psnr = GroundTruthPsnr(tmp.path());
     ASSERT_EQ(psnr.size(), static_cast<size_t>(o.views));
@@ -80,10 +77,7 @@ TEST(SynthSceneTest, GroundTruthReproducesEveryPhoto) {
 
 TEST(SynthSceneTest, WritesEverythingTheIssueLists) {
   test::TempDir tmp;
-  synth::SynthOptions o = synth::SynthOptions::ForPreset("building");
-  o.width = 160;
-  o.height = 120;
-  o.views = 10;
+  synth::SynthOptions o = test::SmallPreset("building", 160, 120, 10);
   o.pose_noise_deg = 0.3;
   o.pose_noise_dist = 0.05;
   WriteSynthScene(o, tmp.path());
@@ -126,10 +120,7 @@ TEST(SynthSceneTest, WritesEverythingTheIssueLists) {
 
 TEST(SynthSceneTest, SameSeedSameBytes) {
   test::TempDir tmp;
-  synth::SynthOptions o = synth::SynthOptions::ForPreset("facade");
-  o.width = 160;
-  o.height = 120;
-  o.views = 3;
+  synth::SynthOptions o = test::SmallPreset("facade", 160, 120, 3);
   WriteSynthScene(o, tmp / "a");
   WriteSynthScene(o, tmp / "b");
   for (const char* f : {"images/0000.jpg", "images/0002.jpg", "sparse/points3D.txt", "proxy.ply",

@@ -87,10 +87,7 @@ TEST(ViewSelectionTest, SmoothnessPrefersConsistentColours) {
 // raster matches the true texture where the wall coincides with the proxy.
 TEST(ProjectedImageTest, RectifiedPhotoMatchesGroundTruthTexture) {
   test::TempDir tmp;
-  synth::SynthOptions o = synth::SynthOptions::ForPreset("facade");
-  o.width = 640;
-  o.height = 480;
-  o.views = 6;
+  synth::SynthOptions o = test::SmallPreset("facade", 640, 480, 6);
   o.occluders = false;
   o.exposure_range = o.white_balance_range = o.vignetting = 0;
   WriteSynthScene(o, tmp.path());
