@@ -125,7 +125,7 @@ void RegisterEval(CLI::App* app) {
       j["model"] = a->model.string();
       j["lpips"] = "n/a (no --lpips network)";
       for (const auto& m : view_metrics) j["views"].push_back(ToJson(m));
-      auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+      const auto num = MetricJson;
       j["mean"] = {{"psnr", num(mean(view_metrics, &ViewMetrics::psnr))},
                    {"ssim", num(mean(view_metrics, &ViewMetrics::ssim))},
                    {"textured_fraction", num(mean(view_metrics, &ViewMetrics::textured_fraction))}};

@@ -146,15 +146,17 @@ TexturedModel GroundTruthProxyModel(const PolygonMesh& proxy, const std::vector<
   return model;
 }
 
+nlohmann::json MetricJson(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
 nlohmann::json ToJson(const ViewMetrics& m) {
-  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  const auto num = MetricJson;
   return {{"view", m.name}, {"psnr", num(m.psnr)}, {"ssim", num(m.ssim)},
           {"textured_fraction", num(m.textured_fraction)}, {"mask_pixels", m.mask_pixels},
           {"lpips", nullptr}};
 }
 
 nlohmann::json ToJson(const PlaneMetrics& m) {
-  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  const auto num = MetricJson;
   return {{"plane", m.name}, {"psnr", num(m.psnr)}, {"ssim", num(m.ssim)},
           {"textured_fraction", num(m.textured_fraction)}, {"line_error_texels", num(m.line_error)},
           {"mask_texels", m.mask_texels}};

@@ -60,6 +60,9 @@ PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane)
 TexturedModel GroundTruthProxyModel(const PolygonMesh& proxy,
                                     const std::vector<GroundTruthPlane>& planes);
 
+// A metric as JSON: the number, or null when undefined (NaN) or infinite.
+nlohmann::json MetricJson(double value);
+
 nlohmann::json ToJson(const ViewMetrics& m);
 nlohmann::json ToJson(const PlaneMetrics& m);
 

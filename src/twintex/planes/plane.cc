@@ -1,5 +1,7 @@
 #include "twintex/planes/plane.h"
 
+#include "twintex/core/polygon2.h"
+
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -20,15 +22,6 @@ double SignedArea(const std::vector<Eigen::Vector2d>& loop) {
     a += p.x() * q.y() - q.x() * p.y();
   }
   return 0.5 * a;
-}
-
-bool InLoop(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& q) {
-  bool inside = false;
-  for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++)
-    if ((poly[i].y() > q.y()) != (poly[j].y() > q.y()) &&
-        q.x() < (poly[j].x() - poly[i].x()) * (q.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) + poly[i].x())
-      inside = !inside;
-  return inside;
 }
 
 // Drops vertices where the boundary turns by less than `deg` (collinear runs).
@@ -64,9 +57,9 @@ std::string PlaneOptions::Check() const {
 }
 
 bool Plane::Contains(const Eigen::Vector2d& ab) const {
-  if (loops.empty() || !InLoop(loops[0], ab)) return false;
+  if (loops.empty() || !PointInPolygon(loops[0], ab)) return false;
   for (size_t i = 1; i < loops.size(); ++i)
-    if (InLoop(loops[i], ab)) return false;
+    if (PointInPolygon(loops[i], ab)) return false;
   return true;
 }
 

@@ -1,16 +1,13 @@
 #include "twintex/synth/procedural_texture.h"
 
+#include "twintex/synth/random.h"
+
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
 namespace twintex::synth {
 namespace {
-
-double Uniform(std::mt19937& rng, double a, double b) {
-  // Our own mapping (std distributions are implementation-defined): same bytes everywhere.
-  return a + (b - a) * (rng() / 4294967296.0);
-}
 
 cv::Scalar S(const cv::Vec3f& c) { return cv::Scalar(c[0], c[1], c[2]); }
 

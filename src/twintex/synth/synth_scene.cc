@@ -21,14 +21,15 @@
 #include "twintex/render/orthographic.h"
 #include "twintex/render/renderer.h"
 #include "twintex/scene/scene.h"
+#include "twintex/synth/random.h"
 #include "twintex/synth/world.h"
+#include "twintex/core/polygon2.h"
 
 namespace twintex::synth {
 namespace fs = std::filesystem;
 using Vec3 = Eigen::Vector3d;
 namespace {
 
-double Uniform(std::mt19937& rng, double a, double b) { return a + (b - a) * (rng() / 4294967296.0); }
 double Gaussian(std::mt19937& rng) {
   // Box-Muller on our own uniforms (deterministic across standard libraries).
   const double u1 = std::max(1e-12, Uniform(rng, 0, 1)), u2 = Uniform(rng, 0, 1);
@@ -171,16 +172,6 @@ PlaneFrame MakePlaneFrame(const PolygonMesh& proxy, size_t f, double texel, cons
   return p;
 }
 
-bool InsidePolygon(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& q) {
-  bool inside = false;
-  for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    if ((poly[i].y() > q.y()) != (poly[j].y() > q.y()) &&
-        q.x() < (poly[j].x() - poly[i].x()) * (q.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) + poly[i].x())
-      inside = !inside;
-  }
-  return inside;
-}
-
 // Ground-truth rectified texture of a proxy plane: an orthographic view of the true buildings
 // (no occluders) along the plane normal; mask = where the true surface coincides with the plane
 // (within 1 cm) and is not inside a solid. Returns the number of texels inside the polygon.
@@ -188,7 +179,7 @@ size_t RenderPlaneTruth(const Renderer& buildings, const PlaneFrame& p, cv::Mat*
   cv::Mat inside(p.height, p.width, CV_8UC1, cv::Scalar(0));
   for (int r = 0; r < p.height; ++r)
     for (int c = 0; c < p.width; ++c)
-      if (InsidePolygon(p.polygon, {(c + 0.5) * p.texel, (r + 0.5) * p.texel})) inside.at<uchar>(r, c) = 255;
+      if (PointInPolygon(p.polygon, {(c + 0.5) * p.texel, (r + 0.5) * p.texel})) inside.at<uchar>(r, c) = 255;
   const double D = 2.5, tol = 0.01;
   const OrthographicResult ortho = RenderOrthographic(buildings, p, D, inside);
   *texture = ortho.color;

@@ -6,11 +6,11 @@
 #include <map>
 
 #include "twintex/synth/procedural_texture.h"
+#include "twintex/synth/random.h"
 
 namespace twintex::synth {
 namespace {
 
-double Uniform(std::mt19937& rng, double a, double b) { return a + (b - a) * (rng() / 4294967296.0); }
 
 using Vec3 = Eigen::Vector3d;
 
