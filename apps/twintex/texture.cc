@@ -23,6 +23,7 @@
 #include "twintex/planes/plane.h"
 #include "twintex/scene/photo_cache.h"
 #include "twintex/scene/ray_caster.h"
+#include "twintex/stitch/stitch_plane.h"
 #include "twintex/views/view_selection.h"
 
 namespace twintex::cli {
@@ -33,6 +34,7 @@ struct TextureConfig {
   PlaneOptions planes;
   ViewOptions views;
   SelectOptions select;
+  StitchOptions stitch;
   AtlasOptions atlas;
   size_t cache_mb = 2048;
 };
@@ -72,9 +74,34 @@ TextureConfig ReadConfig(const fs::path& path) {
   get("select", "lambda_persp", &c.select.lambda_persp);
   get("select", "lambda_smooth", &c.select.lambda_smooth);
   get("select", "tau", &c.select.tau);
+  get("stitch", "enabled", &c.stitch.enabled);
+  get("stitch", "margin_fraction", &c.stitch.margin_fraction);
+  get("stitch", "max_icp_rms_fraction", &c.stitch.max_icp_rms_fraction);
+  get("stitch", "max_rotation_deg", &c.stitch.max_rotation_deg);
+  get("blend", "strip_width", &c.stitch.blend_strip);
+  LineOptions& l = c.stitch.lines;
+  get("lines", "detector", &l.detector);
+  get("lines", "reference_size", &l.reference_size);
+  get("lines", "merge_cos", &l.merge_cos);
+  get("lines", "merge_distance", &l.merge_distance);
+  get("lines", "merge_gap", &l.merge_gap);
+  get("lines", "min_length", &l.min_length);
+  get("lines", "match_distance", &l.match_distance);
+  get("lines", "match_angle_deg", &l.match_angle_deg);
+  get("lines", "match_nonoverlap", &l.match_nonoverlap);
+  get("cluster", "min_length", &l.cluster_min_length);
+  get("cluster", "max_center_distance", &l.max_center_distance);
+  get("cluster", "max_radius", &l.max_radius);
+  get("icp", "max_distance", &c.stitch.icp.max_distance);
+  get("icp", "merge_point_distance", &c.stitch.icp.merge_point_distance);
+  get("icp", "trim", &c.stitch.icp.trim);
+  get("warp", "lambda_align", &c.stitch.warp.lambda_align);
+  get("warp", "lambda_preserve", &c.stitch.warp.lambda_preserve);
+  get("warp", "lambda_regular", &c.stitch.warp.lambda_regular);
+  get("warp", "lambda_smooth", &c.stitch.warp.lambda_smooth);
   get("atlas", "max_texture_size", &c.atlas.max_texture_size);
   get("atlas", "padding", &c.atlas.padding);
-  for (const std::string& p : {c.planes.Check(), c.views.Check(), c.select.Check(), c.atlas.Check()})
+  for (const std::string& p : {c.planes.Check(), c.views.Check(), c.select.Check(), c.stitch.Check(), c.atlas.Check()})
     if (!p.empty()) throw InputError(path, p);
   return c;
 }
@@ -111,6 +138,7 @@ std::string CacheKey(const TextureConfig& c, const Scene& scene, const std::vect
 
 void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCandidates& c,
                         const Selection& s, const PlaneTexture& t) {
+  const PlaneTexture overlay = ComposeOverlay(plane, c, s);  // the candidates' raster (margin included)
   fs::create_directories(dir);
   // Candidate coverage: how many candidates see each texel.
   cv::Mat count(c.region.size(), CV_32F, cv::Scalar(0));
@@ -123,7 +151,7 @@ void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCand
   heat.setTo(cv::Scalar::all(0), c.region == 0);
   cv::imwrite((dir / fmt::format("plane_{:03d}_candidates.png", plane.id)).string(), heat);
   // Selection order (like the paper's Fig. 7): the texture tinted by the view that gave it.
-  cv::Mat order = t.image.clone();
+  cv::Mat order = overlay.image.clone();
   const cv::Scalar colours[] = {{60, 60, 230}, {60, 200, 60}, {230, 120, 40}, {40, 200, 230},
                                 {200, 60, 200}, {200, 200, 60}, {120, 120, 120}, {20, 120, 250}};
   cv::Mat done(c.region.size(), CV_8UC1, cv::Scalar(0));
@@ -201,6 +229,7 @@ void RegisterTexture(CLI::App* app) {
     const double scene_scale = scene.mesh->Bounds().Diagonal();
     PhotoCache photos(scene, config.cache_mb << 20);
     ViewOptions view_options = config.views;
+    view_options.margin_fraction = config.stitch.enabled ? config.stitch.margin_fraction : 0;
     view_options.max_texture_size = std::min(view_options.max_texture_size, config.atlas.max_texture_size) - 2 * config.atlas.padding;
 
     std::vector<size_t> todo;
@@ -242,7 +271,7 @@ void RegisterTexture(CLI::App* app) {
                             {"faces", plane.faces.size()}, {"candidates", candidates.images.size()},
                             {"coverage_candidates", selection.coverage_candidates},
                             {"texel_size", candidates.raster.texel},
-                            {"texture_size", {candidates.raster.width, candidates.raster.height}}};
+                            {"texture_size", {candidates.raster.width - 2 * candidates.margin, candidates.raster.height - 2 * candidates.margin}}};
         double coverage = 0;
         for (const auto& st : selection.steps) {
           const ProjectedImage& p = candidates.images[st.candidate];
@@ -254,7 +283,12 @@ void RegisterTexture(CLI::App* app) {
         }
         r["coverage_selected"] = coverage;
         if (!selection.steps.empty()) {
-          textures[k] = ComposeOverlay(plane, candidates, selection);
+          std::optional<PlaneTexture> stitched;
+          if (config.stitch.enabled)
+            stitched = StitchPlane(plane, candidates, selection, config.stitch, &r,
+                                   a->debug ? a->out / "debug" : fs::path());
+          textures[k] = stitched ? std::move(*stitched)
+                                 : CropMargin(ComposeOverlay(plane, candidates, selection), candidates.margin);
           textured[k] = true;
           if (a->debug) WriteDebugPictures(a->out / "debug", plane, candidates, selection, textures[k]);
         } else {
@@ -286,7 +320,8 @@ void RegisterTexture(CLI::App* app) {
     nlohmann::json report = {{"planes", reports}, {"timings_s", timings},
                              {"peak_memory_mb", usage.ru_maxrss / 1024.0},
                              {"photo_decodes", photos.decodes()},
-                             {"stages", "planes, view selection, overlay, atlas (stitching #5 and optimisation #6 not yet)"}};
+                             {"stages", config.stitch.enabled ? "planes, view selection, line-guided stitching, atlas (optimisation #6 not yet)"
+                                                         : "planes, view selection, overlay, atlas (stitch.enabled: false)"}};
     size_t selected = 0, with_views = 0;
     for (const auto& r : reports)
       if (r.contains("selected")) selected += r["selected"].size(), ++with_views;

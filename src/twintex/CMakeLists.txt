@@ -5,6 +5,8 @@ file(GLOB TWINTEX_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/scene/*.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/planes/*.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/views/*.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/lines/*.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/stitch/*.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/atlas/*.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cc
@@ -14,4 +16,5 @@ target_include_directories(twintex PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(twintex PRIVATE /usr/include/stb)
 target_link_libraries(twintex
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS} TBB::tbb nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt
-  PRIVATE CGAL::CGAL TinyGLTF::TinyGLTF embree)
+  PRIVATE CGAL::CGAL TinyGLTF::TinyGLTF embree ${MAXFLOW_LIBRARY})
+target_include_directories(twintex PRIVATE ${MAXFLOW_INCLUDE_DIR})

@@ -102,3 +102,46 @@ TEST_F(TextureCliTest, StagesRunSeparatelyAndResume) {
 
 }  // namespace
 }  // namespace twintex
+
+namespace twintex {
+namespace {
+
+// stitch.enabled: false gives #4's overlay; the default stitches and reports each plane's
+// figures (§5.2) and the debug pictures of Figs. 9-10.
+TEST_F(TextureCliTest, StitchingCanBeSwitchedOffAndReportsItsFigures) {
+  const fs::path scene = *dir_ / "scene";
+  test::WriteText(*dir_ / "nostitch.yaml", "stitch:\n  enabled: false\n");
+  auto r = test::RunCli("texture " + scene.string() + " --config " + (*dir_ / "nostitch.yaml").string() + " --out " +
+                        (*dir_ / "overlay").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::RunCli("texture " + scene.string() + " --plane 1 --debug --out " + (*dir_ / "stitched").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto overlay = nlohmann::json::parse(test::ReadText(*dir_ / "overlay" / "report.json"));
+  for (const auto& p : overlay["planes"]) EXPECT_FALSE(p.contains("stitch"));
+  const auto stitched = nlohmann::json::parse(test::ReadText(*dir_ / "stitched" / "report.json"));
+  ASSERT_EQ(stitched["planes"].size(), 1u);
+  const auto& s = stitched["planes"][0]["stitch"];
+  ASSERT_TRUE(s.contains("fallback"));
+  if (s["fallback"].is_null()) {
+    ASSERT_FALSE(s["images"].empty());
+    for (const auto& im : s["images"]) {
+      EXPECT_GT(im["segments"].get<int>(), 0);
+      EXPECT_LE(im["energy_after"].get<double>(), im["energy_before"].get<double>() + 1e-9);
+    }
+    EXPECT_TRUE(fs::exists(*dir_ / "stitched" / "debug" / "plane_001_image_1_lols.png"));
+    EXPECT_TRUE(fs::exists(*dir_ / "stitched" / "debug" / "plane_001_image_1_mesh_after.png"));
+  }
+  // The two runs texture the same planes with the same selections.
+  ASSERT_GT(overlay["planes"].size(), 1u);
+  EXPECT_EQ(overlay["planes"][1]["selected"].size(), stitched["planes"][0]["selected"].size());
+  // A bad value is refused with the file named.
+  test::WriteText(*dir_ / "badstitch.yaml", "lines:\n  detector: hough\n");
+  r = test::RunCli("texture " + scene.string() + " --config " + (*dir_ / "badstitch.yaml").string() + " --out " +
+                   (*dir_ / "bad").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("badstitch.yaml"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(*dir_ / "bad" / "model.glb"));
+}
+
+}  // namespace
+}  // namespace twintex

@@ -6,20 +6,13 @@
 #include <string>
 #include <vector>
 
-#include "twintex/core/plane_raster.h"
+#include "twintex/core/plane_texture.h"
 #include "twintex/core/textured_model.h"
 #include "twintex/planes/plane.h"
 #include "twintex/views/view_selection.h"
 
 namespace twintex {
 
-struct PlaneTexture {
-  int plane = -1;
-  PlaneRaster raster;  // local frame
-  cv::Mat image;       // CV_8UC3
-  cv::Mat observed;    // CV_8UC1, texels some selected view saw
-  cv::Mat region;      // CV_8UC1, texels inside the plane polygon
-};
 
 // Overlays the selected projections in reverse selection order (the first selected ends on top).
 PlaneTexture ComposeOverlay(const Plane& plane, const PlaneCandidates& candidates,

@@ -18,6 +18,7 @@ std::string ViewOptions::Check() const {
   if (!(texel_size >= 0)) return "views.texel_size must be >= 0";
   if (max_texture_size < 16 || max_texture_size > 32768) return "views.max_texture_size must be 16..32768";
   if (visibility_cell < 1 || visibility_cell > 64) return "views.visibility_cell must be 1..64";
+  if (!(margin_fraction >= 0 && margin_fraction <= 0.5)) return "views.margin_fraction must be in [0, 0.5]";
   return {};
 }
 
@@ -28,15 +29,15 @@ struct ViewGeometry {
   double distance, cos_angle, gsd;
 };
 
-PlaneRaster MakeRaster(const Plane& plane, double texel) {
+PlaneRaster MakeRaster(const Plane& plane, double texel, int margin) {
   PlaneRaster r;
   r.u = plane.u;
   r.v = plane.v;
   r.normal = plane.normal;
   r.texel = texel;
-  r.width = std::max(1, static_cast<int>(std::ceil((plane.max.x() - plane.min.x()) / texel)));
-  r.height = std::max(1, static_cast<int>(std::ceil((plane.max.y() - plane.min.y()) / texel)));
-  r.corner = plane.ToWorld({plane.min.x(), plane.max.y()});
+  r.width = std::max(1, static_cast<int>(std::ceil((plane.max.x() - plane.min.x()) / texel))) + 2 * margin;
+  r.height = std::max(1, static_cast<int>(std::ceil((plane.max.y() - plane.min.y()) / texel))) + 2 * margin;
+  r.corner = plane.ToWorld({plane.min.x() - margin * texel, plane.max.y() + margin * texel});
   return r;
 }
 
@@ -106,7 +107,8 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene, const std
   }
   const double extent = std::max(plane.max.x() - plane.min.x(), plane.max.y() - plane.min.y());
   texel = std::max(texel, extent / o.max_texture_size);
-  out.raster = MakeRaster(plane, texel);
+  out.margin = static_cast<int>(std::ceil(o.margin_fraction * (plane.max - plane.min).norm() / texel));
+  out.raster = MakeRaster(plane, texel, out.margin);
   const PlaneRaster& R = out.raster;
   out.region = cv::Mat(R.height, R.width, CV_8UC1, cv::Scalar(0));
   tbb::parallel_for(0, R.height, [&](int r) {
@@ -173,6 +175,11 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene, const std
     ProjectedImage& p = images[k];
     cv::warpPerspective(source, p.image, Mcv, cv::Size(R.width, R.height),
                         cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT);
+    if (out.margin > 0) {
+      cv::Mat ones(source.size(), CV_8UC1, cv::Scalar(255));
+      cv::warpPerspective(ones, p.frame, Mcv, cv::Size(R.width, R.height), cv::INTER_NEAREST | cv::WARP_INVERSE_MAP,
+                          cv::BORDER_CONSTANT);
+    }
     p.view_index = views[k].index;
     p.name = v.name;
     p.mask = mask;

@@ -25,6 +25,9 @@ struct ViewOptions {
   double texel_size = 0;                 // scene units; 0: median ground sampling distance
   int max_texture_size = 8192;           // texels along the longer side of a plane texture
   int visibility_cell = 4;               // visibility is ray cast once per cell x cell texels
+  // Stitching (§5.2) extends each projection by a margin of this fraction of the boundary's
+  // bounding-box diagonal; the region and visibility masks stay inside the polygon.
+  double margin_fraction = 0;
   std::string Check() const;
 };
 
@@ -34,13 +37,15 @@ struct ProjectedImage {
   std::string name;
   cv::Mat image;  // CV_8UC3, the plane raster's size
   cv::Mat mask;   // CV_8UC1, 255 where the texel is visible in this view
+  cv::Mat frame;  // CV_8UC1, 255 where the photo covers the texel (only with a margin)
   double visible_fraction = 0;         // of the plane's area
   Eigen::Vector3d direction;           // unit viewing direction, camera centre to plane centre
   double gsd = 0;                      // scene units per pixel at the plane centre
 };
 
 struct PlaneCandidates {
-  PlaneRaster raster;  // local frame
+  PlaneRaster raster;  // local frame, margin included
+  int margin = 0;      // texels of margin on every side of the polygon's bounding box
   cv::Mat region;      // CV_8UC1, 255 inside the plane's polygon
   std::vector<ProjectedImage> images;
 };

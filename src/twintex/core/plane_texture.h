@@ -1,0 +1,33 @@
+// PlaneTexture: the texture of one proxy polygon on its raster, the result type of the per-plane
+// stages (overlay §4, stitching §5.2, optimisation §5.3) that the atlas packs.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "twintex/core/plane_raster.h"
+
+namespace twintex {
+
+struct PlaneTexture {
+  int plane = -1;
+  PlaneRaster raster;  // local frame
+  cv::Mat image;       // CV_8UC3
+  cv::Mat observed;    // CV_8UC1, texels some selected view saw
+  cv::Mat region;      // CV_8UC1, texels inside the plane polygon
+};
+
+// The texture without a margin of `margin` texels on every side (the raster moves with it).
+inline PlaneTexture CropMargin(const PlaneTexture& t, int margin) {
+  if (margin <= 0) return t;
+  PlaneTexture out = t;
+  const cv::Rect inner(margin, margin, t.image.cols - 2 * margin, t.image.rows - 2 * margin);
+  out.image = t.image(inner).clone();
+  out.observed = t.observed(inner).clone();
+  out.region = t.region(inner).clone();
+  out.raster.corner = t.raster.corner + margin * t.raster.texel * (t.raster.u - t.raster.v);
+  out.raster.width = inner.width;
+  out.raster.height = inner.height;
+  return out;
+}
+
+}  // namespace twintex

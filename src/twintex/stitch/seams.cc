@@ -1,0 +1,190 @@
+#include "twintex/stitch/seams.h"
+
+#include <maxflow/graph.h>
+
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/Sparse>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+namespace twintex {
+
+namespace {
+double ColourDistance(const cv::Vec3b& a, const cv::Vec3b& b) {
+  return std::abs(a[0] - b[0]) + std::abs(a[1] - b[1]) + std::abs(a[2] - b[2]);
+}
+const int kDx[4] = {1, -1, 0, 0}, kDy[4] = {0, 0, 1, -1};
+}  // namespace
+
+cv::Mat GraphCutSeam(const cv::Mat& composite, const cv::Mat& composite_mask, const cv::Mat& image,
+                     const cv::Mat& mask, int band, double* cut_cost) {
+  const cv::Mat new_only = mask & ~composite_mask, overlap = mask & composite_mask;
+  cv::Mat take = new_only.clone();
+  if (cut_cost) *cut_cost = 0;
+  if (cv::countNonZero(overlap) == 0 || cv::countNonZero(new_only) == 0 || band <= 0) return take;
+  cv::Mat dist;
+  cv::distanceTransform(new_only == 0, dist, cv::DIST_L2, cv::DIST_MASK_5);
+  cv::Mat free_px = overlap & (dist <= band);
+  const int rows = mask.rows, cols = mask.cols;
+  cv::Mat node(rows, cols, CV_32S, cv::Scalar(-1));
+  int count = 0;
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c)
+      if (free_px.at<uchar>(r, c)) node.at<int>(r, c) = count++;
+  if (count == 0) return take;
+  using Graph = maxflow::Graph<double, double, double>;
+  Graph g(count, 2 * count);
+  g.add_node(count);
+  const double kEps = 1.0;  // a cut always costs something: shorter seams are preferred
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const int p = node.at<int>(r, c);
+      if (p < 0) continue;
+      const double dp = ColourDistance(composite.at<cv::Vec3b>(r, c), image.at<cv::Vec3b>(r, c));
+      for (int k = 0; k < 4; ++k) {
+        const int rr = r + kDy[k], cc = c + kDx[k];
+        if (rr < 0 || cc < 0 || rr >= rows || cc >= cols) continue;
+        const int q = node.at<int>(rr, cc);
+        if (q >= 0) {
+          if (k % 2 == 0) {  // each pair once
+            const double dq = ColourDistance(composite.at<cv::Vec3b>(rr, cc), image.at<cv::Vec3b>(rr, cc));
+            g.add_edge(p, q, dp + dq + kEps, dp + dq + kEps);
+          }
+        } else if (new_only.at<uchar>(rr, cc)) {
+          g.add_tweights(p, 0, 2 * dp + kEps);  // p stays composite: pays the cut to the new image
+        } else if (composite_mask.at<uchar>(rr, cc)) {
+          g.add_tweights(p, 2 * dp + kEps, 0);  // p goes to the new image: pays the cut to the composite
+        }
+      }
+    }
+  const double flow = g.maxflow();
+  if (cut_cost) *cut_cost = flow;
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const int p = node.at<int>(r, c);
+      if (p >= 0 && g.what_segment(p) == Graph::SINK) take.at<uchar>(r, c) = 255;
+    }
+  return take;
+}
+
+cv::Mat PoissonBlendSeams(const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks,
+                          const cv::Mat& labels, int strip, BlendReport* report) {
+  const int rows = labels.rows, cols = labels.cols;
+  cv::Mat composite(rows, cols, CV_8UC3, cv::Scalar::all(0));
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const int l = labels.at<int>(r, c);
+      if (l >= 0) composite.at<cv::Vec3b>(r, c) = images[l].at<cv::Vec3b>(r, c);
+    }
+  auto seam_step = [&](const cv::Mat& img) {
+    double sum = 0;
+    size_t n = 0;
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c) {
+        const int l = labels.at<int>(r, c);
+        if (l < 0) continue;
+        for (int k : {0, 2}) {
+          const int rr = r + kDy[k], cc = c + kDx[k];
+          if (rr >= rows || cc >= cols) continue;
+          const int m = labels.at<int>(rr, cc);
+          if (m < 0 || m == l) continue;
+          sum += ColourDistance(img.at<cv::Vec3b>(r, c), img.at<cv::Vec3b>(rr, cc)) / 3, ++n;
+        }
+      }
+    return n ? sum / n : 0.0;
+  };
+  BlendReport local;
+  BlendReport& rep = report ? *report : local;
+  rep = {};
+  rep.seam_step_before = seam_step(composite);
+  // Seam pixels, then the strip around them.
+  cv::Mat seam(rows, cols, CV_8UC1, cv::Scalar(0));
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const int l = labels.at<int>(r, c);
+      if (l < 0) continue;
+      for (int k = 0; k < 4; ++k) {
+        const int rr = r + kDy[k], cc = c + kDx[k];
+        if (rr < 0 || cc < 0 || rr >= rows || cc >= cols) continue;
+        const int m = labels.at<int>(rr, cc);
+        if (m >= 0 && m != l) seam.at<uchar>(r, c) = 255;
+      }
+    }
+  if (cv::countNonZero(seam) == 0 || strip <= 0) {
+    rep.seam_step_after = rep.seam_step_before;
+    return composite;
+  }
+  cv::Mat dist;
+  cv::distanceTransform(seam == 0, dist, cv::DIST_L2, cv::DIST_MASK_5);
+  cv::Mat index(rows, cols, CV_32S, cv::Scalar(-1));
+  int n = 0;
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c)
+      if (labels.at<int>(r, c) >= 0 && dist.at<float>(r, c) <= strip) index.at<int>(r, c) = n++;
+  rep.unknowns = n;
+  // Guidance difference f_p - f_q along (p, q).
+  auto value = [&](int img, int r, int c, int ch) { return double(images[img].at<cv::Vec3b>(r, c)[ch]); };
+  auto defined = [&](int img, int r, int c) { return masks[img].at<uchar>(r, c) != 0; };
+  std::vector<Eigen::Triplet<double>> triplets;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, 3);
+  const double kScreen = 1e-3;  // ties each unknown weakly to the composite (a unique solution)
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const int p = index.at<int>(r, c);
+      if (p < 0) continue;
+      const int lp = labels.at<int>(r, c);
+      double diag = kScreen;
+      for (int ch = 0; ch < 3; ++ch) rhs(p, ch) += kScreen * composite.at<cv::Vec3b>(r, c)[ch];
+      for (int k = 0; k < 4; ++k) {
+        const int rr = r + kDy[k], cc = c + kDx[k];
+        if (rr < 0 || cc < 0 || rr >= rows || cc >= cols) continue;
+        const int lq = labels.at<int>(rr, cc);
+        if (lq < 0) continue;  // Neumann at the texture's border
+        diag += 1;
+        for (int ch = 0; ch < 3; ++ch) {
+          double g = 0;
+          if (lp == lq) {
+            g = value(lp, r, c, ch) - value(lp, rr, cc, ch);
+          } else {
+            int used = 0;
+            for (int img : {lp, lq})
+              if (defined(img, r, c) && defined(img, rr, cc)) g += value(img, r, c, ch) - value(img, rr, cc, ch), ++used;
+            g = used ? g / used : 0;
+          }
+          rhs(p, ch) += g;
+        }
+        const int q = index.at<int>(rr, cc);
+        if (q >= 0)
+          triplets.emplace_back(p, q, -1.0);
+        else
+          for (int ch = 0; ch < 3; ++ch) rhs(p, ch) += composite.at<cv::Vec3b>(rr, cc)[ch];  // Dirichlet
+      }
+      triplets.emplace_back(p, p, diag);
+    }
+  Eigen::SparseMatrix<double> A(n, n);
+  A.setFromTriplets(triplets.begin(), triplets.end());
+  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg;
+  cg.setTolerance(1e-6);
+  cg.setMaxIterations(2000);
+  cg.compute(A);
+  Eigen::MatrixXd x0(n, 3);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c)
+      if (const int p = index.at<int>(r, c); p >= 0)
+        for (int ch = 0; ch < 3; ++ch) x0(p, ch) = composite.at<cv::Vec3b>(r, c)[ch];
+  Eigen::MatrixXd x(n, 3);
+  for (int ch = 0; ch < 3; ++ch) {
+    x.col(ch) = cg.solveWithGuess(rhs.col(ch), x0.col(ch));
+    rep.iterations = std::max(rep.iterations, static_cast<int>(cg.iterations()));
+  }
+  cv::Mat out = composite.clone();
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c)
+      if (const int p = index.at<int>(r, c); p >= 0)
+        for (int ch = 0; ch < 3; ++ch)
+          out.at<cv::Vec3b>(r, c)[ch] = cv::saturate_cast<uchar>(std::isfinite(x(p, ch)) ? x(p, ch) : x0(p, ch));
+  rep.seam_step_after = seam_step(out);
+  return out;
+}
+
+}  // namespace twintex

@@ -1,0 +1,31 @@
+// Seams and blending (paper §5.2, after Kwatra et al. 2003 and Pérez et al. 2003): graph-cut
+// seams between overlapping warped images, then Poisson blending in a strip along the seams.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <vector>
+
+namespace twintex {
+
+// Where a newly added image replaces the composite: its pixels the composite lacks, plus the
+// part of the overlap the minimum cut (libmaxflow) gives it. The cut runs inside the overlap
+// within `band` px of the new-only pixels; cost of cutting between neighbours s, t:
+// |A(s) - B(s)| + |A(t) - B(t)| (A composite, B new image, colour L1). Returns CV_8UC1 255/0.
+cv::Mat GraphCutSeam(const cv::Mat& composite, const cv::Mat& composite_mask, const cv::Mat& image,
+                     const cv::Mat& mask, int band, double* cut_cost = nullptr);
+
+struct BlendReport {
+  size_t unknowns = 0;
+  int iterations = 0;
+  double seam_step_before = 0, seam_step_after = 0;  // mean |colour difference| across seams
+};
+
+// Poisson blending in a strip of `strip` px on each side of the seams of `labels` (CV_32S, index
+// into `images`, -1 where no image): inside the strip the result's gradients follow the images'
+// own (across a seam, the mean of both), outside it and at its border the composite is kept.
+// `images` CV_8UC3, `masks` CV_8UC1 (where each image is defined). Solved per channel with
+// conjugate gradient. Returns the blended CV_8UC3 composite.
+cv::Mat PoissonBlendSeams(const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks,
+                          const cv::Mat& labels, int strip, BlendReport* report = nullptr);
+
+}  // namespace twintex

@@ -1,0 +1,41 @@
+// Line-guided texture stitching of one plane (paper §5.2): each selected image, in selection
+// order, is rigidly aligned to B_i (ICP on LoL0 end points), its LoL1 matched to B_i and to the
+// lines of the images already stitched, warped with the adaptive mesh, and the warped images
+// joined by graph-cut seams and Poisson blending.
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "twintex/core/plane_texture.h"
+#include "twintex/lines/levels_of_lines.h"
+#include "twintex/planes/plane.h"
+#include "twintex/stitch/adaptive_mesh.h"
+#include "twintex/stitch/icp.h"
+#include "twintex/views/view_selection.h"
+
+namespace twintex {
+
+struct StitchOptions {
+  bool enabled = true;           // stitch.enabled: false gives the overlay of §4 (issue #4)
+  double margin_fraction = 0.05;  // stitch.margin_fraction: of B_i's bounding-box diagonal
+  double blend_strip = 20;       // blend.strip_width (px, scaled like the line thresholds)
+  double max_icp_rms_fraction = 0.5;  // fall back when the ICP residual exceeds this x icp.max_distance
+  double max_rotation_deg = 5;   // fall back when ICP rotates more than this
+  LineOptions lines;
+  IcpOptions icp;
+  WarpOptions warp;
+  std::string Check() const;
+};
+
+// The stitched texture (margin cropped), or nothing when a check fails; `report` receives the
+// per-image figures and, on failure, "fallback" with the reason. Debug pictures go to
+// `debug_dir` when it is not empty.
+std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidates& candidates,
+                                        const Selection& selection, const StitchOptions& options,
+                                        nlohmann::json* report,
+                                        const std::filesystem::path& debug_dir = {});
+
+}  // namespace twintex

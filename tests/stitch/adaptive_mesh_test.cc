@@ -1,0 +1,89 @@
+#include "twintex/stitch/adaptive_mesh.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+namespace twintex {
+namespace {
+
+TEST(AdaptiveMeshTest, ConstraintsBecomeVertexChainsIncludingIntersections) {
+  // Two crossing lines and one along the top; the crossing point splits both.
+  const LineSet lines = {{{10, 50}, {190, 50}}, {{100, 10}, {100, 90}}, {{20, 5}, {180, 5}}};
+  const AdaptiveMesh mesh = BuildAdaptiveMesh(lines, cv::Size(200, 100));
+  ASSERT_EQ(mesh.line_vertices.size(), 3u);
+  EXPECT_EQ(mesh.line_vertices[0].size(), 3u);  // a, crossing, b
+  EXPECT_EQ(mesh.line_vertices[1].size(), 3u);
+  EXPECT_EQ(mesh.line_vertices[2].size(), 2u);
+  const Eigen::Vector2d crossing = mesh.vertices[mesh.line_vertices[0][1]];
+  EXPECT_NEAR((crossing - Eigen::Vector2d(100, 50)).norm(), 0, 1e-9);
+  // The triangles cover the image rectangle.
+  double area = 0;
+  for (const auto& t : mesh.triangles) {
+    const Eigen::Vector2d a = mesh.vertices[t[0]], b = mesh.vertices[t[1]], c = mesh.vertices[t[2]];
+    const double s = 0.5 * ((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x());
+    EXPECT_GT(s, 0);
+    area += s;
+  }
+  EXPECT_NEAR(area, 200 * 100, 1e-6);
+}
+
+TEST(AdaptiveMeshTest, AlignsMatchedLinesAndKeepsLinesStraight) {
+  // A horizontal line at y = 40 must move onto y = 44 (Ea); a vertical line crossing it must
+  // stay straight (El).
+  const LineSet lines = {{{20, 40}, {180, 40}}, {{100, 10}, {100, 90}}, {{20, 80}, {180, 80}}};
+  AdaptiveMesh mesh = BuildAdaptiveMesh(lines, cv::Size(200, 100));
+  WarpOptions o;
+  const WarpReport r = SolveWarp({{0, {{0, 44}, {200, 44}}}}, o, &mesh);
+  EXPECT_GT(r.alignment_rms_before, 3.9);
+  EXPECT_LT(r.alignment_rms_after, 1.0);  // Er and the smoothness term leave a small residual
+  EXPECT_LT(r.energy_after, r.energy_before);
+  EXPECT_EQ(r.foldovers_left, 0u);
+  for (int v : mesh.line_vertices[0]) EXPECT_NEAR(mesh.Deformed(v).y(), 44, 1.0);
+  // The vertical line's vertices stay on one line (x constant up to a small tolerance).
+  const auto& chain = mesh.line_vertices[1];
+  for (int v : chain) EXPECT_NEAR(mesh.Deformed(v).x(), mesh.Deformed(chain.front()).x(), 0.05);
+  // Warping an image whose row 40 is marked moves the mark to row 44.
+  cv::Mat img(100, 200, CV_8UC1, cv::Scalar(0));
+  cv::line(img, cv::Point(0, 40), cv::Point(199, 40), cv::Scalar(255));
+  const cv::Mat map = InverseWarpMap(mesh, img.size());
+  cv::Mat shifted = map.clone();
+  for (int y = 0; y < map.rows; ++y)
+    for (int x = 0; x < map.cols; ++x) shifted.at<cv::Vec2f>(y, x) -= cv::Vec2f(0.5f, 0.5f);
+  cv::Mat out;
+  cv::remap(img, out, shifted, cv::noArray(), cv::INTER_LINEAR);
+  int best_row = 0;
+  double best = 0;
+  for (int y = 0; y < out.rows; ++y) {
+    const double s = cv::sum(out(cv::Rect(60, y, 80, 1)))[0];
+    if (s > best) best = s, best_row = y;
+  }
+  EXPECT_NEAR(best_row, 44, 1);
+}
+
+TEST(AdaptiveMeshTest, ZeroOffsetsMapEveryPixelToItself) {
+  const AdaptiveMesh mesh = BuildAdaptiveMesh({{{5, 5}, {60, 30}}}, cv::Size(64, 48));
+  const cv::Mat map = InverseWarpMap(mesh, cv::Size(64, 48));
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const cv::Vec2f q = map.at<cv::Vec2f>(y, x);
+      ASSERT_NEAR(q[0], x + 0.5, 1e-4);
+      ASSERT_NEAR(q[1], y + 0.5, 1e-4);
+    }
+}
+
+TEST(AdaptiveMeshTest, RepairsFoldOvers) {
+  // Pulling one line across a neighbouring parallel one would fold the triangles between them.
+  const LineSet lines = {{{20, 40}, {180, 40}}, {{20, 46}, {180, 46}}};
+  AdaptiveMesh mesh = BuildAdaptiveMesh(lines, cv::Size(200, 100));
+  WarpOptions o;
+  o.lambda_smooth = 0;
+  o.lambda_regular = 0.001;
+  const WarpReport r = SolveWarp({{0, {{0, 60}, {200, 60}}}, {1, {{0, 46}, {200, 46}}}}, o, &mesh);
+  EXPECT_GT(r.foldovers_found, 0u);
+  EXPECT_EQ(r.foldovers_left, 0u);
+}
+
+}  // namespace
+}  // namespace twintex
