@@ -8,6 +8,8 @@ BUILD=${BUILD:-build}
 echo "commit $(git rev-parse --short HEAD 2>/dev/null || echo none), $(date -u +%F), $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
 "$BUILD/bin/bench_mesh_io"
 "$BUILD/bin/bench_render"
+echo
+"$BUILD/bin/bench_lines"
 if [[ "${1:-}" == synth ]]; then
   tmp=$(mktemp -d)
   trap 'rm -rf "$tmp"' EXIT

@@ -111,14 +111,18 @@ void RegisterEval(CLI::App* app) {
                Fmt(mean(view_metrics, &ViewMetrics::ssim), 4),
                Fmt(100 * mean(view_metrics, &ViewMetrics::textured_fraction), 1), "n/a");
     if (!plane_metrics.empty()) {
-      fmt::print("\n{:<22} {:>8} {:>7} {:>9} {:>11}\n", "plane (vs gt/)", "PSNR", "SSIM", "textured", "line err px");
+      fmt::print("\n{:<22} {:>8} {:>7} {:>9} {:>11} {:>10} {:>8}\n", "plane (vs gt/)", "PSNR", "SSIM", "textured",
+                 "line err px", "edge shift", "found");
       for (const auto& m : plane_metrics)
-        fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11}\n", m.name, Fmt(m.psnr, 2), Fmt(m.ssim, 4),
-                   Fmt(100 * m.textured_fraction, 1), Fmt(m.line_error, 2));
-      fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11}\n", "mean", Fmt(mean(plane_metrics, &PlaneMetrics::psnr), 2),
+        fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}%\n", m.name, Fmt(m.psnr, 2), Fmt(m.ssim, 4),
+                   Fmt(100 * m.textured_fraction, 1), Fmt(m.line_error, 2), Fmt(m.edge_shift, 2),
+                   Fmt(100 * m.edges_found, 1));
+      fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}%\n", "mean", Fmt(mean(plane_metrics, &PlaneMetrics::psnr), 2),
                  Fmt(mean(plane_metrics, &PlaneMetrics::ssim), 4),
                  Fmt(100 * mean(plane_metrics, &PlaneMetrics::textured_fraction), 1),
-                 Fmt(mean(plane_metrics, &PlaneMetrics::line_error), 2));
+                 Fmt(mean(plane_metrics, &PlaneMetrics::line_error), 2),
+                 Fmt(mean(plane_metrics, &PlaneMetrics::edge_shift), 2),
+                 Fmt(100 * mean(plane_metrics, &PlaneMetrics::edges_found), 1));
     }
     if (!a->out.empty()) {
       nlohmann::json j;
@@ -134,7 +138,9 @@ void RegisterEval(CLI::App* app) {
         j["planes_mean"] = {{"psnr", num(mean(plane_metrics, &PlaneMetrics::psnr))},
                             {"ssim", num(mean(plane_metrics, &PlaneMetrics::ssim))},
                             {"textured_fraction", num(mean(plane_metrics, &PlaneMetrics::textured_fraction))},
-                            {"line_error_texels", num(mean(plane_metrics, &PlaneMetrics::line_error))}};
+                            {"line_error_texels", num(mean(plane_metrics, &PlaneMetrics::line_error))},
+                            {"edge_shift_texels", num(mean(plane_metrics, &PlaneMetrics::edge_shift))},
+                            {"edges_found", num(mean(plane_metrics, &PlaneMetrics::edges_found))}};
       // Written next to the destination and renamed, so a failed run leaves no partial file.
       const fs::path tmp = a->out.string() + ".tmp";
       {

@@ -108,6 +108,47 @@ double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv:
   return n ? sum / n : std::numeric_limits<double>::quiet_NaN();
 }
 
+double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask, double search,
+                        double* found) {
+  cv::Mat gt_gray, out_gray, gt_edges, out_edges, gx[2], gy[2];
+  cv::cvtColor(truth, gt_gray, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(output, out_gray, cv::COLOR_BGR2GRAY);
+  cv::Canny(gt_gray, gt_edges, 50, 150);
+  cv::Canny(out_gray, out_edges, 50, 150);
+  cv::Mat inner;
+  cv::erode(mask, inner, cv::Mat(), cv::Point(-1, -1), 3);
+  gt_edges.setTo(0, inner == 0);
+  const cv::Mat* grays[2] = {&gt_gray, &out_gray};
+  for (int i = 0; i < 2; ++i) {
+    cv::Sobel(*grays[i], gx[i], CV_32F, 1, 0);
+    cv::Sobel(*grays[i], gy[i], CV_32F, 0, 1);
+  }
+  const int w = static_cast<int>(std::ceil(search));
+  const double cos30 = std::cos(M_PI / 6);
+  double sum = 0;
+  size_t n = 0, total = 0;
+  for (int r = 0; r < gt_edges.rows; ++r)
+    for (int c = 0; c < gt_edges.cols; ++c) {
+      if (!gt_edges.at<uchar>(r, c)) continue;
+      ++total;
+      const double ax = gx[0].at<float>(r, c), ay = gy[0].at<float>(r, c), an = std::hypot(ax, ay);
+      if (an < 1e-6) continue;
+      double best = search + 1;
+      for (int dr = -w; dr <= w; ++dr)
+        for (int dc = -w; dc <= w; ++dc) {
+          const int rr = r + dr, cc = c + dc;
+          if (rr < 0 || cc < 0 || rr >= out_edges.rows || cc >= out_edges.cols || !out_edges.at<uchar>(rr, cc)) continue;
+          const double d = std::hypot(dr, dc);
+          if (d >= best) continue;
+          const double bx = gx[1].at<float>(rr, cc), by = gy[1].at<float>(rr, cc), bn = std::hypot(bx, by);
+          if (bn > 1e-6 && (ax * bx + ay * by) / (an * bn) >= cos30) best = d;
+        }
+      if (best <= search) sum += best, ++n;
+    }
+  if (found) *found = total ? double(n) / total : std::numeric_limits<double>::quiet_NaN();
+  return n ? sum / n : std::numeric_limits<double>::quiet_NaN();
+}
+
 PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane) {
   // The whole raster, so that SSIM windows at the mask border see the same surroundings.
   const OrthographicResult out = RenderOrthographic(model, plane.raster, 1.0);
@@ -115,13 +156,15 @@ PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane)
   m.name = plane.name;
   m.mask_texels = cv::countNonZero(plane.mask);
   if (m.mask_texels == 0) {
-    m.psnr = m.ssim = m.textured_fraction = m.line_error = std::numeric_limits<double>::quiet_NaN();
+    m.psnr = m.ssim = m.textured_fraction = m.line_error = m.edge_shift = m.edges_found =
+        std::numeric_limits<double>::quiet_NaN();
     return m;
   }
   m.psnr = Psnr(out.color, plane.texture, plane.mask);
   m.ssim = Ssim(out.color, plane.texture, plane.mask);
   m.textured_fraction = static_cast<double>(cv::countNonZero(out.hit & plane.mask)) / m.mask_texels;
   m.line_error = LineAlignmentError(plane.texture, out.color, plane.mask);
+  m.edge_shift = EdgeDisplacement(plane.texture, out.color, plane.mask, 5, &m.edges_found);
   return m;
 }
 
@@ -159,6 +202,7 @@ nlohmann::json ToJson(const PlaneMetrics& m) {
   const auto num = MetricJson;
   return {{"plane", m.name}, {"psnr", num(m.psnr)}, {"ssim", num(m.ssim)},
           {"textured_fraction", num(m.textured_fraction)}, {"line_error_texels", num(m.line_error)},
+          {"edge_shift_texels", num(m.edge_shift)}, {"edges_found", num(m.edges_found)},
           {"mask_texels", m.mask_texels}};
 }
 

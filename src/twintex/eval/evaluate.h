@@ -44,6 +44,8 @@ struct PlaneMetrics {
   double psnr = 0, ssim = 0;
   double textured_fraction = 0;  // of the gt mask
   double line_error = 0;         // mean distance (texels) from true edges to the output's
+  double edge_shift = 0;         // mean displacement (texels) of true edges found in the output
+  double edges_found = 0;        // fraction of true edge texels found in the output
   size_t mask_texels = 0;
 };
 
@@ -51,6 +53,12 @@ struct PlaneMetrics {
 // nearest edge pixel of `output`, each distance capped at `cap`. NaN without true edges.
 double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
                           double cap = 10);
+
+// "The same edges": for each true edge pixel (Canny, inside `mask`), the nearest output edge
+// pixel within `search` texels whose gradient direction agrees to within 30 degrees. Returns the
+// mean distance over the true edge pixels that have one; `found` gets their fraction.
+double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
+                        double search, double* found);
 
 // Rectifies `model` on the plane (orthographic, along its normal) and compares with the truth.
 PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane);

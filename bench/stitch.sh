@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Line-guided stitching (#5) against the overlay of #4 (stitch.enabled: false), same build:
+# texture time and held-out eval on the real scenes, plus per-plane gt figures on the
+# synthetic building with calibration noise.   bench/stitch.sh [OUT_DIR]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUILD=${BUILD:-build}
+T="$BUILD/bin/twintex"
+OUT=${1:-$(mktemp -d)}
+mkdir -p "$OUT"
+printf 'stitch:\n  enabled: false\n' > "$OUT/overlay.yaml"
+echo "commit $(git rev-parse --short HEAD), $(date -u +%F), $(nproc) cores"
+[[ -d "$OUT/building" ]] || "$T" -q synth --preset building --seed 1 --pose-noise 0.3,0.05 --out "$OUT/building"
+printf '%-14s %-9s %8s %9s %8s %9s %9s %10s\n' scene mode seconds heldPSNR heldSSIM gtPSNR gtSSIM edgeShift
+for scene in building ../shared/datasets/castle-P19 ../shared/datasets/herz-jesu-P8; do
+  name=$(basename "$scene")
+  dir=$scene; [[ $name == building ]] && dir="$OUT/building"
+  gt=(); [[ -d "$dir/gt" ]] && gt=(--gt "$dir/gt")
+  for mode in overlay stitched; do
+    cfg=(); [[ $mode == overlay ]] && cfg=(--config "$OUT/overlay.yaml")
+    rm -rf "$OUT/$name-$mode"
+    start=$(date +%s.%N)
+    "$T" -q texture "$dir" --exclude-views "$dir/holdout.txt" "${cfg[@]}" --out "$OUT/$name-$mode"
+    end=$(date +%s.%N)
+    "$T" -q eval "$dir" --model "$OUT/$name-$mode/model.glb" --holdout "$dir/holdout.txt" "${gt[@]}" \
+      --out "$OUT/$name-$mode.json" > /dev/null
+    /usr/bin/env python3 - "$OUT/$name-$mode.json" "$name" "$mode" "$(echo "$end - $start" | bc)" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1])); p = j.get("planes_mean", {})
+f = lambda v, d=2: "n/a" if v is None else f"{v:.{d}f}"
+print(f"{sys.argv[2]:<14} {sys.argv[3]:<9} {float(sys.argv[4]):8.1f} {f(j['mean']['psnr']):>9} {f(j['mean']['ssim'],4):>8} "
+      f"{f(p.get('psnr')):>9} {f(p.get('ssim'),4):>9} {f(p.get('edge_shift_texels')):>10}")
+PY
+  done
+done
