@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "test_util.h"
@@ -98,6 +99,34 @@ TEST_F(EvalCliTest, BadInputs) {
                    " --views 0000.jpg --lpips " + (*dir_ / "lpips.pt").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("LPIPS"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace twintex
+
+namespace twintex {
+namespace {
+
+// The edge shift measures how far the same edges moved: the texture itself gives 0, the texture
+// shifted sideways by 3 texels gives more than 0.8 and at most 3 (its horizontal edges still
+// coincide), and a blank output finds none.
+TEST(EdgeDisplacementTest, MeasuresTheShiftOfTheSameEdges) {
+  cv::Mat truth(200, 300, CV_8UC3, cv::Scalar(90, 110, 130));
+  for (int k = 0; k < 5; ++k)
+    cv::rectangle(truth, cv::Rect(20 + 55 * k, 40, 30, 60), cv::Scalar(40, 40, 60), cv::FILLED);
+  const cv::Mat mask(truth.size(), CV_8UC1, cv::Scalar(255));
+  double found = 0;
+  EXPECT_NEAR(EdgeDisplacement(truth, truth, mask, 5, &found), 0, 1e-9);
+  EXPECT_NEAR(found, 1, 1e-9);
+  cv::Mat shifted(truth.size(), truth.type(), cv::Scalar(90, 110, 130));
+  truth(cv::Rect(0, 0, 297, 200)).copyTo(shifted(cv::Rect(3, 0, 297, 200)));
+  const double shift = EdgeDisplacement(truth, shifted, mask, 5, &found);
+  EXPECT_GT(found, 0.9);
+  EXPECT_GT(shift, 0.8);
+  EXPECT_LT(shift, 3.01);
+  const cv::Mat blank(truth.size(), truth.type(), cv::Scalar(90, 110, 130));
+  EXPECT_TRUE(std::isnan(EdgeDisplacement(truth, blank, mask, 5, &found)));
+  EXPECT_NEAR(found, 0, 1e-9);
 }
 
 }  // namespace

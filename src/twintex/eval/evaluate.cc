@@ -85,16 +85,28 @@ std::vector<GroundTruthPlane> ReadGroundTruthPlanes(const fs::path& gt_dir) {
   return planes;
 }
 
-double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask, double cap) {
+namespace {
+// Grey images and Canny edges of truth and output; the true edges inside the mask only, away
+// from its border (the mask boundary is not a facade line).
+struct EdgeMaps {
   cv::Mat gt_gray, out_gray, gt_edges, out_edges;
-  cv::cvtColor(truth, gt_gray, cv::COLOR_BGR2GRAY);
-  cv::cvtColor(output, out_gray, cv::COLOR_BGR2GRAY);
-  cv::Canny(gt_gray, gt_edges, 50, 150);
-  cv::Canny(out_gray, out_edges, 50, 150);
-  // Edges inside the mask only, away from its border (the mask boundary is not a facade line).
+};
+EdgeMaps FindEdges(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask) {
+  EdgeMaps e;
+  cv::cvtColor(truth, e.gt_gray, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(output, e.out_gray, cv::COLOR_BGR2GRAY);
+  cv::Canny(e.gt_gray, e.gt_edges, 50, 150);
+  cv::Canny(e.out_gray, e.out_edges, 50, 150);
   cv::Mat inner;
   cv::erode(mask, inner, cv::Mat(), cv::Point(-1, -1), 3);
-  gt_edges.setTo(0, inner == 0);
+  e.gt_edges.setTo(0, inner == 0);
+  return e;
+}
+}  // namespace
+
+double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask, double cap) {
+  const EdgeMaps e = FindEdges(truth, output, mask);
+  const cv::Mat &gt_edges = e.gt_edges, &out_edges = e.out_edges;
   cv::Mat dist;
   cv::distanceTransform(out_edges == 0, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
   double sum = 0;
@@ -110,15 +122,10 @@ double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv:
 
 double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask, double search,
                         double* found) {
-  cv::Mat gt_gray, out_gray, gt_edges, out_edges, gx[2], gy[2];
-  cv::cvtColor(truth, gt_gray, cv::COLOR_BGR2GRAY);
-  cv::cvtColor(output, out_gray, cv::COLOR_BGR2GRAY);
-  cv::Canny(gt_gray, gt_edges, 50, 150);
-  cv::Canny(out_gray, out_edges, 50, 150);
-  cv::Mat inner;
-  cv::erode(mask, inner, cv::Mat(), cv::Point(-1, -1), 3);
-  gt_edges.setTo(0, inner == 0);
-  const cv::Mat* grays[2] = {&gt_gray, &out_gray};
+  const EdgeMaps e = FindEdges(truth, output, mask);
+  const cv::Mat &gt_edges = e.gt_edges, &out_edges = e.out_edges;
+  cv::Mat gx[2], gy[2];
+  const cv::Mat* grays[2] = {&e.gt_gray, &e.out_gray};
   for (int i = 0; i < 2; ++i) {
     cv::Sobel(*grays[i], gx[i], CV_32F, 1, 0);
     cv::Sobel(*grays[i], gy[i], CV_32F, 0, 1);

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
@@ -117,7 +116,7 @@ class Elsed {
       // Candidate neighbours: the three ahead along the walking axis.
       cv::Point cand[3];
       if (hz) {
-        const int dir = sx != 0 ? sx : (sy != 0 ? (Gradient(p.x + 1, p.y) >= Gradient(p.x - 1, p.y) ? 1 : -1) : 1);
+        const int dir = sx != 0 ? sx : (Gradient(p.x + 1, p.y) >= Gradient(p.x - 1, p.y) ? 1 : -1);
         for (int k = 0; k < 3; ++k) cand[k] = {p.x + dir, p.y + k - 1};
       } else {
         const int dir = sy != 0 ? sy : (Gradient(p.x, p.y + 1) >= Gradient(p.x, p.y - 1) ? 1 : -1);

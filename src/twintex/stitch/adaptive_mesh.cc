@@ -9,7 +9,6 @@
 #include <Eigen/Sparse>
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <optional>
 
 namespace twintex {
@@ -103,22 +102,29 @@ WarpReport SolveWarp(const std::vector<LineMatch>& matches, const WarpOptions& o
   std::vector<const LineSegment*> reference_of(mesh->line_vertices.size(), nullptr);
   for (const LineMatch& m : matches)
     if (m.line >= 0 && m.line < static_cast<int>(reference_of.size())) reference_of[m.line] = &m.reference;
+  // RMS distance of the matched lines' end points (rest or deformed) to their reference lines.
+  auto alignment_rms = [&](bool deformed) {
+    double sum = 0;
+    size_t count = 0;
+    for (size_t j = 0; j < mesh->line_vertices.size(); ++j) {
+      const auto& chain = mesh->line_vertices[j];
+      if (chain.size() < 2 || !reference_of[j]) continue;
+      for (int v : {chain.front(), chain.back()})
+        sum += std::pow(reference_of[j]->SignedDistance(deformed ? mesh->Deformed(v) : V[v]), 2), ++count;
+    }
+    return count ? std::sqrt(sum / count) : 0.0;
+  };
   // Ea: matched end points onto their reference lines.
   const double wa = std::sqrt(o.lambda_align), wl = std::sqrt(o.lambda_preserve);
-  double align_sq = 0;
-  size_t align_n = 0;
   for (size_t j = 0; j < mesh->line_vertices.size(); ++j) {
     const auto& chain = mesh->line_vertices[j];
     if (chain.size() < 2 || !reference_of[j]) continue;
     const LineSegment& ref = *reference_of[j];
     const Eigen::Vector2d nr = ref.Normal();
     const double c = nr.dot(ref.a);
-    for (int v : {chain.front(), chain.back()}) {
-      row({{2 * v, wa * nr.x()}, {2 * v + 1, wa * nr.y()}}, wa * (c - nr.dot(V[v])));
-      align_sq += std::pow(nr.dot(V[v]) - c, 2), ++align_n;
-    }
+    for (int v : {chain.front(), chain.back()}) row({{2 * v, wa * nr.x()}, {2 * v + 1, wa * nr.y()}}, wa * (c - nr.dot(V[v])));
   }
-  report.alignment_rms_before = align_n ? std::sqrt(align_sq / align_n) : 0;
+  report.alignment_rms_before = alignment_rms(false);
   // El: consecutive vertices of each line keep their difference along the line (straightness);
   // a matched line takes its reference's normal.
   for (size_t j = 0; j < mesh->line_vertices.size(); ++j) {
@@ -184,14 +190,7 @@ WarpReport SolveWarp(const std::vector<LineMatch>& matches, const WarpOptions& o
   report.foldovers_left = bad.size();
   for (int v = 0; v < n; ++v) x[2 * v] = mesh->offsets[v].x(), x[2 * v + 1] = mesh->offsets[v].y();
   report.energy_after = (A * x - b).squaredNorm();
-  align_sq = 0;
-  for (size_t j = 0; j < mesh->line_vertices.size(); ++j) {
-    const auto& chain = mesh->line_vertices[j];
-    if (chain.size() < 2 || !reference_of[j]) continue;
-    const Eigen::Vector2d nr = reference_of[j]->Normal();
-    for (int v : {chain.front(), chain.back()}) align_sq += std::pow(nr.dot(mesh->Deformed(v) - reference_of[j]->a), 2);
-  }
-  report.alignment_rms_after = align_n ? std::sqrt(align_sq / align_n) : 0;
+  report.alignment_rms_after = alignment_rms(true);
   return report;
 }
 

@@ -77,6 +77,21 @@ std::vector<Eigen::Vector2d> IcpSource(const LineSet& lol0, const std::vector<Bo
   return out;
 }
 
+// `positions` (CV_32FC2, continuous coordinates in the registered frame; below -1e5: none)
+// taken back through T^-1 to OpenCV pixel indices of the projection, for cv::remap.
+cv::Mat ToProjectionIndices(cv::Mat positions, const Rigid2& T) {
+  const Rigid2 Ti = T.Inverse();
+  for (int y = 0; y < positions.rows; ++y) {
+    auto* row = positions.ptr<cv::Vec2f>(y);
+    for (int x = 0; x < positions.cols; ++x) {
+      if (row[x][0] < -1e5f) continue;
+      const Eigen::Vector2d q = Ti(Eigen::Vector2d(row[x][0], row[x][1]));
+      row[x] = cv::Vec2f(float(q.x() - 0.5), float(q.y() - 0.5));
+    }
+  }
+  return positions;
+}
+
 cv::Point2f Cv(const Eigen::Vector2d& p) { return {float(p.x()), float(p.y())}; }
 
 struct Stitched {
@@ -219,18 +234,10 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
     if (warp.energy_after > warp.energy_before * (1 + 1e-9) + 1e-9)
       return fail(fmt::format("{}: warp energy not reduced", p.name));
     // Pixels: output -> mesh rest frame (registered) -> projection (T^-1), OpenCV index centres.
-    cv::Mat map = InverseWarpMap(mesh, size);
-    const Rigid2 Ti = T.Inverse();
-    double max_shift = T.t.norm();
-    for (const Eigen::Vector2d& d : mesh.offsets) max_shift = std::max(max_shift, d.norm() + T.t.norm());
-    for (int y = 0; y < size.height; ++y) {
-      auto* row = map.ptr<cv::Vec2f>(y);
-      for (int x = 0; x < size.width; ++x) {
-        if (row[x][0] < -1e5f) continue;
-        const Eigen::Vector2d q = Ti(Eigen::Vector2d(row[x][0], row[x][1]));
-        row[x] = cv::Vec2f(float(q.x() - 0.5), float(q.y() - 0.5));
-      }
-    }
+    const cv::Mat map = ToProjectionIndices(InverseWarpMap(mesh, size), T);
+    double max_offset = 0;
+    for (const Eigen::Vector2d& d : mesh.offsets) max_offset = std::max(max_offset, d.norm());
+    const double max_shift = T.t.norm() + max_offset;
     // The visibility mask reaches a little beyond the polygon so that moved content fills it.
     cv::Mat source_mask;
     const int grow = static_cast<int>(std::ceil(max_shift)) + 1;
@@ -257,15 +264,10 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
       DrawLines(&lol, boundary_lines, cv::Scalar(0, 0, 128), 2);
       const std::string stem = fmt::format("plane_{:03d}_image_{}", plane.id, n + 1);
       cv::imwrite((debug_dir / (stem + "_lols.png")).string(), lol);
-      cv::Mat before = p.image.clone(), after = st.image.clone();
-      cv::Mat registered;
-      cv::Mat rigid_map(size, CV_32FC2);
+      cv::Mat centres(size, CV_32FC2), before, after = st.image.clone();
       for (int y = 0; y < size.height; ++y)
-        for (int x = 0; x < size.width; ++x) {
-          const Eigen::Vector2d q = Ti(Eigen::Vector2d(x + 0.5, y + 0.5));
-          rigid_map.at<cv::Vec2f>(y, x) = cv::Vec2f(float(q.x() - 0.5), float(q.y() - 0.5));
-        }
-      cv::remap(p.image, before, rigid_map, cv::noArray(), cv::INTER_LINEAR);
+        for (int x = 0; x < size.width; ++x) centres.at<cv::Vec2f>(y, x) = cv::Vec2f(x + 0.5f, y + 0.5f);
+      cv::remap(p.image, before, ToProjectionIndices(centres, T), cv::noArray(), cv::INTER_LINEAR);
       DrawMesh(&before, mesh, false);
       DrawMesh(&after, mesh, true);
       DrawLines(&before, boundary_lines, cv::Scalar(0, 0, 255), 1);
