@@ -256,7 +256,7 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
     if (!debug_dir.empty()) {
       cv::Mat lol = p.image.clone();
       DrawLines(&lol, segments, cv::Scalar(160, 160, 160), 1);
-      DrawLines(&lol, Transformed(lol0, T.Inverse()), cv::Scalar(0, 0, 255), 2);
+      DrawLines(&lol, lol0, cv::Scalar(0, 0, 255), 2);  // detected in this frame; LoL1 is registered
       LineSet matched, others;
       for (size_t j = 0; j < lol1.lines.size(); ++j) (lol1.edge[j] >= 0 ? matched : others).push_back(lol1.lines[j]);
       DrawLines(&lol, Transformed(others, T.Inverse()), cv::Scalar(0, 200, 0), 1);
