@@ -2,6 +2,8 @@
 # Line-guided stitching (#5) against the overlay of #4 (stitch.enabled: false), same build:
 # texture time and held-out eval on the real scenes, plus per-plane gt figures on the
 # synthetic building with calibration noise.   bench/stitch.sh [OUT_DIR]
+# edgeShift: true edges to the same output edges, gt texels; shiftOut: the same in the output's
+# texels; lines / straightRMS: lines >= 200 px in the textures and their RMS from straight (px).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build}
@@ -11,7 +13,7 @@ mkdir -p "$OUT"
 printf 'stitch:\n  enabled: false\n' > "$OUT/overlay.yaml"
 echo "commit $(git rev-parse --short HEAD), $(date -u +%F), $(nproc) cores"
 [[ -d "$OUT/building" ]] || "$T" -q synth --preset building --seed 1 --pose-noise 0.3,0.05 --out "$OUT/building"
-printf '%-14s %-9s %8s %9s %8s %9s %9s %10s\n' scene mode seconds heldPSNR heldSSIM gtPSNR gtSSIM edgeShift
+printf "%-14s %-9s %8s %9s %8s %9s %9s %10s %9s %6s %9s\n" scene mode seconds heldPSNR heldSSIM gtPSNR gtSSIM edgeShift shiftOut lines straightRMS
 for scene in building ../shared/datasets/castle-P19 ../shared/datasets/herz-jesu-P8; do
   name=$(basename "$scene")
   dir=$scene; [[ $name == building ]] && dir="$OUT/building"
@@ -29,7 +31,8 @@ import json, sys
 j = json.load(open(sys.argv[1])); p = j.get("planes_mean", {})
 f = lambda v, d=2: "n/a" if v is None else f"{v:.{d}f}"
 print(f"{sys.argv[2]:<14} {sys.argv[3]:<9} {float(sys.argv[4]):8.1f} {f(j['mean']['psnr']):>9} {f(j['mean']['ssim'],4):>8} "
-      f"{f(p.get('psnr')):>9} {f(p.get('ssim'),4):>9} {f(p.get('edge_shift_texels')):>10}")
+      f"{f(p.get('psnr')):>9} {f(p.get('ssim'),4):>9} {f(p.get('edge_shift_texels')):>10} "
+      f"{f(p.get('edge_shift_output_texels')):>9} {j['texture_lines']['lines']:>6} {f(j['texture_lines']['rms_mean_px'],3):>9}")
 PY
   done
 done

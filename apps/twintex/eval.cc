@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "twintex/core/progress.h"
 #include "twintex/eval/evaluate.h"
+#include "twintex/eval/line_straightness.h"
 #include "twintex/io/file_util.h"
 #include "twintex/io/model_io.h"
 
@@ -92,10 +93,29 @@ void RegisterEval(CLI::App* app) {
       Progress progress("eval: planes", planes.size(), "planes");
       for (const auto& p : planes) {
         plane_metrics.push_back(EvaluatePlane(model_renderer, p));
+        plane_metrics.back().output_texel = OutputTexelSize(model, p);
         progress.Step();
       }
     }
 
+    // Straightness of the long lines in the output textures (all atlases together).
+    LineStraightness straightness;
+    {
+      const std::vector<cv::Mat> masks = AtlasUseMasks(model);
+      double sum = 0, straight = 0;
+      straightness.rms_max = 0;
+      for (size_t a = 0; a < model.atlases.size(); ++a) {
+        const LineStraightness s = MeasureLineStraightness(model.atlases[a], masks[a]);
+        if (!s.lines) continue;
+        straightness.lines += s.lines;
+        sum += s.rms_mean * s.lines, straight += s.straight_fraction * s.lines;
+        straightness.rms_max = std::max(straightness.rms_max, s.rms_max);
+      }
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      straightness.rms_mean = straightness.lines ? sum / straightness.lines : nan;
+      straightness.straight_fraction = straightness.lines ? straight / straightness.lines : nan;
+      if (!straightness.lines) straightness.rms_max = nan;
+    }
     auto mean = [](const auto& items, auto field) {
       double s = 0;
       size_t n = 0;
@@ -103,6 +123,11 @@ void RegisterEval(CLI::App* app) {
         if (std::isfinite(m.*field)) s += m.*field, ++n;
       return n ? s / n : std::numeric_limits<double>::quiet_NaN();
     };
+    double shift_sum = 0;
+    size_t shift_n = 0;
+    for (const auto& m : plane_metrics)
+      if (std::isfinite(m.EdgeShiftOutputTexels())) shift_sum += m.EdgeShiftOutputTexels(), ++shift_n;
+    const double mean_shift_out = shift_n ? shift_sum / shift_n : std::numeric_limits<double>::quiet_NaN();
     fmt::print("{:<16} {:>8} {:>7} {:>9} {:>6}\n", "view", "PSNR", "SSIM", "textured", "LPIPS");
     for (const auto& m : view_metrics)
       fmt::print("{:<16} {:>8} {:>7} {:>8}% {:>6}\n", m.name, Fmt(m.psnr, 2), Fmt(m.ssim, 4),
@@ -111,19 +136,23 @@ void RegisterEval(CLI::App* app) {
                Fmt(mean(view_metrics, &ViewMetrics::ssim), 4),
                Fmt(100 * mean(view_metrics, &ViewMetrics::textured_fraction), 1), "n/a");
     if (!plane_metrics.empty()) {
-      fmt::print("\n{:<22} {:>8} {:>7} {:>9} {:>11} {:>10} {:>8}\n", "plane (vs gt/)", "PSNR", "SSIM", "textured",
-                 "line err px", "edge shift", "found");
+      fmt::print("\n{:<22} {:>8} {:>7} {:>9} {:>11} {:>10} {:>8} {:>10}\n", "plane (vs gt/)", "PSNR", "SSIM",
+                 "textured", "line err px", "edge shift", "found", "shift out");
       for (const auto& m : plane_metrics)
-        fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}%\n", m.name, Fmt(m.psnr, 2), Fmt(m.ssim, 4),
+        fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}% {:>10}\n", m.name, Fmt(m.psnr, 2), Fmt(m.ssim, 4),
                    Fmt(100 * m.textured_fraction, 1), Fmt(m.line_error, 2), Fmt(m.edge_shift, 2),
-                   Fmt(100 * m.edges_found, 1));
-      fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}%\n", "mean", Fmt(mean(plane_metrics, &PlaneMetrics::psnr), 2),
+                   Fmt(100 * m.edges_found, 1), Fmt(m.EdgeShiftOutputTexels(), 2));
+      fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}% {:>10}\n", "mean", Fmt(mean(plane_metrics, &PlaneMetrics::psnr), 2),
                  Fmt(mean(plane_metrics, &PlaneMetrics::ssim), 4),
                  Fmt(100 * mean(plane_metrics, &PlaneMetrics::textured_fraction), 1),
                  Fmt(mean(plane_metrics, &PlaneMetrics::line_error), 2),
                  Fmt(mean(plane_metrics, &PlaneMetrics::edge_shift), 2),
-                 Fmt(100 * mean(plane_metrics, &PlaneMetrics::edges_found), 1));
+                 Fmt(100 * mean(plane_metrics, &PlaneMetrics::edges_found), 1), Fmt(mean_shift_out, 2));
+      fmt::print("(edge shift in gt texels; shift out: the same in the output's own texels)\n");
     }
+    fmt::print("\nlong lines (>= 200 px) in the textures: {}, RMS from straight {} px (max {}), {}% within 0.5 px\n",
+               straightness.lines, Fmt(straightness.rms_mean, 3), Fmt(straightness.rms_max, 3),
+               Fmt(100 * straightness.straight_fraction, 1));
     if (!a->out.empty()) {
       nlohmann::json j;
       j["model"] = a->model.string();
@@ -133,6 +162,9 @@ void RegisterEval(CLI::App* app) {
       j["mean"] = {{"psnr", num(mean(view_metrics, &ViewMetrics::psnr))},
                    {"ssim", num(mean(view_metrics, &ViewMetrics::ssim))},
                    {"textured_fraction", num(mean(view_metrics, &ViewMetrics::textured_fraction))}};
+      j["texture_lines"] = {{"min_length_px", 200}, {"lines", straightness.lines},
+                            {"rms_mean_px", num(straightness.rms_mean)}, {"rms_max_px", num(straightness.rms_max)},
+                            {"straight_fraction", num(straightness.straight_fraction)}};
       for (const auto& m : plane_metrics) j["planes"].push_back(ToJson(m));
       if (!plane_metrics.empty())
         j["planes_mean"] = {{"psnr", num(mean(plane_metrics, &PlaneMetrics::psnr))},
@@ -140,6 +172,7 @@ void RegisterEval(CLI::App* app) {
                             {"textured_fraction", num(mean(plane_metrics, &PlaneMetrics::textured_fraction))},
                             {"line_error_texels", num(mean(plane_metrics, &PlaneMetrics::line_error))},
                             {"edge_shift_texels", num(mean(plane_metrics, &PlaneMetrics::edge_shift))},
+                            {"edge_shift_output_texels", num(mean_shift_out)},
                             {"edges_found", num(mean(plane_metrics, &PlaneMetrics::edges_found))}};
       // Written next to the destination and renamed, so a failed run leaves no partial file.
       const fs::path tmp = a->out.string() + ".tmp";

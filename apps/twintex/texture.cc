@@ -78,6 +78,12 @@ TextureConfig ReadConfig(const fs::path& path) {
   get("stitch", "margin_fraction", &c.stitch.margin_fraction);
   get("stitch", "max_icp_rms_fraction", &c.stitch.max_icp_rms_fraction);
   get("stitch", "max_rotation_deg", &c.stitch.max_rotation_deg);
+  get("stitch", "registration", &c.stitch.registration);
+  get("registration", "max_shift", &c.stitch.edges.max_shift);
+  get("registration", "max_rotation_deg", &c.stitch.edges.max_rotation_deg);
+  get("registration", "shift_prior", &c.stitch.edges.shift_prior);
+  get("registration", "min_contrast", &c.stitch.edges.min_contrast);
+  get("lines", "match_distance_registered", &c.stitch.registered_match_distance);
   get("blend", "strip_width", &c.stitch.blend_strip);
   LineOptions& l = c.stitch.lines;
   get("lines", "detector", &l.detector);

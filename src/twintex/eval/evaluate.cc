@@ -156,11 +156,40 @@ double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::M
   return n ? sum / n : std::numeric_limits<double>::quiet_NaN();
 }
 
+double OutputTexelSize(const TexturedModel& model, const GroundTruthPlane& plane) {
+  const PolygonMesh& m = model.mesh;
+  if (!m.HasTexcoords()) return std::numeric_limits<double>::quiet_NaN();
+  const Eigen::Vector3d n = plane.raster.normal.normalized();
+  const double offset = n.dot(plane.raster.corner);
+  double world = 0, texels = 0;
+  for (size_t f = 0; f < m.NumFaces(); ++f) {
+    const int32_t mat = m.face_material.empty() ? -1 : m.face_material[f];
+    if (mat < 0 || mat >= static_cast<int32_t>(model.atlases.size())) continue;
+    const auto ids = m.Face(f);
+    const auto uv = m.FaceTexcoords(f);
+    bool in_plane = true;
+    for (uint32_t v : ids)
+      in_plane = in_plane && std::abs(n.dot(m.vertices[v] + model.origin) - offset) < 2 * plane.raster.texel;
+    const Eigen::Vector3d a = m.FaceAreaNormal(f);
+    if (!in_plane || a.norm() < 1e-12 || std::abs(a.normalized().dot(n)) < 0.99) continue;
+    double uv_area = 0;  // shoelace, in texels of the face's atlas
+    const cv::Size size = model.atlases[mat].size();
+    for (size_t k = 0; k < uv.size(); ++k) {
+      const Eigen::Vector2d p = m.texcoords[uv[k]], q = m.texcoords[uv[(k + 1) % uv.size()]];
+      uv_area += (p.x() * q.y() - q.x() * p.y()) * size.width * size.height;
+    }
+    world += a.norm();
+    texels += std::abs(uv_area) / 2;
+  }
+  return texels > 0 ? std::sqrt(world / texels) : std::numeric_limits<double>::quiet_NaN();
+}
+
 PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane) {
   // The whole raster, so that SSIM windows at the mask border see the same surroundings.
   const OrthographicResult out = RenderOrthographic(model, plane.raster, 1.0);
   PlaneMetrics m;
   m.name = plane.name;
+  m.gt_texel = plane.raster.texel;
   m.mask_texels = cv::countNonZero(plane.mask);
   if (m.mask_texels == 0) {
     m.psnr = m.ssim = m.textured_fraction = m.line_error = m.edge_shift = m.edges_found =
@@ -210,6 +239,9 @@ nlohmann::json ToJson(const PlaneMetrics& m) {
   return {{"plane", m.name}, {"psnr", num(m.psnr)}, {"ssim", num(m.ssim)},
           {"textured_fraction", num(m.textured_fraction)}, {"line_error_texels", num(m.line_error)},
           {"edge_shift_texels", num(m.edge_shift)}, {"edges_found", num(m.edges_found)},
+          // The same shift in the output's own texels (the gt raster is usually finer).
+          {"output_texel", num(m.output_texel)},
+          {"edge_shift_output_texels", num(m.EdgeShiftOutputTexels())},
           {"mask_texels", m.mask_texels}};
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -46,6 +47,9 @@ struct PlaneMetrics {
   double line_error = 0;         // mean distance (texels) from true edges to the output's
   double edge_shift = 0;         // mean displacement (texels) of true edges found in the output
   double edges_found = 0;        // fraction of true edge texels found in the output
+  double gt_texel = 0;           // the truth's texel size (scene units)
+  double output_texel = std::numeric_limits<double>::quiet_NaN();  // the output's, on this plane
+  double EdgeShiftOutputTexels() const { return edge_shift * gt_texel / output_texel; }
   size_t mask_texels = 0;
 };
 
@@ -59,6 +63,10 @@ double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv:
 // mean distance over the true edge pixels that have one; `found` gets their fraction.
 double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
                         double search, double* found);
+
+// The texel size (scene units) of `model`'s texture on the faces lying in the plane: world area
+// over texture area, summed over those faces. NaN when no face lies in it.
+double OutputTexelSize(const TexturedModel& model, const GroundTruthPlane& plane);
 
 // Rectifies `model` on the plane (orthographic, along its normal) and compares with the truth.
 PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane);

@@ -16,7 +16,9 @@ std::string StitchOptions::Check() const {
   if (!(margin_fraction >= 0 && margin_fraction <= 0.5)) return "stitch.margin_fraction must be in [0, 0.5]";
   if (!(blend_strip >= 0)) return "blend.strip_width must be >= 0";
   if (!(max_icp_rms_fraction > 0) || !(max_rotation_deg > 0)) return "stitch fallback limits must be positive";
-  for (const std::string& p : {lines.Check(), icp.Check(), warp.Check()})
+  if (registration != "edges" && registration != "icp") return "stitch.registration must be edges or icp";
+  if (!(registered_match_distance > 0)) return "lines.match_distance_registered must be positive";
+  for (const std::string& p : {lines.Check(), icp.Check(), warp.Check(), edges.Check()})
     if (!p.empty()) return p;
   return {};
 }
@@ -138,7 +140,12 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
   IcpOptions icp = o.icp;
   icp.max_distance = th.icp_distance;
   rep["stitch"] = {{"texel_px_scale", o.lines.Scale(cv::Size(size.width - 2 * m, size.height - 2 * m))},
-                   {"detector", o.lines.detector}, {"margin_texels", m}};
+                   {"detector", o.lines.detector}, {"margin_texels", m},
+                   // The stitching frame: texel (col, row) centre = corner + (col+.5) texel u - (row+.5) texel v.
+                   {"raster", {{"corner", {c.raster.corner.x(), c.raster.corner.y(), c.raster.corner.z()}},
+                               {"u", {c.raster.u.x(), c.raster.u.y(), c.raster.u.z()}},
+                               {"v", {c.raster.v.x(), c.raster.v.y(), c.raster.v.z()}},
+                               {"texel", c.raster.texel}}}};
   auto fail = [&](const std::string& reason) -> std::optional<PlaneTexture> {
     rep["stitch"]["fallback"] = reason;
     spdlog::debug("plane {}: stitching falls back to the overlay: {}", plane.id, reason);
@@ -176,15 +183,30 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
                  {"rotation_deg", align.transform.AngleDeg()},
                  {"translation_px", {align.transform.t.x(), align.transform.t.y()}},
                  {"used", align.converged}};
-    if (align.converged && align.rms_after > o.max_icp_rms_fraction * th.icp_distance)
-      return fail(fmt::format("{}: ICP residual {:.1f} px too high", p.name, align.rms_after));
-    if (std::abs(align.transform.AngleDeg()) > o.max_rotation_deg)
-      return fail(fmt::format("{}: ICP rotation {:.1f} deg too large", p.name, align.transform.AngleDeg()));
-    const Rigid2& T = align.transform;
+    EdgeRegistration by_edges;
+    if (o.registration == "edges") {
+      by_edges = RegisterToBoundaryEdges(gray, frame, p.mask, boundary, o.edges);
+      ir["edges"] = {{"determined", by_edges.determined}, {"dof", by_edges.dof}, {"samples", by_edges.samples},
+                     {"weak_edges_dropped", by_edges.weak_edges_dropped}, {"edge_contrast", by_edges.contrast},
+                     {"score_identity", by_edges.score_identity}, {"score", by_edges.score},
+                     {"rotation_deg", by_edges.transform.AngleDeg()},
+                     {"translation_px", {by_edges.transform.t.x(), by_edges.transform.t.y()}}};
+    }
+    ir["registration"] = by_edges.determined ? "edges" : "icp";
+    if (!by_edges.determined) {
+      if (align.converged && align.rms_after > o.max_icp_rms_fraction * th.icp_distance)
+        return fail(fmt::format("{}: ICP residual {:.1f} px too high", p.name, align.rms_after));
+      if (std::abs(align.transform.AngleDeg()) > o.max_rotation_deg)
+        return fail(fmt::format("{}: ICP rotation {:.1f} deg too large", p.name, align.transform.AngleDeg()));
+    }
+    const Rigid2& T = by_edges.determined ? by_edges.transform : align.transform;
     // LoL1: registered lines matched to B_i and refined (i-iv); LoL2 clusters.
     const LineSet lines = Transformed(MergeLines(segments, o.lines.merge_cos, th.merge_distance, th.merge_gap,
                                                  th.cluster_min_length), T);
-    const LoL1 lol1 = MatchBoundary(lines, boundary, o.lines.match_angle_deg, th.match_distance, th.match_nonoverlap);
+    // D_l: the paper's 10 px allows for ICP's residual; after the edge registration a line more
+    // than a few px from B_i or from a stitched line is another line (measured: #5 note).
+    const double match_distance = by_edges.determined ? o.registered_match_distance : th.match_distance;
+    const LoL1 lol1 = MatchBoundary(lines, boundary, o.lines.match_angle_deg, match_distance, th.match_nonoverlap);
     const auto lol2 = ClusterLines(lol1.lines, size, th.cluster_min_length, o.lines.max_center_distance, o.lines.max_radius);
     // Matches: boundary lines to their edges; the other lines to the lines of the images
     // already stitched (θ, D_l, and N < match_nonoverlap for boundary lines, overlap otherwise),
@@ -202,7 +224,7 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
       const int mx = static_cast<int>(mid.x()), my = static_cast<int>(mid.y());
       if (mx < 0 || my < 0 || mx >= size.width || my >= size.height || !observed.at<uchar>(my, mx)) continue;
       const LineSegment* best = nullptr;
-      double best_d = th.match_distance;
+      double best_d = match_distance;
       for (const Stitched& st : done)
         for (size_t k = 0; k < st.lines.size(); ++k) {
           const LineSegment& r = st.lines[k];

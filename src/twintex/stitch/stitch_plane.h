@@ -13,6 +13,7 @@
 #include "twintex/lines/levels_of_lines.h"
 #include "twintex/planes/plane.h"
 #include "twintex/stitch/adaptive_mesh.h"
+#include "twintex/stitch/edge_registration.h"
 #include "twintex/stitch/icp.h"
 #include "twintex/views/view_selection.h"
 
@@ -24,6 +25,11 @@ struct StitchOptions {
   double blend_strip = 20;       // blend.strip_width (px, scaled like the line thresholds)
   double max_icp_rms_fraction = 0.5;  // fall back when the ICP residual exceeds this x icp.max_distance
   double max_rotation_deg = 5;   // fall back when ICP rotates more than this
+  // stitch.registration: "edges" (ours, stitch/edge_registration; ICP where B_i is not seen
+  // enough) or "icp" (the paper's).
+  std::string registration = "edges";
+  EdgeRegistrationOptions edges;
+  double registered_match_distance = 3;  // lines.match_distance_registered: D_l (px) after it
   LineOptions lines;
   IcpOptions icp;
   WarpOptions warp;

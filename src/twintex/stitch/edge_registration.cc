@@ -1,0 +1,284 @@
+#include "twintex/stitch/edge_registration.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <tbb/parallel_for.h>
+
+namespace twintex {
+
+std::string EdgeRegistrationOptions::Check() const {
+  if (!(max_shift > 0) || !(max_rotation_deg >= 0) || !(rotation_step_deg > 0) || !(sample_step > 0))
+    return "registration: max_shift, rotation_step_deg and sample_step must be positive";
+  if (min_samples < 2) return "registration.min_samples must be >= 2";
+  if (!(min_contrast >= 0)) return "registration.min_contrast must be >= 0";
+  if (!(shift_prior >= 0)) return "registration.shift_prior must be >= 0";
+  return {};
+}
+
+namespace {
+
+constexpr int kSeenDistance = 3;  // px from B_i to a texel where the plane is visible
+
+struct Sample {
+  Eigen::Vector2d q, normal;  // on B_i (texel frame), unit normal of its edge
+  int edge = 0;               // index into the boundary's edges
+};
+
+// The motion p = R(φ)(q - c) + c + u of B_i's samples into the projection.
+struct Motion {
+  double phi = 0;
+  Eigen::Vector2d u = Eigen::Vector2d::Zero();
+};
+
+// Per edge, the mean |∇I · n| over its samples moved by a motion (bilinear lookups); samples
+// moved outside the image count as no edge.
+class EdgeMeans {
+ public:
+  EdgeMeans(const cv::Mat& gx, const cv::Mat& gy, const std::vector<Sample>& samples, int edges,
+            const Eigen::Vector2d& c)
+      : gx_(gx), gy_(gy), samples_(samples), c_(c), counts_(edges, 0) {
+    for (const Sample& s : samples_) ++counts_[s.edge];
+  }
+  const std::vector<int>& counts() const { return counts_; }
+
+  std::vector<double> operator()(const Motion& m) const {
+    const double cs = std::cos(m.phi), sn = std::sin(m.phi);
+    std::vector<double> sums(counts_.size(), 0.0);
+    for (const Sample& s : samples_) {
+      const Eigen::Vector2d d = s.q - c_;
+      // Continuous coordinates (pixel centres at +0.5) to OpenCV indices.
+      const double x = cs * d.x() - sn * d.y() + c_.x() + m.u.x() - 0.5;
+      const double y = sn * d.x() + cs * d.y() + c_.y() + m.u.y() - 0.5;
+      if (!(x >= 0 && y >= 0 && x < gx_.cols - 1 && y < gx_.rows - 1)) continue;
+      const double nx = cs * s.normal.x() - sn * s.normal.y(), ny = sn * s.normal.x() + cs * s.normal.y();
+      sums[s.edge] += std::abs(Bilinear(gx_, x, y) * nx + Bilinear(gy_, x, y) * ny);
+    }
+    for (size_t e = 0; e < sums.size(); ++e) sums[e] = counts_[e] ? sums[e] / counts_[e] : 0;
+    return sums;
+  }
+
+ private:
+  static double Bilinear(const cv::Mat& m, double x, double y) {
+    const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+    const double fx = x - x0, fy = y - y0;
+    const float* r0 = m.ptr<float>(y0);
+    const float* r1 = m.ptr<float>(y0 + 1);
+    return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
+  }
+  const cv::Mat &gx_, &gy_;
+  const std::vector<Sample>& samples_;
+  Eigen::Vector2d c_;
+  std::vector<int> counts_;
+};
+
+// The score of per-edge means over the `active` edges: Σ_e w_e log(1 + m_e / s0), w_e the edge's
+// share of the active samples. The logarithm makes every edge count: moving one edge onto a
+// strong window line does not pay for leaving another's true edge.
+double Score(const std::vector<double>& means, const std::vector<int>& counts, const std::vector<bool>& active,
+             double s0) {
+  double score = 0, n = 0;
+  for (size_t e = 0; e < means.size(); ++e)
+    if (active[e] && counts[e]) score += counts[e] * std::log1p(means[e] / s0), n += counts[e];
+  return n ? score / n : 0;
+}
+
+// The coarse search space, every rotation step x every integer shift, with the per-edge means
+// at each (nearest-pixel lookups, every other sample: 3 px apart by default), so that a search
+// over a subset of the edges costs no lookups.
+struct CoarseTable {
+  int n_phi = 0, r = 0, edges = 0;
+  double max_phi = 0, step = 0;
+  std::vector<float> means;  // ((k * n + dy + r) * n + dx + r) * edges + e, n = 2r + 1
+  int n() const { return 2 * r + 1; }
+  const float* At(int k, int dy, int dx) const { return &means[((size_t(k) * n() + dy + r) * n() + dx + r) * edges]; }
+  double Phi(int k) const { return -max_phi + k * step; }
+};
+
+constexpr size_t kCoarseStride = 2;
+
+CoarseTable BuildCoarseTable(const cv::Mat& gx, const cv::Mat& gy, const std::vector<Sample>& samples, int edges,
+                             const Eigen::Vector2d& c, const EdgeRegistrationOptions& o) {
+  std::vector<int> counts(edges, 0);
+  for (size_t i = 0; i < samples.size(); i += kCoarseStride) ++counts[samples[i].edge];
+  CoarseTable t;
+  t.r = static_cast<int>(std::ceil(o.max_shift));
+  t.edges = edges;
+  t.max_phi = o.max_rotation_deg * M_PI / 180;
+  t.step = o.rotation_step_deg * M_PI / 180;
+  t.n_phi = static_cast<int>(std::floor(2 * t.max_phi / t.step + 1e-9)) + 1;
+  const int n = t.n();
+  t.means.assign(size_t(t.n_phi) * n * n * edges, 0.f);
+  // Per rotation, each sample's nearest pixel and rotated normal; integer shifts just add.
+  struct Rotated {
+    int x, y;
+    float nx, ny;
+  };
+  std::vector<std::vector<Rotated>> rotated(t.n_phi);
+  for (int k = 0; k < t.n_phi; ++k) {
+    const double cs = std::cos(t.Phi(k)), sn = std::sin(t.Phi(k));
+    for (size_t i = 0; i < samples.size(); i += kCoarseStride) {
+      const Sample& s = samples[i];
+      const Eigen::Vector2d d = s.q - c;
+      rotated[k].push_back({static_cast<int>(std::lround(cs * d.x() - sn * d.y() + c.x() - 0.5)),
+                            static_cast<int>(std::lround(sn * d.x() + cs * d.y() + c.y() - 0.5)),
+                            float(cs * s.normal.x() - sn * s.normal.y()), float(sn * s.normal.x() + cs * s.normal.y())});
+    }
+  }
+  tbb::parallel_for(0, t.n_phi * n, [&](int row) {
+    const int k = row / n, dy = row % n - t.r;
+    std::vector<double> sums(edges);
+    for (int dx = -t.r; dx <= t.r; ++dx) {
+      std::fill(sums.begin(), sums.end(), 0.0);
+      for (size_t i = 0; i < rotated[k].size(); ++i) {
+        const Rotated& p = rotated[k][i];
+        const int x = p.x + dx, y = p.y + dy;
+        if (x < 0 || y < 0 || x >= gx.cols || y >= gx.rows) continue;
+        sums[samples[i * kCoarseStride].edge] += std::abs(gx.at<float>(y, x) * p.nx + gy.at<float>(y, x) * p.ny);
+      }
+      float* cell = const_cast<float*>(t.At(k, dy, dx));
+      for (int e = 0; e < edges; ++e) cell[e] = counts[e] ? float(sums[e] / counts[e]) : 0.f;
+    }
+  });
+  return t;
+}
+
+// The best motion using the `active` edges: the coarse table (2D) or a line search across the
+// one direction seen (1D), with the shift prior; then refinement without the prior (it would
+// pull the edge off its peak): quarter rotation steps at integer shifts around the best, and a
+// parabola through the scores at -1, 0, +1 px along each determined axis (a blurred step's
+// gradient peaks between pixels, where a finer bilinear grid is flat).
+EdgeRegistration Search(const std::vector<Sample>& samples, const std::vector<bool>& active, const EdgeMeans& means,
+                        const CoarseTable& table, double s0, const EdgeRegistrationOptions& o,
+                        const Eigen::Vector2d& c, Motion* motion) {
+  EdgeRegistration out;
+  Eigen::Matrix2d structure = Eigen::Matrix2d::Zero();
+  for (const Sample& s : samples)
+    if (active[s.edge]) structure += s.normal * s.normal.transpose(), ++out.samples;
+  if (out.samples < static_cast<size_t>(o.min_samples)) return out;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(structure);
+  // Both shift components are determined when B_i is seen along two directions.
+  const bool two_d = eig.eigenvalues()(0) >= 0.5 * o.min_samples;
+  if (!two_d && eig.eigenvalues()(1) < o.min_samples) return out;
+  const std::vector<int>& counts = means.counts();
+  auto score = [&](const Motion& m) { return Score(means(m), counts, active, s0); };
+  const double prior = o.shift_prior / (o.max_shift * o.max_shift);
+  Motion best;
+  double best_value = -1e300;
+  const Eigen::Vector2d across = eig.eigenvectors().col(1);  // the determined direction in 1D
+  if (two_d) {
+    std::vector<double> m(table.edges);
+    for (int k = 0; k < table.n_phi; ++k)
+      for (int dy = -table.r; dy <= table.r; ++dy)
+        for (int dx = -table.r; dx <= table.r; ++dx) {
+          const float* cell = table.At(k, dy, dx);
+          std::copy(cell, cell + table.edges, m.begin());
+          const double v = Score(m, counts, active, s0) - prior * (dx * dx + dy * dy);
+          if (v > best_value) best_value = v, best = {table.Phi(k), Eigen::Vector2d(dx, dy)};
+        }
+  } else {
+    for (int k = -table.r; k <= table.r; ++k) {
+      const Motion m{0, across * k};
+      const double v = score(m) - prior * k * k;
+      if (v > best_value) best_value = v, best = m;
+    }
+  }
+  const Motion coarse = best;
+  best_value = score(coarse);
+  const int na = two_d ? 4 : 0, nu = two_d ? 1 : 0;
+  for (int a = -na; a <= na; ++a)
+    for (int j = -nu; j <= nu; ++j)
+      for (int i = -nu; i <= nu; ++i) {
+        const Motion m{coarse.phi + a * table.step / 4, coarse.u + Eigen::Vector2d(i, j)};
+        const double v = score(m);
+        if (v > best_value) best_value = v, best = m;
+      }
+  std::vector<Eigen::Vector2d> axes;
+  if (two_d) axes = {Eigen::Vector2d::UnitX(), Eigen::Vector2d::UnitY()};
+  else axes = {across};
+  Eigen::Vector2d refined = best.u;
+  for (const Eigen::Vector2d& e : axes) {
+    const double sm = score({best.phi, best.u - e}), sp = score({best.phi, best.u + e});
+    const double den = sm - 2 * best_value + sp;
+    if (den < 0) refined += e * std::clamp(0.5 * (sm - sp) / den, -0.5, 0.5);
+  }
+  best.u = refined;
+  // S: B_i frame -> projection, q -> R(q - c) + c + u; the registration is its inverse.
+  Rigid2 S;
+  S.R << std::cos(best.phi), -std::sin(best.phi), std::sin(best.phi), std::cos(best.phi);
+  S.t = c - S.R * c + best.u;
+  out.transform = S.Inverse();
+  out.determined = true;
+  out.dof = two_d ? 3 : 1;
+  out.score = score(best);
+  out.score_identity = score(Motion{});
+  *motion = best;
+  return out;
+}
+
+}  // namespace
+
+EdgeRegistration RegisterToBoundaryEdges(const cv::Mat& gray, const cv::Mat& inside, const cv::Mat& visible,
+                                         const std::vector<BoundaryEdge>& boundary,
+                                         const EdgeRegistrationOptions& o) {
+  const int r = static_cast<int>(std::ceil(o.max_shift));
+  // Samples whose whole search window lies inside the photo (the frame's own edge is strong),
+  // next to texels where the plane itself is visible.
+  cv::Mat safe, seen;
+  cv::erode(inside, safe, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * (r + 4) + 1, 2 * (r + 4) + 1)));
+  cv::dilate(visible, seen, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * kSeenDistance + 1, 2 * kSeenDistance + 1)));
+  safe &= seen;
+  std::vector<Sample> samples;
+  const int edges = static_cast<int>(boundary.size());
+  for (int i = 0; i < edges; ++i) {
+    const LineSegment& e = boundary[i].segment;
+    const double length = e.Length();
+    if (length < 1e-9) continue;
+    const Eigen::Vector2d dir = (e.b - e.a) / length, normal(-dir.y(), dir.x());
+    const int n = static_cast<int>(length / o.sample_step);
+    for (int k = 0; k < n; ++k) {
+      const Eigen::Vector2d q = e.At((k + 0.5) / n);
+      const int x = static_cast<int>(q.x()), y = static_cast<int>(q.y());
+      if (x < 0 || y < 0 || x >= safe.cols || y >= safe.rows || !safe.at<uchar>(y, x)) continue;
+      samples.push_back({q, normal, i});
+    }
+  }
+  EdgeRegistration out;
+  out.samples = samples.size();
+  if (samples.size() < static_cast<size_t>(o.min_samples)) return out;
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (const Sample& s : samples) c += s.q;
+  c /= samples.size();
+  cv::Mat smooth, gx, gy, magnitude;
+  gray.convertTo(smooth, CV_32F);
+  cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), 1.0);
+  cv::Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8);
+  cv::Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8);
+  // s0: the typical gradient of the photo, the scale below which an edge is noise.
+  cv::magnitude(gx, gy, magnitude);
+  const double s0 = std::max(1e-3, cv::mean(magnitude, inside)[0]);
+  const EdgeMeans means(gx, gy, samples, edges, c);
+  const CoarseTable table = BuildCoarseTable(gx, gy, samples, edges, c, o);
+  std::vector<bool> active(edges, true);
+  Motion first;
+  out = Search(samples, active, means, table, s0, o, c, &first);
+  if (!out.determined) return out;
+  // Edges without contrast where they were placed (a wall meeting a wall of the same colour)
+  // cannot fix the motion across them: search again without them (fewer degrees of freedom).
+  std::vector<double> contrast = means(first);
+  bool weak = false;
+  for (int e = 0; e < edges; ++e) {
+    contrast[e] /= s0;
+    if (means.counts()[e] && contrast[e] < o.min_contrast) active[e] = false, weak = true;
+  }
+  if (weak) {
+    Motion second;
+    out = Search(samples, active, means, table, s0, o, c, &second);
+    out.weak_edges_dropped = true;
+  }
+  out.contrast = contrast;  // where the first search placed the edges
+  return out;
+}
+
+}  // namespace twintex

@@ -1,0 +1,50 @@
+// Rigid registration of a projected photo to the proxy boundary B_i by its image edges. Not in
+// the paper, which registers LoL0 end points by ICP (stitch/icp): on facades the windows' lines
+// run parallel to B_i a few pixels away and pull ICP off. Here the rigid motion is searched
+// exhaustively (rotation steps x every integer shift, then sub-pixel refinement) for the largest
+// image gradient across B_i along its whole length, so that a continuous boundary edge wins over
+// interrupted window edges.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "twintex/lines/levels_of_lines.h"
+#include "twintex/stitch/icp.h"
+
+namespace twintex {
+
+struct EdgeRegistrationOptions {
+  double max_shift = 30;         // registration.max_shift (px): the search radius
+  double max_rotation_deg = 1;   // registration.max_rotation_deg
+  double rotation_step_deg = 0.25;
+  // registration.shift_prior: the score loses shift_prior x (|shift| / max_shift)^2, so that of
+  // two near-equal maxima (a facade's repeated horizontal lines) the smaller motion wins.
+  double shift_prior = 3;
+  double sample_step = 1.5;      // px between samples along B_i
+  int min_samples = 40;          // per direction; fewer: that direction is not determined
+  // registration.min_contrast: an edge whose mean gradient across it, where the search put it,
+  // is below this x the photo's mean gradient does not take part (a second search without it).
+  double min_contrast = 1.5;
+  std::string Check() const;
+};
+
+struct EdgeRegistration {
+  Rigid2 transform;          // projection -> B_i's texel frame, like ICP's
+  bool determined = false;   // false: too little of B_i inside the photo; identity
+  int dof = 0;               // 3: rotation and shift; 1: shift across one edge direction only
+  size_t samples = 0;
+  bool weak_edges_dropped = false;
+  std::vector<double> contrast;  // per boundary edge seen: mean gradient across it / the photo's
+  double score_identity = 0, score = 0;  // mean |gradient . normal| along B_i
+};
+
+// `gray`: the projection (8-bit); `inside`: where it holds photo pixels (non-zero); `visible`:
+// where the photo sees the plane itself (samples of B_i need it within a few pixels: elsewhere
+// the projection shows an occluder).
+EdgeRegistration RegisterToBoundaryEdges(const cv::Mat& gray, const cv::Mat& inside, const cv::Mat& visible,
+                                         const std::vector<BoundaryEdge>& boundary,
+                                         const EdgeRegistrationOptions& options);
+
+}  // namespace twintex

@@ -1,0 +1,88 @@
+#include "twintex/stitch/edge_registration.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+namespace twintex {
+namespace {
+
+// A wall (the rectangle B_i) with rows of windows whose tops run parallel to B_i's top edge
+// 10 px below it, rendered after the motion S (photo = S(truth)), 4x supersampled.
+struct Facade {
+  cv::Mat gray;
+  std::vector<BoundaryEdge> boundary;
+  Rigid2 S;
+};
+
+Facade MakeFacade(double angle_deg, const Eigen::Vector2d& shift) {
+  Facade f;
+  const double a = angle_deg * M_PI / 180;
+  const Eigen::Vector2d c(200, 150);
+  f.S.R << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
+  f.S.t = c - f.S.R * c + shift;
+  const std::vector<Eigen::Vector2d> corners = {{60, 50}, {340, 50}, {340, 250}, {60, 250}};
+  f.boundary = BoundaryEdges({corners});
+  const int ss = 4;
+  cv::Mat big(300 * ss, 400 * ss, CV_8UC1, cv::Scalar(90));
+  auto fill = [&](const std::vector<Eigen::Vector2d>& poly, int value) {
+    std::vector<cv::Point> pts;
+    for (const auto& q : poly) {
+      const Eigen::Vector2d p = f.S(q) * ss;
+      pts.emplace_back(int(std::lround(p.x())), int(std::lround(p.y())));
+    }
+    cv::fillPoly(big, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(value));
+  };
+  fill(corners, 180);
+  for (double y = 60; y < 240; y += 45)
+    for (double x = 75; x < 330; x += 45) fill({{x, y}, {x + 25, y}, {x + 25, y + 30}, {x, y + 30}}, 30);
+  cv::resize(big, f.gray, cv::Size(400, 300), 0, 0, cv::INTER_AREA);
+  return f;
+}
+
+double CornerError(const Facade& f, const Rigid2& T) {
+  double worst = 0;
+  for (const BoundaryEdge& e : f.boundary) worst = std::max(worst, (T(f.S(e.segment.a)) - e.segment.a).norm());
+  return worst;
+}
+
+TEST(EdgeRegistrationTest, RecoversAKnownMotionDespiteParallelWindowLines) {
+  const Facade f = MakeFacade(0.3, {4, -3});
+  const cv::Mat all(f.gray.size(), CV_8UC1, cv::Scalar(255));
+  EdgeRegistrationOptions o;
+  o.max_shift = 15;  // the image must hold B_i's search window
+  const EdgeRegistration r = RegisterToBoundaryEdges(f.gray, all, all, f.boundary, o);
+  ASSERT_TRUE(r.determined);
+  EXPECT_EQ(r.dof, 3);
+  EXPECT_GT(r.score, r.score_identity);
+  EXPECT_LT(CornerError(f, r.transform), 0.5);
+  EXPECT_GT(CornerError(f, Rigid2{}), 4.5);  // what no registration leaves
+}
+
+TEST(EdgeRegistrationTest, OneVisibleDirectionDeterminesOnlyTheShiftAcrossIt) {
+  const Facade f = MakeFacade(0, {0, 5});
+  const cv::Mat all(f.gray.size(), CV_8UC1, cv::Scalar(255));
+  // The plane is seen only in a band around its top edge: the vertical edges are occluded.
+  cv::Mat visible(f.gray.size(), CV_8UC1, cv::Scalar(0));
+  visible(cv::Rect(120, 45, 160, 30)).setTo(255);
+  EdgeRegistrationOptions o;
+  o.max_shift = 15;
+  const EdgeRegistration r = RegisterToBoundaryEdges(f.gray, all, visible, f.boundary, o);
+  ASSERT_TRUE(r.determined);
+  EXPECT_EQ(r.dof, 1);
+  EXPECT_NEAR(r.transform.t.y(), -5, 0.3);
+  EXPECT_NEAR(r.transform.t.x(), 0, 1e-9);
+}
+
+TEST(EdgeRegistrationTest, TooLittleOfTheBoundaryInsideThePhotoIsNotDetermined) {
+  const Facade f = MakeFacade(0, {0, 0});
+  cv::Mat inside(f.gray.size(), CV_8UC1, cv::Scalar(0));
+  inside(cv::Rect(150, 100, 100, 100)).setTo(255);  // a crop of the wall without its edges
+  const EdgeRegistration r = RegisterToBoundaryEdges(f.gray, inside, inside, f.boundary, EdgeRegistrationOptions{});
+  EXPECT_FALSE(r.determined);
+  EXPECT_TRUE(r.transform.t.isZero());
+}
+
+}  // namespace
+}  // namespace twintex
