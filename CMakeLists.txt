@@ -14,7 +14,7 @@ option(TWINTEX_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(TWINTEX_BUILD_BENCH "Build the benchmarks" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs photo xphoto)
 find_package(TBB REQUIRED)
 find_package(CGAL REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -27,5 +27,6 @@ void RegisterConvert(CLI::App* app);
 void RegisterSynth(CLI::App* app);
 void RegisterEval(CLI::App* app);
 void RegisterTexture(CLI::App* app);
+void RegisterInpaint(CLI::App* app);
 
 }  // namespace twintex::cli

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   twintex::cli::RegisterTexture(&app);
   twintex::cli::RegisterSynth(&app);
   twintex::cli::RegisterEval(&app);
+  twintex::cli::RegisterInpaint(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -23,6 +23,8 @@
 #include "twintex/planes/plane.h"
 #include "twintex/scene/photo_cache.h"
 #include "twintex/scene/ray_caster.h"
+#include "twintex/inpaint/inpaint_plane.h"
+#include "twintex/inpaint/unseen_plane.h"
 #include "twintex/stitch/stitch_plane.h"
 #include "twintex/views/view_selection.h"
 
@@ -36,6 +38,8 @@ struct TextureConfig {
   SelectOptions select;
   StitchOptions stitch;
   AtlasOptions atlas;
+  bool inpaint_enabled = true;  // inpaint.enabled
+  InpaintOptions inpaint;
   size_t cache_mb = 2048;
 };
 
@@ -85,6 +89,11 @@ TextureConfig ReadConfig(const fs::path& path) {
   get("registration", "min_contrast", &c.stitch.edges.min_contrast);
   get("lines", "match_distance_registered", &c.stitch.registered_match_distance);
   get("blend", "strip_width", &c.stitch.blend_strip);
+  get("illumination", "enabled", &c.stitch.illumination.enabled);
+  get("inpaint", "enabled", &c.inpaint_enabled);
+  get("inpaint", "backend", &c.inpaint.backend);
+  get("illumination", "gain_bias", &c.stitch.illumination.gain_bias);
+  get("illumination", "histogram", &c.stitch.illumination.histogram);
   LineOptions& l = c.stitch.lines;
   get("lines", "detector", &l.detector);
   get("lines", "reference_size", &l.reference_size);
@@ -107,7 +116,7 @@ TextureConfig ReadConfig(const fs::path& path) {
   get("warp", "lambda_smooth", &c.stitch.warp.lambda_smooth);
   get("atlas", "max_texture_size", &c.atlas.max_texture_size);
   get("atlas", "padding", &c.atlas.padding);
-  for (const std::string& p : {c.planes.Check(), c.views.Check(), c.select.Check(), c.stitch.Check(), c.atlas.Check()})
+  for (const std::string& p : {c.planes.Check(), c.views.Check(), c.select.Check(), c.stitch.Check(), c.atlas.Check(), c.inpaint.Check()})
     if (!p.empty()) throw InputError(path, p);
   return c;
 }
@@ -296,6 +305,8 @@ void RegisterTexture(CLI::App* app) {
           textures[k] = stitched ? std::move(*stitched)
                                  : CropMargin(ComposeOverlay(plane, candidates, selection), candidates.margin);
           textured[k] = true;
+          // §5.3: the texels no selected photo saw.
+          if (config.inpaint_enabled) r["inpaint"] = InpaintPlaneTexture(&textures[k], config.inpaint);
           if (a->debug) WriteDebugPictures(a->out / "debug", plane, candidates, selection, textures[k]);
         } else {
           spdlog::debug("plane {}: no view sees it", plane.id);
@@ -304,6 +315,35 @@ void RegisterTexture(CLI::App* app) {
         WriteCachedPlane(work, plane.id, key, CachedPlane{textures[k], reports[k]});
         progress.Step();
       });
+    }
+    // Planes no selected photo sees: synthesised from the most similar textured plane.
+    if (config.inpaint_enabled) {
+      std::vector<const Plane*> seen_planes;
+      std::vector<const PlaneTexture*> seen;
+      for (size_t k = 0; k < todo.size(); ++k)
+        if (textured[k]) seen_planes.push_back(&planes[todo[k]]), seen.push_back(&textures[k]);
+      std::vector<size_t> unseen;
+      for (size_t k = 0; k < todo.size(); ++k)
+        if (!textured[k]) unseen.push_back(k);
+      cv::Scalar sum = cv::Scalar::all(0);
+      double count = 0, texel = 0;
+      for (const PlaneTexture* t : seen) {
+        const double n = cv::countNonZero(t->observed);
+        sum += cv::mean(t->image, t->observed) * n, count += n;
+        texel = std::max(texel, t->raster.texel);
+      }
+      for (size_t k : unseen) {
+        if (seen.empty()) break;
+        const Plane& plane = planes[todo[k]];
+        const int s = SiblingTexture(plane, seen_planes, seen);
+        nlohmann::json r;
+        textures[k] = s >= 0 ? SynthesizeUnseenPlane(plane, *seen[s], seen[s]->plane, view_options.max_texture_size, &r)
+                             : FlatUnseenPlane(plane, sum / std::max(1.0, count), texel, view_options.max_texture_size, &r);
+        textured[k] = true;
+        reports[k]["inpaint"] = r;
+      }
+      if (!unseen.empty())
+        spdlog::info("{} plane(s) no photo sees: textured from similar planes (report.json: inpaint.synthesized_from)", unseen.size());
     }
     lap("views");
     if (reused) spdlog::info("{} of {} planes reused from {}", reused.load(), todo.size(), work.string());
@@ -326,8 +366,10 @@ void RegisterTexture(CLI::App* app) {
     nlohmann::json report = {{"planes", reports}, {"timings_s", timings},
                              {"peak_memory_mb", usage.ru_maxrss / 1024.0},
                              {"photo_decodes", photos.decodes()},
-                             {"stages", config.stitch.enabled ? "planes, view selection, line-guided stitching, atlas (optimisation #6 not yet)"
-                                                         : "planes, view selection, overlay, atlas (stitch.enabled: false)"}};
+                             {"stages", fmt::format("planes, view selection, {}, {}atlas",
+                                                    config.stitch.enabled ? "line-guided stitching with illumination adjustment"
+                                                                          : "overlay (stitch.enabled: false)",
+                                                    config.inpaint_enabled ? "inpainting (" + config.inpaint.backend + "), " : "")}};
     size_t selected = 0, with_views = 0;
     for (const auto& r : reports)
       if (r.contains("selected")) selected += r["selected"].size(), ++with_views;

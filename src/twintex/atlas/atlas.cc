@@ -116,6 +116,7 @@ TexturedModel PackAtlases(const PolygonMesh& mesh, const std::vector<Plane>& pla
     cv::Mat valid(padded.size(), CV_8UC1, cv::Scalar(0));
     t.image.copyTo(padded(cv::Rect(pad, pad, t.image.cols, t.image.rows)));
     t.observed.copyTo(valid(cv::Rect(pad, pad, t.image.cols, t.image.rows)));
+    if (!t.inpainted.empty()) valid(cv::Rect(pad, pad, t.image.cols, t.image.rows)) |= t.inpainted;
     padded = FillFromNearest(padded, valid);
     padded.copyTo(model.atlases[page_of[i]](cv::Rect(at[i], padded.size())));
   }

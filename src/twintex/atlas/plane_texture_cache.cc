@@ -34,11 +34,14 @@ void WriteCachedPlane(const fs::path& work, int id, const std::string& key, cons
   if (textured) {
     for (const auto& [what, image] : {std::pair<const char*, const cv::Mat*>{"texture.png", &p.texture.image},
                                       {"observed.png", &p.texture.observed},
-                                      {"region.png", &p.texture.region}})
+                                      {"region.png", &p.texture.region},
+                                      {"inpainted.png", &p.texture.inpainted}}) {
+      if (image->empty()) continue;
       WriteAtomically(File(work, id, what), [&](const fs::path& tmp) {
         if (!cv::imwrite(tmp.string() + ".png", *image)) throw std::runtime_error("cannot write " + tmp.string());
         fs::rename(tmp.string() + ".png", tmp);
       });
+    }
   }
   const PlaneRaster& r = p.texture.raster;
   const nlohmann::json meta = {{"key", key}, {"plane", id}, {"textured", textured}, {"report", p.report},
@@ -76,6 +79,8 @@ std::optional<CachedPlane> ReadCachedPlane(const fs::path& work, int id, const s
       p.texture.observed = cv::imread(File(work, id, "observed.png").string(), cv::IMREAD_GRAYSCALE);
       p.texture.region = cv::imread(File(work, id, "region.png").string(), cv::IMREAD_GRAYSCALE);
       if (p.texture.image.empty() || p.texture.observed.empty() || p.texture.region.empty()) return std::nullopt;
+      if (fs::exists(File(work, id, "inpainted.png")))
+        p.texture.inpainted = cv::imread(File(work, id, "inpainted.png").string(), cv::IMREAD_GRAYSCALE);
     }
     return p;
   } catch (const nlohmann::json::exception&) {

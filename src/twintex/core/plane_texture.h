@@ -14,6 +14,7 @@ struct PlaneTexture {
   cv::Mat image;       // CV_8UC3
   cv::Mat observed;    // CV_8UC1, texels some selected view saw
   cv::Mat region;      // CV_8UC1, texels inside the plane polygon
+  cv::Mat inpainted;   // CV_8UC1, texels filled by inpainting (§5.3); empty: none
 };
 
 // The texture without a margin of `margin` texels on every side (the raster moves with it).
@@ -24,6 +25,7 @@ inline PlaneTexture CropMargin(const PlaneTexture& t, int margin) {
   out.image = t.image(inner).clone();
   out.observed = t.observed(inner).clone();
   out.region = t.region(inner).clone();
+  if (!t.inpainted.empty()) out.inpainted = t.inpainted(inner).clone();
   out.raster.corner = t.raster.corner + margin * t.raster.texel * (t.raster.u - t.raster.v);
   out.raster.width = inner.width;
   out.raster.height = inner.height;

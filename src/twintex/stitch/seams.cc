@@ -67,32 +67,78 @@ cv::Mat GraphCutSeam(const cv::Mat& composite, const cv::Mat& composite_mask, co
   return take;
 }
 
-cv::Mat PoissonBlendSeams(const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks,
-                          const cv::Mat& labels, int strip, BlendReport* report) {
-  const int rows = labels.rows, cols = labels.cols;
-  cv::Mat composite(rows, cols, CV_8UC3, cv::Scalar::all(0));
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) {
+namespace {
+cv::Mat Compose(const std::vector<cv::Mat>& images, const cv::Mat& labels) {
+  cv::Mat composite(labels.size(), CV_8UC3, cv::Scalar::all(0));
+  for (int r = 0; r < labels.rows; ++r)
+    for (int c = 0; c < labels.cols; ++c) {
       const int l = labels.at<int>(r, c);
       if (l >= 0) composite.at<cv::Vec3b>(r, c) = images[l].at<cv::Vec3b>(r, c);
     }
-  auto seam_step = [&](const cv::Mat& img) {
-    double sum = 0;
-    size_t n = 0;
-    for (int r = 0; r < rows; ++r)
-      for (int c = 0; c < cols; ++c) {
-        const int l = labels.at<int>(r, c);
-        if (l < 0) continue;
-        for (int k : {0, 2}) {
-          const int rr = r + kDy[k], cc = c + kDx[k];
-          if (rr >= rows || cc >= cols) continue;
-          const int m = labels.at<int>(rr, cc);
-          if (m < 0 || m == l) continue;
-          sum += ColourDistance(img.at<cv::Vec3b>(r, c), img.at<cv::Vec3b>(rr, cc)) / 3, ++n;
-        }
+  return composite;
+}
+
+double CompositeSeamStep(const cv::Mat& img, const cv::Mat& labels) {
+  const int rows = labels.rows, cols = labels.cols;
+  double sum = 0;
+  size_t n = 0;
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const int l = labels.at<int>(r, c);
+      if (l < 0) continue;
+      for (int k : {0, 2}) {
+        const int rr = r + kDy[k], cc = c + kDx[k];
+        if (rr >= rows || cc >= cols) continue;
+        const int m = labels.at<int>(rr, cc);
+        if (m < 0 || m == l) continue;
+        sum += ColourDistance(img.at<cv::Vec3b>(r, c), img.at<cv::Vec3b>(rr, cc)) / 3, ++n;
       }
-    return n ? sum / n : 0.0;
-  };
+    }
+  return n ? sum / n : 0.0;
+}
+}  // namespace
+
+double SeamStep(const std::vector<cv::Mat>& images, const cv::Mat& labels) {
+  return CompositeSeamStep(Compose(images, labels), labels);
+}
+
+double SeamBrightnessStep(const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks,
+                          const cv::Mat& labels, double sigma) {
+  // Blurred V normalised by the blurred mask, so that a mask's border does not darken it.
+  std::vector<cv::Mat> v(images.size());
+  for (size_t i = 0; i < images.size(); ++i) {
+    cv::Mat hsv, ch[3], value, weight;
+    cv::cvtColor(images[i], hsv, cv::COLOR_BGR2HSV);
+    cv::split(hsv, ch);
+    ch[2].convertTo(value, CV_32F);
+    masks[i].convertTo(weight, CV_32F, 1.0 / 255);
+    value = value.mul(weight);
+    cv::GaussianBlur(value, value, cv::Size(0, 0), sigma);
+    cv::GaussianBlur(weight, weight, cv::Size(0, 0), sigma);
+    v[i] = value / cv::max(weight, 1e-3);
+  }
+  double sum = 0;
+  size_t n = 0;
+  for (int r = 0; r < labels.rows; ++r)
+    for (int c = 0; c < labels.cols; ++c) {
+      const int l = labels.at<int>(r, c);
+      if (l < 0) continue;
+      for (int k : {0, 2}) {
+        const int rr = r + kDy[k], cc = c + kDx[k];
+        if (rr >= labels.rows || cc >= labels.cols) continue;
+        const int m = labels.at<int>(rr, cc);
+        if (m < 0 || m == l || !masks[m].at<uchar>(r, c)) continue;
+        sum += std::abs(v[l].at<float>(r, c) - v[m].at<float>(r, c)), ++n;
+      }
+    }
+  return n ? sum / n : 0.0;
+}
+
+cv::Mat PoissonBlendSeams(const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks,
+                          const cv::Mat& labels, int strip, BlendReport* report) {
+  const int rows = labels.rows, cols = labels.cols;
+  const cv::Mat composite = Compose(images, labels);
+  auto seam_step = [&](const cv::Mat& img) { return CompositeSeamStep(img, labels); };
   BlendReport local;
   BlendReport& rep = report ? *report : local;
   rep = {};

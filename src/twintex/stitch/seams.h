@@ -20,6 +20,15 @@ struct BlendReport {
   double seam_step_before = 0, seam_step_after = 0;  // mean |colour difference| across seams
 };
 
+// Mean |colour difference| (L1 / 3) across the seams of `labels` in the composite of `images`.
+double SeamStep(const std::vector<cv::Mat>& images, const cv::Mat& labels);
+
+// The brightness step across the seams, independent of the texture: at every pair of
+// neighbours with different labels, |V_a - V_b| of the two images' V (HSV value, Gaussian
+// blurred, sigma `sigma` px, within each image's mask) at that place, averaged; 0 without seams.
+double SeamBrightnessStep(const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks,
+                          const cv::Mat& labels, double sigma = 3);
+
 // Poisson blending in a strip of `strip` px on each side of the seams of `labels` (CV_32S, index
 // into `images`, -1 where no image): inside the strip the result's gradients follow the images'
 // own (across a seam, the mean of both), outside it and at its border the composite is kept.

@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "twintex/optimize/illumination.h"
 #include "twintex/stitch/seams.h"
 
 namespace twintex {
@@ -18,7 +19,7 @@ std::string StitchOptions::Check() const {
   if (!(max_icp_rms_fraction > 0) || !(max_rotation_deg > 0)) return "stitch fallback limits must be positive";
   if (registration != "edges" && registration != "icp") return "stitch.registration must be edges or icp";
   if (!(registered_match_distance > 0)) return "lines.match_distance_registered must be positive";
-  for (const std::string& p : {lines.Check(), icp.Check(), warp.Check(), edges.Check()})
+  for (const std::string& p : {lines.Check(), icp.Check(), warp.Check(), edges.Check(), illumination.Check()})
     if (!p.empty()) return p;
   return {};
 }
@@ -300,6 +301,18 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
     observed |= st.mask;
     done.push_back(std::move(st));
   }
+  // §5.3 illumination adjustment before the seams are cut (the cut then sees consistent images).
+  std::vector<cv::Mat> raw;
+  for (const Stitched& st : done) raw.push_back(st.image);
+  {
+    std::vector<cv::Mat> adjusted, masks;
+    for (const Stitched& st : done) adjusted.push_back(st.image.clone()), masks.push_back(st.mask);
+    IlluminationReport ill;
+    AdjustIllumination(&adjusted, masks, o.illumination, &ill);
+    for (size_t n = 0; n < done.size(); ++n) done[n].image = adjusted[n];
+    rep["stitch"]["illumination"] = {{"enabled", o.illumination.enabled}, {"gain", ill.gain}, {"bias", ill.bias},
+                                     {"histogram", ill.histogram}, {"pairs", ill.pairs}};
+  }
   // Seams in selection order (the first selected is the base), then blending.
   cv::Mat labels(size, CV_32S, cv::Scalar(-1));
   cv::Mat composite(size, CV_8UC3, cv::Scalar::all(0)), cmask(size, CV_8UC1, cv::Scalar(0));
@@ -320,6 +333,16 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
   rep["stitch"]["seams"] = {{"cut_cost", cut_total}};
   rep["stitch"]["blend"] = {{"unknowns", blend.unknowns}, {"cg_iterations", blend.iterations},
                             {"seam_step_before", blend.seam_step_before}, {"seam_step_after", blend.seam_step_after}};
+  // Brightness steps across the seams: the photos as warped, after the illumination adjustment,
+  // and after blending.
+  std::vector<cv::Mat> adjusted_images, stitched_masks;
+  for (const Stitched& st : done) adjusted_images.push_back(st.image), stitched_masks.push_back(st.mask);
+  rep["stitch"]["illumination"]["seam_step"] = {{"unadjusted", SeamStep(raw, labels)},
+                                                {"adjusted", blend.seam_step_before},
+                                                {"blended", blend.seam_step_after}};
+  rep["stitch"]["illumination"]["seam_brightness_step"] = {
+      {"unadjusted", SeamBrightnessStep(raw, stitched_masks, labels)},
+      {"adjusted", SeamBrightnessStep(adjusted_images, stitched_masks, labels)}};
   rep["stitch"]["fallback"] = nullptr;
   PlaneTexture t;
   t.plane = plane.id;

@@ -11,6 +11,7 @@
 
 #include "twintex/core/plane_texture.h"
 #include "twintex/lines/levels_of_lines.h"
+#include "twintex/optimize/illumination.h"
 #include "twintex/planes/plane.h"
 #include "twintex/stitch/adaptive_mesh.h"
 #include "twintex/stitch/edge_registration.h"
@@ -30,6 +31,7 @@ struct StitchOptions {
   std::string registration = "edges";
   EdgeRegistrationOptions edges;
   double registered_match_distance = 3;  // lines.match_distance_registered: D_l (px) after it
+  IlluminationOptions illumination;  // §5.3, before the seams
   LineOptions lines;
   IcpOptions icp;
   WarpOptions warp;

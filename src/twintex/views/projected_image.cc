@@ -29,7 +29,9 @@ struct ViewGeometry {
   double distance, cos_angle, gsd;
 };
 
-PlaneRaster MakeRaster(const Plane& plane, double texel, int margin) {
+}  // namespace
+
+PlaneRaster MakePlaneRaster(const Plane& plane, double texel, int margin) {
   PlaneRaster r;
   r.u = plane.u;
   r.v = plane.v;
@@ -41,7 +43,14 @@ PlaneRaster MakeRaster(const Plane& plane, double texel, int margin) {
   return r;
 }
 
-}  // namespace
+cv::Mat PlaneRegion(const Plane& plane, const PlaneRaster& R) {
+  cv::Mat region(R.height, R.width, CV_8UC1, cv::Scalar(0));
+  tbb::parallel_for(0, R.height, [&](int r) {
+    for (int c = 0; c < R.width; ++c)
+      if (plane.Contains(plane.ToPlane(R.TexelCenter(c, r)))) region.at<uchar>(r, c) = 255;
+  });
+  return region;
+}
 
 PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene, const std::vector<bool>& excluded,
                                const RayCaster& occluders, double scene_scale, PhotoCache* photos,
@@ -108,13 +117,9 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene, const std
   const double extent = std::max(plane.max.x() - plane.min.x(), plane.max.y() - plane.min.y());
   texel = std::max(texel, extent / o.max_texture_size);
   out.margin = static_cast<int>(std::ceil(o.margin_fraction * (plane.max - plane.min).norm() / texel));
-  out.raster = MakeRaster(plane, texel, out.margin);
+  out.raster = MakePlaneRaster(plane, texel, out.margin);
   const PlaneRaster& R = out.raster;
-  out.region = cv::Mat(R.height, R.width, CV_8UC1, cv::Scalar(0));
-  tbb::parallel_for(0, R.height, [&](int r) {
-    for (int c = 0; c < R.width; ++c)
-      if (plane.Contains(plane.ToPlane(R.TexelCenter(c, r)))) out.region.at<uchar>(r, c) = 255;
-  });
+  out.region = PlaneRegion(plane, R);
   const double region_texels = std::max(1, cv::countNonZero(out.region));
   // Per-texel visibility on a coarse grid of cells, then projection.
   const int cell = o.visibility_cell;

@@ -50,6 +50,11 @@ struct PlaneCandidates {
   std::vector<ProjectedImage> images;
 };
 
+// The raster of a plane: texels of `texel` scene units over its bounding box, `margin` texels
+// more on every side; and the texels whose centre lies inside its polygon.
+PlaneRaster MakePlaneRaster(const Plane& plane, double texel, int margin = 0);
+cv::Mat PlaneRegion(const Plane& plane, const PlaneRaster& raster);
+
 // Finds the candidates of `plane` among the views not in `excluded` and projects them.
 // `scene_scale` is the proxy's bounding-box diagonal; `occluders` ray-casts the proxy (and a
 // dense mesh if given).

@@ -1,0 +1,314 @@
+#include "twintex/inpaint/structure_inpaint.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+namespace twintex {
+namespace {
+
+// One pyramid level: the image being completed, what is original (known), and the offset field
+// of the hole pixels (source = p + offset, always a known pixel).
+struct Level {
+  cv::Mat image;   // CV_8UC3, the hole progressively filled
+  cv::Mat known;   // CV_8UC1, 255 = original
+  cv::Mat hole;    // CV_8UC1, 255 = to fill
+  cv::Mat offset;  // CV_32SC2
+  cv::Mat filled;  // CV_8UC1, known or filled
+};
+
+class OffsetField {
+ public:
+  OffsetField(Level* level, int patch, int step, double coherence)
+      : l_(*level), half_(patch / 2), step_(step), coherence_(coherence) {}
+
+  bool ValidSource(cv::Point p, cv::Point o) const {
+    const int x = p.x + o.x, y = p.y + o.y;
+    return x >= 0 && y >= 0 && x < l_.known.cols && y < l_.known.rows && l_.known.at<uchar>(y, x);
+  }
+
+  // Mean SSD between the patch at p (where filled) and the patch at p + o, plus the coherence
+  // cost of differing from the 4-neighbours' offsets (those already set).
+  double Cost(cv::Point p, cv::Point o, double bound) const {
+    int64_t ssd = 0;
+    int n = 0;
+    const int W = l_.image.cols, H = l_.image.rows;
+    for (int dy = -half_; dy <= half_; dy += step_) {
+      const int y = p.y + dy, sy = y + o.y;
+      if (y < 0 || y >= H || sy < 0 || sy >= H) continue;
+      const uchar* f = l_.filled.ptr<uchar>(y);
+      const uchar* a = l_.image.ptr<uchar>(y);
+      const uchar* b = l_.image.ptr<uchar>(sy);
+      for (int dx = -half_; dx <= half_; dx += step_) {
+        const int x = p.x + dx, sx = x + o.x;
+        if (x < 0 || x >= W || sx < 0 || sx >= W || !f[x]) continue;
+        for (int c = 0; c < 3; ++c) {
+          const int e = int(a[3 * x + c]) - int(b[3 * sx + c]);
+          ssd += e * e;
+        }
+        ++n;
+      }
+    }
+    double cost = n ? double(ssd) / n : 1e12;
+    if (cost >= bound) return cost;
+    for (const cv::Point d : {cv::Point(1, 0), cv::Point(-1, 0), cv::Point(0, 1), cv::Point(0, -1)}) {
+      const cv::Point q = p + d;
+      if (q.x < 0 || q.y < 0 || q.x >= W || q.y >= H || l_.known.at<uchar>(q) || !l_.filled.at<uchar>(q)) continue;
+      const cv::Vec2i v = l_.offset.at<cv::Vec2i>(q);
+      if (v[0] != o.x || v[1] != o.y) cost += coherence_;
+    }
+    return cost;
+  }
+
+  void Set(cv::Point p, cv::Point o) {
+    l_.offset.at<cv::Vec2i>(p) = cv::Vec2i(o.x, o.y);
+    l_.image.at<cv::Vec3b>(p) = l_.image.at<cv::Vec3b>(p + o);
+    l_.filled.at<uchar>(p) = 255;
+  }
+  cv::Point Get(cv::Point p) const {
+    const cv::Vec2i v = l_.offset.at<cv::Vec2i>(p);
+    return {v[0], v[1]};
+  }
+
+ private:
+  Level& l_;
+  int half_, step_;
+  double coherence_;
+};
+
+// The nearest known pixel of every pixel (for offsets that always exist).
+cv::Mat NearestKnown(const cv::Mat& known) {
+  cv::Mat dist, labels;
+  cv::distanceTransform(known == 0, dist, labels, cv::DIST_L2, cv::DIST_MASK_5, cv::DIST_LABEL_PIXEL);
+  std::vector<cv::Point> where(static_cast<size_t>(known.total()) + 1, cv::Point(0, 0));
+  for (int y = 0; y < known.rows; ++y)
+    for (int x = 0; x < known.cols; ++x)
+      if (known.at<uchar>(y, x)) where[labels.at<int>(y, x)] = {x, y};
+  cv::Mat out(known.size(), CV_32SC2);
+  for (int y = 0; y < known.rows; ++y)
+    for (int x = 0; x < known.cols; ++x) {
+      const cv::Point q = where[labels.at<int>(y, x)];
+      out.at<cv::Vec2i>(y, x) = cv::Vec2i(q.x, q.y);
+    }
+  return out;
+}
+
+// Hole parts: the hole cut by lines along `direction` spaced `period` px apart (MMNI split).
+cv::Mat SplitHole(const cv::Mat& hole, double direction, double period, int* parts) {
+  cv::Mat label(hole.size(), CV_32S, cv::Scalar(-1));
+  const double nx = -std::sin(direction), ny = std::cos(direction);  // across the cuts
+  int max_band = -1, min_band = 1 << 30;
+  for (int y = 0; y < hole.rows; ++y)
+    for (int x = 0; x < hole.cols; ++x)
+      if (hole.at<uchar>(y, x)) {
+        const int band = static_cast<int>(std::floor((x * nx + y * ny) / period + 1e6)) - 1000000;
+        label.at<int>(y, x) = band;
+        max_band = std::max(max_band, band), min_band = std::min(min_band, band);
+      }
+  if (max_band < min_band) {
+    *parts = 0;
+    return label;
+  }
+  label.setTo(-1, hole == 0);
+  cv::Mat shifted = label - min_band;
+  shifted.setTo(-1, hole == 0);
+  *parts = max_band - min_band + 1;
+  return shifted;
+}
+
+}  // namespace
+
+cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in, const std::vector<double>& directions,
+                         const StructureInpaintOptions& o, StructureInpaintReport* report, const cv::Mat& fill) {
+  CV_Assert(image.type() == CV_8UC3 && known_in.size() == image.size());
+  const cv::Mat known = known_in != 0;
+  const cv::Mat hole0 = fill.empty() ? cv::Mat(known == 0) : cv::Mat((fill != 0) & (known == 0));
+  StructureInpaintReport rep;
+  rep.hole_pixels = static_cast<size_t>(cv::countNonZero(hole0));
+  if (rep.hole_pixels == 0 || cv::countNonZero(known) == 0) {
+    if (report) *report = rep;
+    return image.clone();
+  }
+  // Pyramid: level 0 is the finest.
+  std::vector<cv::Mat> images = {image}, knowns = {known}, holes = {hole0};
+  while (std::max(images.back().cols, images.back().rows) > o.coarse_size && std::min(images.back().cols, images.back().rows) > 2 * o.patch) {
+    cv::Mat img, k;
+    cv::resize(images.back(), img, cv::Size((images.back().cols + 1) / 2, (images.back().rows + 1) / 2), 0, 0, cv::INTER_AREA);
+    cv::Mat kf;
+    knowns.back().convertTo(kf, CV_32F, 1.0 / 255);
+    cv::resize(kf, kf, img.size(), 0, 0, cv::INTER_AREA);
+    k = kf > 0.999f;
+    cv::Mat hf;
+    holes.back().convertTo(hf, CV_32F, 1.0 / 255);
+    cv::resize(hf, hf, img.size(), 0, 0, cv::INTER_AREA);
+    images.push_back(img), knowns.push_back(k), holes.push_back((hf > 0.001f) & (k == 0));
+  }
+  const int top = static_cast<int>(images.size()) - 1;
+  rep.levels = top + 1;
+  std::mt19937 rng(o.seed);
+
+  // Candidate shifts at the coarsest level: dominant offsets and their lattice.
+  std::vector<cv::Point> candidates = LatticeOffsets(DominantOffsets(images[top], knowns[top], o.offsets), directions);
+  for (const cv::Point& c : candidates) rep.offsets.push_back(c * (1 << top));
+
+  Level level;
+  level.image = images[top].clone();
+  level.known = knowns[top];
+  level.hole = holes[top];
+  level.offset = cv::Mat(level.image.size(), CV_32SC2, cv::Scalar(0, 0));
+  level.filled = level.known.clone();
+  {
+    // Onion-peel initialisation, part by part (MMNI split), nearest-to-known first.
+    const cv::Mat& hole = level.hole;
+    cv::Mat dist;
+    cv::distanceTransform(hole, dist, cv::DIST_L2, cv::DIST_MASK_5);
+    cv::Mat parts(hole.size(), CV_32S, cv::Scalar(0));
+    rep.parts = 1;
+    if (o.split && directions.size() >= 2 && !candidates.empty()) {
+      // Bands along the second direction, one repetition period (along the first) wide.
+      double period = 0;
+      for (const cv::Point& c : candidates) {
+        const double along = std::abs(c.x * std::cos(directions[0]) + c.y * std::sin(directions[0]));
+        const double across = std::abs(-c.x * std::sin(directions[0]) + c.y * std::cos(directions[0]));
+        if (along > 2 && across < 0.2 * along) period = period == 0 ? along : std::min(period, along);
+      }
+      if (period > 0) parts = SplitHole(hole, directions[1], period, &rep.parts);
+    }
+    std::vector<std::pair<int, cv::Point>> order;  // (part, pixel)
+    std::vector<double> part_distance(std::max(rep.parts, 1), 0.0);
+    std::vector<int> part_count(std::max(rep.parts, 1), 0);
+    for (int y = 0; y < hole.rows; ++y)
+      for (int x = 0; x < hole.cols; ++x)
+        if (hole.at<uchar>(y, x)) {
+          const int part = std::max(0, parts.at<int>(y, x));
+          order.push_back({part, {x, y}});
+          part_distance[part] += dist.at<float>(y, x), ++part_count[part];
+        }
+    // Parts with the most context (smallest mean distance to the known region) first.
+    std::vector<int> rank(part_distance.size());
+    std::iota(rank.begin(), rank.end(), 0);
+    std::sort(rank.begin(), rank.end(), [&](int a, int b) {
+      return part_distance[a] / std::max(1, part_count[a]) < part_distance[b] / std::max(1, part_count[b]);
+    });
+    std::vector<int> position(rank.size());
+    for (size_t i = 0; i < rank.size(); ++i) position[rank[i]] = static_cast<int>(i);
+    std::stable_sort(order.begin(), order.end(), [&](const auto& a, const auto& b) {
+      if (position[a.first] != position[b.first]) return position[a.first] < position[b.first];
+      return dist.at<float>(a.second) < dist.at<float>(b.second);
+    });
+    const cv::Mat nearest = NearestKnown(level.known);
+    OffsetField field(&level, o.patch, 1, o.coherence);
+    for (const auto& [part, p] : order) {
+      std::vector<cv::Point> trial = candidates;
+      for (const cv::Point d : {cv::Point(1, 0), cv::Point(-1, 0), cv::Point(0, 1), cv::Point(0, -1)}) {
+        const cv::Point q = p + d;
+        if (q.x >= 0 && q.y >= 0 && q.x < hole.cols && q.y < hole.rows && level.filled.at<uchar>(q) && hole.at<uchar>(q))
+          trial.push_back(field.Get(q));
+      }
+      const cv::Vec2i nk = nearest.at<cv::Vec2i>(p);
+      cv::Point best(nk[0] - p.x, nk[1] - p.y);
+      double best_cost = field.Cost(p, best, 1e300);
+      for (const cv::Point& c : trial) {
+        if (!field.ValidSource(p, c)) continue;
+        const double cost = field.Cost(p, c, best_cost);
+        if (cost < best_cost) best_cost = cost, best = c;
+      }
+      field.Set(p, best);
+    }
+  }
+
+  // PatchMatch sweeps on the offset field at each level, coarse to fine. Bands of rows run in
+  // parallel, each scanning in order (propagation stays within its band).
+  for (int lev = top; lev >= 0; --lev) {
+    if (lev != top) {
+      // Upsample the offsets (x2) to the finer level and fill by copying.
+      Level fine;
+      fine.image = images[lev].clone();
+      fine.known = knowns[lev];
+      fine.hole = holes[lev];
+      fine.offset = cv::Mat(fine.image.size(), CV_32SC2, cv::Scalar(0, 0));
+      fine.filled = fine.known.clone();
+      const cv::Mat nearest = NearestKnown(fine.known);
+      OffsetField field(&fine, o.patch, 1, o.coherence);
+      for (int y = 0; y < fine.image.rows; ++y)
+        for (int x = 0; x < fine.image.cols; ++x) {
+          if (!fine.hole.at<uchar>(y, x)) continue;
+          const int py = std::min(y / 2, level.offset.rows - 1), px = std::min(x / 2, level.offset.cols - 1);
+          const cv::Vec2i v = level.offset.at<cv::Vec2i>(py, px);
+          cv::Point o2(2 * v[0], 2 * v[1]);
+          const cv::Point p(x, y);
+          if (!field.ValidSource(p, o2)) {
+            bool found = false;
+            for (int j = -1; j <= 1 && !found; ++j)
+              for (int i = -1; i <= 1 && !found; ++i)
+                if (field.ValidSource(p, o2 + cv::Point(i, j))) o2 += cv::Point(i, j), found = true;
+            if (!found) {
+              const cv::Vec2i nk = nearest.at<cv::Vec2i>(y, x);
+              o2 = cv::Point(nk[0] - x, nk[1] - y);
+            }
+          }
+          field.Set(p, o2);
+        }
+      level = fine;
+      for (cv::Point& c : candidates) c *= 2;
+    }
+    const int sweeps = lev == top ? o.coarse_iterations : o.fine_iterations;
+    const int step = lev == top ? 1 : 2;  // patch subsampling at the finer levels
+    const int rows = level.image.rows;
+    const int bands = std::max(1, std::min(16, rows / 32));
+    for (int it = 0; it < sweeps * 2; ++it) {
+      // Even bands, then odd ones: bands at work together are a band apart (more than a patch),
+      // so no band reads pixels another is writing, and the result does not depend on timing.
+      const bool forward = (it / 2) % 2 == 0;
+      const int parity = it % 2;
+      tbb::parallel_for(0, (bands + 1 - parity) / 2, [&](int half_band) {
+        const int band = 2 * half_band + parity;
+        std::mt19937 brng(o.seed * 7919u + static_cast<unsigned>(lev * 1000 + (it / 2) * 37 + band));
+        OffsetField field(&level, o.patch, step, o.coherence);
+        const int y0 = band * rows / bands, y1 = (band + 1) * rows / bands;
+        const int dir = forward ? 1 : -1;
+        for (int yy = 0; yy < y1 - y0; ++yy) {
+          const int y = forward ? y0 + yy : y1 - 1 - yy;
+          for (int xx = 0; xx < level.image.cols; ++xx) {
+            const int x = forward ? xx : level.image.cols - 1 - xx;
+            if (!level.hole.at<uchar>(y, x)) continue;
+            const cv::Point p(x, y);
+            cv::Point best = field.Get(p);
+            double best_cost = field.Cost(p, best, 1e300);
+            auto consider = [&](cv::Point c) {
+              if (c == best || !field.ValidSource(p, c)) return;
+              const double cost = field.Cost(p, c, best_cost);
+              if (cost < best_cost) best_cost = cost, best = c;
+            };
+            // Propagation from the neighbours already visited in this sweep.
+            for (const cv::Point q : {cv::Point(x - dir, y), cv::Point(x, y - dir)})
+              if (q.x >= 0 && q.y >= y0 && q.x < level.image.cols && q.y < y1 && level.hole.at<uchar>(q))
+                consider(field.Get(q));
+            // Lattice shifts (a few at random at the finer levels), then random search.
+            if (lev == top) {
+              for (const cv::Point& c : candidates) consider(c);
+            } else if (!candidates.empty()) {
+              std::uniform_int_distribution<size_t> pick(0, candidates.size() - 1);
+              for (int k = 0; k < 2; ++k) consider(candidates[pick(brng)]);
+            }
+            for (int r = lev == top ? std::max(level.image.cols, level.image.rows) / 4 : 2; r >= 1; r /= 2) {
+              std::uniform_int_distribution<int> u(-r, r);
+              consider(best + cv::Point(u(brng), u(brng)));
+            }
+            field.Set(p, best);
+          }
+        }
+      });
+    }
+  }
+  cv::Mat out = level.image;
+  image.copyTo(out, hole0 == 0);  // everything but the hole exactly as given
+  if (report) *report = rep;
+  return out;
+}
+
+}  // namespace twintex

@@ -1,0 +1,43 @@
+// Structure-guided exemplar inpainting (paper §5.3, "fast structure-guided" alternative to the
+// diffusion model; ours): the hole is filled by copying the known facade along its own
+// repetitions. The dominant patch offsets (He and Sun 2012, patch_offsets) and their lattice
+// along the LoL2 principal directions are the candidate shifts of a multi-scale PatchMatch
+// (Barnes et al. 2009) on the offset field, with a coherence term so that whole windows are
+// copied; the hole is split along the second principal direction (as the paper's MMNI splits its
+// masks) and the parts filled one after another, each seeing its predecessors' fill.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "twintex/inpaint/patch_offsets.h"
+
+namespace twintex {
+
+struct StructureInpaintOptions {
+  int patch = 7;             // px, odd
+  int coarse_size = 256;     // longer side of the coarsest level
+  int coarse_iterations = 5; // PatchMatch sweeps at the coarsest level
+  int fine_iterations = 2;   // at each finer level
+  double coherence = 300;    // cost per 4-neighbour copying with another offset (SSD units)
+  bool split = true;         // MMNI-style split along the second principal direction
+  PatchOffsetOptions offsets;
+  unsigned seed = 1;
+};
+
+struct StructureInpaintReport {
+  size_t hole_pixels = 0;
+  int levels = 0;
+  std::vector<cv::Point> offsets;  // candidate shifts at full resolution (dominant + lattice)
+  int parts = 0;                   // of the split
+};
+
+// `image` 8-bit BGR; `known` non-zero where kept (the only copy sources). `directions`:
+// principal line directions (radians, PrincipalDirections), may be empty. `fill`: the texels to
+// fill (default: all that are not known); others are left as they are. Returns the image with
+// the hole filled.
+cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known, const std::vector<double>& directions,
+                         const StructureInpaintOptions& options, StructureInpaintReport* report = nullptr,
+                         const cv::Mat& fill = {});
+
+}  // namespace twintex

@@ -1,0 +1,30 @@
+// Planes that no photo sees (beyond the paper; its stress test leaves none such): a texture
+// synthesised from the most similar textured plane (the nearest orientation, then the largest
+// area), tiled by whole periods of its dominant repetitions (patch_offsets) and anchored at the
+// bottom so that ground floors meet the ground. A stand-in, not a reconstruction: report.json
+// marks such planes (`inpaint.synthesized_from`).
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "twintex/core/plane_texture.h"
+#include "twintex/planes/plane.h"
+
+namespace twintex {
+
+// Index into `textures` of the texture to synthesise `plane` from (the same orientation within
+// about 25 degrees), or -1 when none.
+int SiblingTexture(const Plane& plane, const std::vector<const Plane*>& planes,
+                   const std::vector<const PlaneTexture*>& textures);
+
+// The texture of `plane` at the sibling's texel size (at most `max_size` texels a side), every
+// texel of its region marked inpainted. `report` gets the figures.
+PlaneTexture SynthesizeUnseenPlane(const Plane& plane, const PlaneTexture& sibling, int sibling_id, int max_size,
+                                   nlohmann::json* report);
+
+// Without a sibling: the plane in one colour (the mean of the photos' texels on all planes).
+PlaneTexture FlatUnseenPlane(const Plane& plane, const cv::Scalar& colour, double texel, int max_size,
+                             nlohmann::json* report);
+
+}  // namespace twintex

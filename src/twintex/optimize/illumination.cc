@@ -1,0 +1,147 @@
+#include "twintex/optimize/illumination.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+namespace twintex {
+
+std::string IlluminationOptions::Check() const {
+  if (min_overlap < 1 || samples_per_pair < 10) return "illumination: min_overlap >= 1, samples_per_pair >= 10";
+  if (!(regularisation >= 0)) return "illumination.regularisation must be >= 0";
+  return {};
+}
+
+namespace {
+
+cv::Mat Value(const cv::Mat& bgr) {
+  cv::Mat hsv, ch[3];
+  cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);
+  cv::split(hsv, ch);
+  return ch[2];
+}
+
+struct PairSamples {
+  int i, j;
+  std::vector<std::pair<float, float>> v;  // (V_i, V_j) in [0, 1]
+};
+
+}  // namespace
+
+void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::Mat>& masks,
+                        const IlluminationOptions& o, IlluminationReport* report) {
+  std::vector<cv::Mat>& images = *images_io;
+  const int n = static_cast<int>(images.size());
+  IlluminationReport rep;
+  rep.gain.assign(n, 1.0), rep.bias.assign(n, 0.0), rep.histogram.assign(n, false);
+  if (n < 2 || !o.enabled) {
+    if (report) *report = rep;
+    return;
+  }
+  if (o.gain_bias) {
+    // Samples of every overlapping pair on a regular grid.
+    std::vector<cv::Mat> values(n);
+    for (int i = 0; i < n; ++i) values[i] = Value(images[i]);
+    std::vector<PairSamples> pairs;
+    for (int i = 0; i < n; ++i)
+      for (int j = i + 1; j < n; ++j) {
+        const cv::Mat both = masks[i] & masks[j];
+        const int count = cv::countNonZero(both);
+        if (count < o.min_overlap) continue;
+        const int stride = std::max(1, static_cast<int>(std::sqrt(double(count) / o.samples_per_pair)));
+        PairSamples ps{i, j, {}};
+        for (int y = 0; y < both.rows; y += stride)
+          for (int x = 0; x < both.cols; x += stride)
+            if (both.at<uchar>(y, x))
+              ps.v.push_back({values[i].at<uchar>(y, x) / 255.f, values[j].at<uchar>(y, x) / 255.f});
+        pairs.push_back(std::move(ps));
+      }
+    rep.pairs = static_cast<int>(pairs.size());
+    // Unknowns (a_k, b_k) for k >= 1; image 0 keeps a = 1, b = 0. Residual of a sample:
+    // (a_i V_i + b_i) - (a_j V_j + b_j); Huber weights by IRLS.
+    const int m = 2 * (n - 1);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(m);
+    for (int k = 0; k < n - 1; ++k) x(2 * k) = 1;
+    auto ab = [&](int img) { return img == 0 ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(x(2 * (img - 1)), x(2 * (img - 1) + 1)); };
+    size_t total = 0;
+    for (const auto& p : pairs) total += p.v.size();
+    const double delta = 0.05;
+    for (int it = 0; it < 4 && total > 0; ++it) {
+      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(m, m);
+      Eigen::VectorXd rhs = Eigen::VectorXd::Zero(m);
+      const double lambda = o.regularisation * double(total) / std::max(1, n - 1);
+      for (int k = 0; k < n - 1; ++k) {
+        A(2 * k, 2 * k) += lambda, rhs(2 * k) += lambda;  // a -> 1
+        A(2 * k + 1, 2 * k + 1) += lambda;                 // b -> 0
+      }
+      for (const auto& p : pairs) {
+        const Eigen::Vector2d ai = ab(p.i), aj = ab(p.j);
+        for (const auto& [vi, vj] : p.v) {
+          // Row: [V_i, 1] at i, -[V_j, 1] at j; the constant part moves to the right side.
+          const double r = ai(0) * vi + ai(1) - aj(0) * vj - aj(1);
+          const double w = std::abs(r) <= delta ? 1.0 : delta / std::abs(r);
+          Eigen::Matrix<double, 4, 1> g;
+          g << vi, 1, -vj, -1;
+          int idx[4] = {p.i == 0 ? -1 : 2 * (p.i - 1), p.i == 0 ? -1 : 2 * (p.i - 1) + 1,
+                        p.j == 0 ? -1 : 2 * (p.j - 1), p.j == 0 ? -1 : 2 * (p.j - 1) + 1};
+          // Known part (image 0's fixed coefficients): c = g_known . x_known.
+          double c = 0;
+          if (p.i == 0) c += vi * 1 + 1 * 0;
+          if (p.j == 0) c += -vj * 1 - 1 * 0;
+          for (int a = 0; a < 4; ++a) {
+            if (idx[a] < 0) continue;
+            rhs(idx[a]) -= w * g(a) * c;
+            for (int b = 0; b < 4; ++b)
+              if (idx[b] >= 0) A(idx[a], idx[b]) += w * g(a) * g(b);
+          }
+        }
+      }
+      x = A.ldlt().solve(rhs);
+    }
+    for (int k = 1; k < n; ++k) {
+      const Eigen::Vector2d c = ab(k);
+      if (!(c(0) > 0.2 && c(0) < 5) || !std::isfinite(c(1))) continue;  // implausible: leave the image
+      rep.gain[k] = c(0), rep.bias[k] = c(1);
+      images[k].convertTo(images[k], CV_8UC3, c(0), 255 * c(1));
+    }
+  }
+  if (o.histogram) {
+    // §5.3: V histogram of each image in its overlap with the images before it, specified to
+    // theirs there; the mapping applied to the whole image.
+    cv::Mat before_v(images[0].size(), CV_8UC1, cv::Scalar(0)), before_mask = masks[0].clone();
+    Value(images[0]).copyTo(before_v, masks[0]);
+    for (int k = 1; k < n; ++k) {
+      const cv::Mat overlap = masks[k] & before_mask;
+      cv::Mat hsv;
+      cv::cvtColor(images[k], hsv, cv::COLOR_BGR2HSV);
+      cv::Mat ch[3];
+      cv::split(hsv, ch);
+      if (cv::countNonZero(overlap) >= o.min_overlap) {
+        double ht[256] = {0}, hr[256] = {0};
+        for (int y = 0; y < overlap.rows; ++y)
+          for (int x = 0; x < overlap.cols; ++x)
+            if (overlap.at<uchar>(y, x)) ++ht[ch[2].at<uchar>(y, x)], ++hr[before_v.at<uchar>(y, x)];
+        for (int b = 1; b < 256; ++b) ht[b] += ht[b - 1], hr[b] += hr[b - 1];
+        cv::Mat lut(1, 256, CV_8U);
+        int r = 0;
+        for (int b = 0; b < 256; ++b) {
+          const double q = ht[b] / ht[255];
+          while (r < 255 && hr[r] / hr[255] < q) ++r;
+          lut.at<uchar>(b) = static_cast<uchar>(r);
+        }
+        cv::LUT(ch[2], lut, ch[2]);
+        cv::merge(ch, 3, hsv);
+        cv::cvtColor(hsv, images[k], cv::COLOR_HSV2BGR);
+        rep.histogram[k] = true;
+      }
+      // Later images see this one where the earlier ones did not.
+      const cv::Mat fresh = masks[k] & ~before_mask;
+      Value(images[k]).copyTo(before_v, fresh);
+      before_mask |= masks[k];
+    }
+  }
+  if (report) *report = rep;
+}
+
+}  // namespace twintex
