@@ -86,9 +86,17 @@ int main(int argc, char** argv) {
   bool speed = false;
   std::vector<std::string> backends = {"structure", "telea", "shiftmap"};
   std::vector<fs::path> files;
+  StructureInpaintOptions structure;  // --patch, --coherence, --coarse, --fine-iterations: tuning
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--images" && i + 1 < argc) images = std::stoi(argv[++i]);
+    else if (a == "--patch" && i + 1 < argc) structure.patch = std::stoi(argv[++i]);
+    else if (a == "--coherence" && i + 1 < argc) structure.coherence = std::stod(argv[++i]);
+    else if (a == "--reach" && i + 1 < argc) structure.lattice_reach = std::stoi(argv[++i]);
+    else if (a == "--coarse-search" && i + 1 < argc) structure.coarse_search = std::stod(argv[++i]);
+    else if (a == "--coarse" && i + 1 < argc) structure.coarse_size = std::stoi(argv[++i]);
+    else if (a == "--fine-iterations" && i + 1 < argc) structure.fine_iterations = std::stoi(argv[++i]);
+    else if (a == "--coarse-iterations" && i + 1 < argc) structure.coarse_iterations = std::stoi(argv[++i]);
     else if (a == "--speed") speed = true;
     else if (a == "--backends" && i + 1 < argc) {
       backends.clear();
@@ -139,6 +147,7 @@ int main(int argc, char** argv) {
       for (const std::string& b : backends) {
         InpaintOptions o;
         o.backend = b;
+        o.structure = structure;
         const auto start = std::chrono::steady_clock::now();
         const InpaintResult r = Inpaint(truth, known, o, b == "structure" ? directions : std::vector<double>{});
         const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -94,6 +94,8 @@ TextureConfig ReadConfig(const fs::path& path) {
   get("inpaint", "backend", &c.inpaint.backend);
   get("illumination", "gain_bias", &c.stitch.illumination.gain_bias);
   get("illumination", "histogram", &c.stitch.illumination.histogram);
+  get("illumination", "local", &c.stitch.illumination.local);
+  get("illumination", "local_sigma", &c.stitch.illumination.local_sigma);
   LineOptions& l = c.stitch.lines;
   get("lines", "detector", &l.detector);
   get("lines", "reference_size", &l.reference_size);

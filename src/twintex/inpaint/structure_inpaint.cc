@@ -21,6 +21,10 @@ struct Level {
   cv::Mat filled;  // CV_8UC1, known or filled
 };
 
+Level MakeLevel(const cv::Mat& image, const cv::Mat& known, const cv::Mat& hole) {
+  return {image.clone(), known, hole, cv::Mat(image.size(), CV_32SC2, cv::Scalar(0, 0)), known.clone()};
+}
+
 class OffsetField {
  public:
   OffsetField(Level* level, int patch, int step, double coherence)
@@ -149,18 +153,12 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in, const st
   }
   const int top = static_cast<int>(images.size()) - 1;
   rep.levels = top + 1;
-  std::mt19937 rng(o.seed);
 
   // Candidate shifts at the coarsest level: dominant offsets and their lattice.
-  std::vector<cv::Point> candidates = LatticeOffsets(DominantOffsets(images[top], knowns[top], o.offsets), directions);
+  std::vector<cv::Point> candidates = LatticeOffsets(DominantOffsets(images[top], knowns[top], o.offsets), directions, o.lattice_reach);
   for (const cv::Point& c : candidates) rep.offsets.push_back(c * (1 << top));
 
-  Level level;
-  level.image = images[top].clone();
-  level.known = knowns[top];
-  level.hole = holes[top];
-  level.offset = cv::Mat(level.image.size(), CV_32SC2, cv::Scalar(0, 0));
-  level.filled = level.known.clone();
+  Level level = MakeLevel(images[top], knowns[top], holes[top]);
   {
     // Onion-peel initialisation, part by part (MMNI split), nearest-to-known first.
     const cv::Mat& hole = level.hole;
@@ -226,12 +224,7 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in, const st
   for (int lev = top; lev >= 0; --lev) {
     if (lev != top) {
       // Upsample the offsets (x2) to the finer level and fill by copying.
-      Level fine;
-      fine.image = images[lev].clone();
-      fine.known = knowns[lev];
-      fine.hole = holes[lev];
-      fine.offset = cv::Mat(fine.image.size(), CV_32SC2, cv::Scalar(0, 0));
-      fine.filled = fine.known.clone();
+      Level fine = MakeLevel(images[lev], knowns[lev], holes[lev]);
       const cv::Mat nearest = NearestKnown(fine.known);
       OffsetField field(&fine, o.patch, 1, o.coherence);
       for (int y = 0; y < fine.image.rows; ++y)
@@ -295,7 +288,8 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in, const st
               std::uniform_int_distribution<size_t> pick(0, candidates.size() - 1);
               for (int k = 0; k < 2; ++k) consider(candidates[pick(brng)]);
             }
-            for (int r = lev == top ? std::max(level.image.cols, level.image.rows) / 4 : 2; r >= 1; r /= 2) {
+            for (int r = lev == top ? static_cast<int>(o.coarse_search * std::max(level.image.cols, level.image.rows)) : 2;
+                 r >= 1; r /= 2) {
               std::uniform_int_distribution<int> u(-r, r);
               consider(best + cv::Point(u(brng), u(brng)));
             }

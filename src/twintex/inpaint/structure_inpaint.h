@@ -15,11 +15,13 @@
 namespace twintex {
 
 struct StructureInpaintOptions {
-  int patch = 7;             // px, odd
+  int patch = 9;             // px, odd
   int coarse_size = 256;     // longer side of the coarsest level
   int coarse_iterations = 5; // PatchMatch sweeps at the coarsest level
   int fine_iterations = 2;   // at each finer level
-  double coherence = 300;    // cost per 4-neighbour copying with another offset (SSD units)
+  int lattice_reach = 3;     // lattice shifts m a + n b with |m|, |n| <= this
+  double coarse_search = 0.25;  // random-search radius at the coarsest level, x its longer side
+  double coherence = 1000;   // cost per 4-neighbour copying with another offset (SSD units)
   bool split = true;         // MMNI-style split along the second principal direction
   PatchOffsetOptions offsets;
   unsigned seed = 1;

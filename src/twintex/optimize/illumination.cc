@@ -10,6 +10,7 @@ namespace twintex {
 std::string IlluminationOptions::Check() const {
   if (min_overlap < 1 || samples_per_pair < 10) return "illumination: min_overlap >= 1, samples_per_pair >= 10";
   if (!(regularisation >= 0)) return "illumination.regularisation must be >= 0";
+  if (!(local_sigma > 0)) return "illumination.local_sigma must be positive";
   return {};
 }
 
@@ -34,7 +35,7 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
   std::vector<cv::Mat>& images = *images_io;
   const int n = static_cast<int>(images.size());
   IlluminationReport rep;
-  rep.gain.assign(n, 1.0), rep.bias.assign(n, 0.0), rep.histogram.assign(n, false);
+  rep.gain.assign(n, 1.0), rep.bias.assign(n, 0.0), rep.histogram.assign(n, false), rep.local.assign(n, false);
   if (n < 2 || !o.enabled) {
     if (report) *report = rep;
     return;
@@ -138,6 +139,48 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
       // Later images see this one where the earlier ones did not.
       const cv::Mat fresh = masks[k] & ~before_mask;
       Value(images[k]).copyTo(before_v, fresh);
+      before_mask |= masks[k];
+    }
+  }
+  if (o.local) {
+    // Per image in order: ratio of the earlier images' V to its own, smoothed over their
+    // overlap, (G(r w) + c) / (G(w) + c): the local ratio in the overlap, 1 far from it.
+    constexpr double kFade = 0.05;
+    cv::Mat before_v(images[0].size(), CV_32F, cv::Scalar(0)), before_mask = masks[0].clone();
+    cv::Mat v0;
+    Value(images[0]).convertTo(v0, CV_32F);
+    v0.copyTo(before_v, masks[0]);
+    for (int k = 1; k < n; ++k) {
+      cv::Mat hsv, ch[3];
+      cv::cvtColor(images[k], hsv, cv::COLOR_BGR2HSV);
+      cv::split(hsv, ch);
+      cv::Mat v;
+      ch[2].convertTo(v, CV_32F);
+      const cv::Mat overlap = masks[k] & before_mask;
+      if (cv::countNonZero(overlap) >= o.min_overlap) {
+        cv::Mat w;
+        overlap.convertTo(w, CV_32F, 1.0 / 255);
+        cv::Mat num, den, ww;
+        cv::GaussianBlur(before_v.mul(w), num, cv::Size(0, 0), o.local_sigma);
+        cv::GaussianBlur(v.mul(w), den, cv::Size(0, 0), o.local_sigma);
+        cv::GaussianBlur(w, ww, cv::Size(0, 0), o.local_sigma);
+        cv::Mat ratio = (num + 1.0) / (den + 1.0);
+        cv::min(cv::max(ratio, 0.5), 2.0, ratio);
+        cv::Mat rw, field;
+        cv::GaussianBlur(ratio.mul(w), rw, cv::Size(0, 0), o.local_sigma);
+        field = (rw + kFade) / (ww + kFade);
+        v = v.mul(field);
+        v.convertTo(ch[2], CV_8U);
+        cv::merge(ch, 3, hsv);
+        cv::Mat adjusted;
+        cv::cvtColor(hsv, adjusted, cv::COLOR_HSV2BGR);
+        adjusted.copyTo(images[k], masks[k]);
+        rep.local[k] = true;
+      }
+      const cv::Mat fresh = masks[k] & ~before_mask;
+      cv::Mat vk;
+      Value(images[k]).convertTo(vk, CV_32F);
+      vk.copyTo(before_v, fresh);
       before_mask |= masks[k];
     }
   }

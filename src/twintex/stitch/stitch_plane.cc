@@ -311,7 +311,7 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
     AdjustIllumination(&adjusted, masks, o.illumination, &ill);
     for (size_t n = 0; n < done.size(); ++n) done[n].image = adjusted[n];
     rep["stitch"]["illumination"] = {{"enabled", o.illumination.enabled}, {"gain", ill.gain}, {"bias", ill.bias},
-                                     {"histogram", ill.histogram}, {"pairs", ill.pairs}};
+                                     {"histogram", ill.histogram}, {"local", ill.local}, {"pairs", ill.pairs}};
   }
   // Seams in selection order (the first selected is the base), then blending.
   cv::Mat labels(size, CV_32S, cv::Scalar(-1));

@@ -1,0 +1,65 @@
+#include "twintex/inpaint/unseen_plane.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "twintex/views/projected_image.h"
+
+namespace twintex {
+namespace {
+
+// A rectangular plane w x h (scene units) with the given normal (frame axes u, v given).
+Plane Rectangle(int id, double w, double h, const Eigen::Vector3d& normal, double area_scale = 1) {
+  Plane p;
+  p.id = id;
+  p.normal = normal;
+  p.u = normal.z() == 0 ? Eigen::Vector3d(-normal.y(), normal.x(), 0) : Eigen::Vector3d::UnitX();
+  p.v = normal.cross(p.u);
+  p.loops = {{{0, 0}, {w, 0}, {w, h}, {0, h}}};
+  p.min = {0, 0}, p.max = {w, h};
+  p.area = w * h * area_scale;
+  return p;
+}
+
+TEST(UnseenPlaneTest, SiblingIsTheLargestPlaneOfTheSameOrientation) {
+  const Plane wall_a = Rectangle(0, 10, 5, {1, 0, 0}), wall_b = Rectangle(1, 20, 5, {0, 1, 0});
+  const Plane wall_c = Rectangle(2, 30, 5, {0.995, 0.0998, 0}), roof = Rectangle(3, 10, 10, {0, 0, 1});
+  PlaneTexture t;
+  const std::vector<const Plane*> planes = {&wall_a, &wall_b, &wall_c, &roof};
+  const std::vector<const PlaneTexture*> textures = {&t, &t, &t, &t};
+  EXPECT_EQ(SiblingTexture(Rectangle(9, 4, 4, {1, 0, 0}), planes, textures), 2);  // wall_c: larger, within 6°
+  EXPECT_EQ(SiblingTexture(Rectangle(9, 4, 4, {0, 0, -1}), planes, textures), 3);
+  EXPECT_EQ(SiblingTexture(Rectangle(9, 4, 4, {0.7071, 0, 0.7071}), {&wall_b}, {&t}), -1);
+}
+
+TEST(UnseenPlaneTest, TilesTheSiblingByWholePeriodsAndFillsEveryTexel) {
+  // The sibling: 4 x 3 units at 0.02 per texel with windows every 40 texels.
+  const Plane sibling_plane = Rectangle(0, 4, 3, {0, 1, 0});
+  PlaneTexture sibling;
+  sibling.plane = 0;
+  sibling.raster = MakePlaneRaster(sibling_plane, 0.02);
+  sibling.region = PlaneRegion(sibling_plane, sibling.raster);
+  sibling.image = cv::Mat(sibling.region.size(), CV_8UC3, cv::Scalar(150, 170, 190));
+  for (int x = 10; x + 20 < sibling.image.cols; x += 40)
+    for (int y = 10; y + 30 < sibling.image.rows; y += 50) cv::rectangle(sibling.image, cv::Rect(x, y, 20, 30), cv::Scalar(60, 50, 40), cv::FILLED);
+  sibling.observed = sibling.region.clone();
+  const Plane target = Rectangle(5, 9, 2, {0, 1, 0});
+  nlohmann::json report;
+  const PlaneTexture t = SynthesizeUnseenPlane(target, sibling, 0, 4096, &report);
+  EXPECT_EQ(t.plane, 5);
+  EXPECT_EQ(t.image.cols, 450);
+  EXPECT_EQ(cv::countNonZero(t.inpainted), cv::countNonZero(t.region));
+  EXPECT_EQ(cv::countNonZero(t.observed), 0);
+  EXPECT_EQ(report["period_texels"][0], 40);
+  EXPECT_EQ(int(report["tile_texels"][0]) % 40, 0);
+  // The tiling repeats whole periods: the texture is periodic with period 40 along u.
+  EXPECT_EQ(cv::norm(t.image(cv::Rect(0, 0, 200, 100)), t.image(cv::Rect(200, 0, 200, 100)), cv::NORM_INF), 0);
+  // Flat colour without a sibling.
+  const PlaneTexture flat = FlatUnseenPlane(target, cv::Scalar(10, 20, 30), 0.05, 4096, &report);
+  EXPECT_EQ(report["backend"], "mean colour");
+  EXPECT_EQ(flat.image.at<cv::Vec3b>(10, 10), cv::Vec3b(10, 20, 30));
+}
+
+}  // namespace
+}  // namespace twintex
