@@ -158,17 +158,24 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
       ch[2].convertTo(v, CV_32F);
       const cv::Mat overlap = masks[k] & before_mask;
       if (cv::countNonZero(overlap) >= o.min_overlap) {
-        cv::Mat w;
+        // The field is smooth: computed at 1/f of the resolution and interpolated back.
+        const int f = std::max(1, static_cast<int>(o.local_sigma / 2));
+        const cv::Size small((v.cols + f - 1) / f, (v.rows + f - 1) / f);
+        const double sigma = o.local_sigma / f;
+        cv::Mat w, vs, bs;
         overlap.convertTo(w, CV_32F, 1.0 / 255);
+        cv::resize(w, w, small, 0, 0, cv::INTER_AREA);
+        cv::resize(v, vs, small, 0, 0, cv::INTER_AREA);
+        cv::resize(before_v, bs, small, 0, 0, cv::INTER_AREA);
         cv::Mat num, den, ww;
-        cv::GaussianBlur(before_v.mul(w), num, cv::Size(0, 0), o.local_sigma);
-        cv::GaussianBlur(v.mul(w), den, cv::Size(0, 0), o.local_sigma);
-        cv::GaussianBlur(w, ww, cv::Size(0, 0), o.local_sigma);
+        cv::GaussianBlur(bs.mul(w), num, cv::Size(0, 0), sigma);
+        cv::GaussianBlur(vs.mul(w), den, cv::Size(0, 0), sigma);
+        cv::GaussianBlur(w, ww, cv::Size(0, 0), sigma);
         cv::Mat ratio = (num + 1.0) / (den + 1.0);
         cv::min(cv::max(ratio, 0.5), 2.0, ratio);
         cv::Mat rw, field;
-        cv::GaussianBlur(ratio.mul(w), rw, cv::Size(0, 0), o.local_sigma);
-        field = (rw + kFade) / (ww + kFade);
+        cv::GaussianBlur(ratio.mul(w), rw, cv::Size(0, 0), sigma);
+        cv::resize((rw + kFade) / (ww + kFade), field, v.size(), 0, 0, cv::INTER_LINEAR);
         v = v.mul(field);
         v.convertTo(ch[2], CV_8U);
         cv::merge(ch, 3, hsv);

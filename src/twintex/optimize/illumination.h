@@ -21,7 +21,7 @@ struct IlluminationOptions {
   // their overlap (Gaussian, local_sigma px), fading to 1 away from it: the view-dependent
   // brightness that one curve per image cannot take out.
   bool local = true;
-  double local_sigma = 8;
+  double local_sigma = 6;
   int min_overlap = 400;        // px: smaller overlaps are not used
   int samples_per_pair = 20000;
   double regularisation = 1e-5;  // pull of gain to 1 and bias to 0, per sample

@@ -104,7 +104,10 @@ double SeamStep(const std::vector<cv::Mat>& images, const cv::Mat& labels) {
 
 double SeamBrightnessStep(const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks,
                           const cv::Mat& labels, double sigma) {
-  // Blurred V normalised by the blurred mask, so that a mask's border does not darken it.
+  // Blurred V normalised by the blurred mask, so that a mask's border does not darken it;
+  // smooth, so computed at 1/f of the resolution (looked up at the nearest coarse pixel).
+  const int f = std::max(1, static_cast<int>(sigma / 2));
+  const cv::Size small((labels.cols + f - 1) / f, (labels.rows + f - 1) / f);
   std::vector<cv::Mat> v(images.size());
   for (size_t i = 0; i < images.size(); ++i) {
     cv::Mat hsv, ch[3], value, weight;
@@ -113,8 +116,10 @@ double SeamBrightnessStep(const std::vector<cv::Mat>& images, const std::vector<
     ch[2].convertTo(value, CV_32F);
     masks[i].convertTo(weight, CV_32F, 1.0 / 255);
     value = value.mul(weight);
-    cv::GaussianBlur(value, value, cv::Size(0, 0), sigma);
-    cv::GaussianBlur(weight, weight, cv::Size(0, 0), sigma);
+    cv::resize(value, value, small, 0, 0, cv::INTER_AREA);
+    cv::resize(weight, weight, small, 0, 0, cv::INTER_AREA);
+    cv::GaussianBlur(value, value, cv::Size(0, 0), sigma / f);
+    cv::GaussianBlur(weight, weight, cv::Size(0, 0), sigma / f);
     v[i] = value / cv::max(weight, 1e-3);
   }
   double sum = 0;
@@ -128,7 +133,7 @@ double SeamBrightnessStep(const std::vector<cv::Mat>& images, const std::vector<
         if (rr >= labels.rows || cc >= labels.cols) continue;
         const int m = labels.at<int>(rr, cc);
         if (m < 0 || m == l || !masks[m].at<uchar>(r, c)) continue;
-        sum += std::abs(v[l].at<float>(r, c) - v[m].at<float>(r, c)), ++n;
+        sum += std::abs(v[l].at<float>(r / f, c / f) - v[m].at<float>(r / f, c / f)), ++n;
       }
     }
   return n ? sum / n : 0.0;
