@@ -3,6 +3,7 @@
 #include <fmt/os.h>
 #include <spdlog/spdlog.h>
 
+#include <functional>
 #include <iostream>
 #include <set>
 
@@ -98,36 +99,15 @@ void RegisterEval(CLI::App* app) {
       }
     }
 
-    // Straightness of the long lines in the output textures (all atlases together).
-    LineStraightness straightness;
-    {
-      const std::vector<cv::Mat> masks = AtlasUseMasks(model);
-      double sum = 0, straight = 0;
-      straightness.rms_max = 0;
-      for (size_t a = 0; a < model.atlases.size(); ++a) {
-        const LineStraightness s = MeasureLineStraightness(model.atlases[a], masks[a]);
-        if (!s.lines) continue;
-        straightness.lines += s.lines;
-        sum += s.rms_mean * s.lines, straight += s.straight_fraction * s.lines;
-        straightness.rms_max = std::max(straightness.rms_max, s.rms_max);
-      }
-      const double nan = std::numeric_limits<double>::quiet_NaN();
-      straightness.rms_mean = straightness.lines ? sum / straightness.lines : nan;
-      straightness.straight_fraction = straightness.lines ? straight / straightness.lines : nan;
-      if (!straightness.lines) straightness.rms_max = nan;
-    }
+    const LineStraightness straightness = MeasureTextureLines(model);
     auto mean = [](const auto& items, auto field) {
       double s = 0;
       size_t n = 0;
       for (const auto& m : items)
-        if (std::isfinite(m.*field)) s += m.*field, ++n;
+        if (std::isfinite(std::invoke(field, m))) s += std::invoke(field, m), ++n;
       return n ? s / n : std::numeric_limits<double>::quiet_NaN();
     };
-    double shift_sum = 0;
-    size_t shift_n = 0;
-    for (const auto& m : plane_metrics)
-      if (std::isfinite(m.EdgeShiftOutputTexels())) shift_sum += m.EdgeShiftOutputTexels(), ++shift_n;
-    const double mean_shift_out = shift_n ? shift_sum / shift_n : std::numeric_limits<double>::quiet_NaN();
+    const double mean_shift_out = mean(plane_metrics, &PlaneMetrics::EdgeShiftOutputTexels);
     fmt::print("{:<16} {:>8} {:>7} {:>9} {:>6}\n", "view", "PSNR", "SSIM", "textured", "LPIPS");
     for (const auto& m : view_metrics)
       fmt::print("{:<16} {:>8} {:>7} {:>8}% {:>6}\n", m.name, Fmt(m.psnr, 2), Fmt(m.ssim, 4),

@@ -90,12 +90,12 @@ TextureConfig ReadConfig(const fs::path& path) {
   get("lines", "match_distance_registered", &c.stitch.registered_match_distance);
   get("blend", "strip_width", &c.stitch.blend_strip);
   get("illumination", "enabled", &c.stitch.illumination.enabled);
-  get("inpaint", "enabled", &c.inpaint_enabled);
-  get("inpaint", "backend", &c.inpaint.backend);
   get("illumination", "gain_bias", &c.stitch.illumination.gain_bias);
   get("illumination", "histogram", &c.stitch.illumination.histogram);
   get("illumination", "local", &c.stitch.illumination.local);
   get("illumination", "local_sigma", &c.stitch.illumination.local_sigma);
+  get("inpaint", "enabled", &c.inpaint_enabled);
+  get("inpaint", "backend", &c.inpaint.backend);
   LineOptions& l = c.stitch.lines;
   get("lines", "detector", &l.detector);
   get("lines", "reference_size", &l.reference_size);
@@ -327,23 +327,12 @@ void RegisterTexture(CLI::App* app) {
       std::vector<size_t> unseen;
       for (size_t k = 0; k < todo.size(); ++k)
         if (!textured[k]) unseen.push_back(k);
-      cv::Scalar sum = cv::Scalar::all(0);
-      double count = 0, texel = 0;
-      for (const PlaneTexture* t : seen) {
-        const double n = cv::countNonZero(t->observed);
-        sum += cv::mean(t->image, t->observed) * n, count += n;
-        texel = std::max(texel, t->raster.texel);
-      }
-      for (size_t k : unseen) {
-        if (seen.empty()) break;
-        const Plane& plane = planes[todo[k]];
-        const int s = SiblingTexture(plane, seen_planes, seen);
-        nlohmann::json r;
-        textures[k] = s >= 0 ? SynthesizeUnseenPlane(plane, *seen[s], seen[s]->plane, view_options.max_texture_size, &r)
-                             : FlatUnseenPlane(plane, sum / std::max(1.0, count), texel, view_options.max_texture_size, &r);
-        textured[k] = true;
-        reports[k]["inpaint"] = r;
-      }
+      if (!seen.empty())
+        for (size_t k : unseen) {
+          textures[k] = TextureUnseenPlane(planes[todo[k]], seen_planes, seen, view_options.max_texture_size,
+                                           &reports[k]["inpaint"]);
+          textured[k] = true;
+        }
       if (!unseen.empty())
         spdlog::info("{} plane(s) no photo sees: textured from similar planes (report.json: inpaint.synthesized_from)", unseen.size());
     }

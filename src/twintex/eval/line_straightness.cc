@@ -114,4 +114,23 @@ LineStraightness MeasureLineStraightness(const cv::Mat& image, const cv::Mat& ma
   return out;
 }
 
+LineStraightness MeasureTextureLines(const TexturedModel& model, double min_length) {
+  const std::vector<cv::Mat> masks = AtlasUseMasks(model);
+  LineStraightness all;
+  double sum = 0, straight = 0;
+  all.rms_max = 0;
+  for (size_t a = 0; a < model.atlases.size(); ++a) {
+    const LineStraightness s = MeasureLineStraightness(model.atlases[a], masks[a], min_length);
+    if (!s.lines) continue;
+    all.lines += s.lines;
+    sum += s.rms_mean * s.lines, straight += s.straight_fraction * s.lines;
+    all.rms_max = std::max(all.rms_max, s.rms_max);
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  all.rms_mean = all.lines ? sum / all.lines : nan;
+  all.straight_fraction = all.lines ? straight / all.lines : nan;
+  if (!all.lines) all.rms_max = nan;
+  return all;
+}
+
 }  // namespace twintex

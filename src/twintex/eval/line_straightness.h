@@ -31,4 +31,7 @@ LineStraightness MeasureLineStraightness(const cv::Mat& image, const cv::Mat& ma
 // Atlas by atlas, the texels the model's faces use (their UV polygons, rasterised).
 std::vector<cv::Mat> AtlasUseMasks(const TexturedModel& model);
 
+// The long lines of all of a model's atlases together (in the texels its faces use).
+LineStraightness MeasureTextureLines(const TexturedModel& model, double min_length = 200);
+
 }  // namespace twintex

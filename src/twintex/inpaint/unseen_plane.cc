@@ -51,8 +51,7 @@ PlaneTexture SynthesizeUnseenPlane(const Plane& plane, const PlaneTexture& sibli
   t.observed = cv::Mat(t.region.size(), CV_8UC1, cv::Scalar(0));
   t.inpainted = t.region.clone();
   // The source: the sibling's filled part (its region's bounding box), resampled to our texel.
-  cv::Mat have = sibling.region.clone();
-  const cv::Rect box = cv::boundingRect(have);
+  const cv::Rect box = cv::boundingRect(sibling.region);
   cv::Mat source = sibling.image(box).clone();
   const double scale = sibling.raster.texel / texel;
   if (std::abs(scale - 1) > 1e-6)
@@ -78,6 +77,21 @@ PlaneTexture SynthesizeUnseenPlane(const Plane& plane, const PlaneTexture& sibli
              {"filled_texels", cv::countNonZero(t.region)}, {"unobserved_texels", cv::countNonZero(t.region)},
              {"backend", "sibling tiling"}};
   return t;
+}
+
+PlaneTexture TextureUnseenPlane(const Plane& plane, const std::vector<const Plane*>& planes,
+                                const std::vector<const PlaneTexture*>& textures, int max_size,
+                                nlohmann::json* report) {
+  const int s = SiblingTexture(plane, planes, textures);
+  if (s >= 0) return SynthesizeUnseenPlane(plane, *textures[s], textures[s]->plane, max_size, report);
+  cv::Scalar sum = cv::Scalar::all(0);
+  double count = 0, texel = 0;
+  for (const PlaneTexture* t : textures) {
+    const double n = cv::countNonZero(t->observed);
+    sum += cv::mean(t->image, t->observed) * n, count += n;
+    texel = std::max(texel, t->raster.texel);
+  }
+  return FlatUnseenPlane(plane, sum / std::max(1.0, count), texel, max_size, report);
 }
 
 }  // namespace twintex

@@ -27,4 +27,11 @@ PlaneTexture SynthesizeUnseenPlane(const Plane& plane, const PlaneTexture& sibli
 PlaneTexture FlatUnseenPlane(const Plane& plane, const cv::Scalar& colour, double texel, int max_size,
                              nlohmann::json* report);
 
+// The texture of a plane no photo sees: synthesised from its sibling among `planes` /
+// `textures` (all non-empty), or flat in the mean colour of their observed texels, at the
+// largest texel size among them when flat. `report` gets the figures.
+PlaneTexture TextureUnseenPlane(const Plane& plane, const std::vector<const Plane*>& planes,
+                                const std::vector<const PlaneTexture*>& textures, int max_size,
+                                nlohmann::json* report);
+
 }  // namespace twintex

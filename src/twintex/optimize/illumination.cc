@@ -23,6 +23,37 @@ cv::Mat Value(const cv::Mat& bgr) {
   return ch[2];
 }
 
+// V of the images before the current one in stitching order: each texel from the first that
+// covers it.
+class EarlierValues {
+ public:
+  EarlierValues(const cv::Mat& first, const cv::Mat& mask)
+      : v_(first.size(), CV_8UC1, cv::Scalar(0)), mask_(mask.clone()) {
+    Value(first).copyTo(v_, mask);
+  }
+  const cv::Mat& v() const { return v_; }      // CV_8UC1
+  const cv::Mat& mask() const { return mask_; }
+  // After image k is adjusted: it covers what the earlier ones did not.
+  void Add(const cv::Mat& image, const cv::Mat& mask) {
+    Value(image).copyTo(v_, mask & ~mask_);
+    mask_ |= mask;
+  }
+
+ private:
+  cv::Mat v_, mask_;
+};
+
+// `image` with its V channel (HSV) replaced by `value` (CV_8UC1).
+cv::Mat WithValue(const cv::Mat& image, const cv::Mat& value) {
+  cv::Mat hsv, ch[3], out;
+  cv::cvtColor(image, hsv, cv::COLOR_BGR2HSV);
+  cv::split(hsv, ch);
+  ch[2] = value;
+  cv::merge(ch, 3, hsv);
+  cv::cvtColor(hsv, out, cv::COLOR_HSV2BGR);
+  return out;
+}
+
 struct PairSamples {
   int i, j;
   std::vector<std::pair<float, float>> v;  // (V_i, V_j) in [0, 1]
@@ -110,19 +141,15 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
   if (o.histogram) {
     // §5.3: V histogram of each image in its overlap with the images before it, specified to
     // theirs there; the mapping applied to the whole image.
-    cv::Mat before_v(images[0].size(), CV_8UC1, cv::Scalar(0)), before_mask = masks[0].clone();
-    Value(images[0]).copyTo(before_v, masks[0]);
+    EarlierValues before(images[0], masks[0]);
     for (int k = 1; k < n; ++k) {
-      const cv::Mat overlap = masks[k] & before_mask;
-      cv::Mat hsv;
-      cv::cvtColor(images[k], hsv, cv::COLOR_BGR2HSV);
-      cv::Mat ch[3];
-      cv::split(hsv, ch);
+      const cv::Mat overlap = masks[k] & before.mask();
       if (cv::countNonZero(overlap) >= o.min_overlap) {
+        const cv::Mat v = Value(images[k]);
         double ht[256] = {0}, hr[256] = {0};
         for (int y = 0; y < overlap.rows; ++y)
           for (int x = 0; x < overlap.cols; ++x)
-            if (overlap.at<uchar>(y, x)) ++ht[ch[2].at<uchar>(y, x)], ++hr[before_v.at<uchar>(y, x)];
+            if (overlap.at<uchar>(y, x)) ++ht[v.at<uchar>(y, x)], ++hr[before.v().at<uchar>(y, x)];
         for (int b = 1; b < 256; ++b) ht[b] += ht[b - 1], hr[b] += hr[b - 1];
         cv::Mat lut(1, 256, CV_8U);
         int r = 0;
@@ -131,33 +158,25 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
           while (r < 255 && hr[r] / hr[255] < q) ++r;
           lut.at<uchar>(b) = static_cast<uchar>(r);
         }
-        cv::LUT(ch[2], lut, ch[2]);
-        cv::merge(ch, 3, hsv);
-        cv::cvtColor(hsv, images[k], cv::COLOR_HSV2BGR);
+        cv::Mat mapped;
+        cv::LUT(v, lut, mapped);
+        images[k] = WithValue(images[k], mapped);
         rep.histogram[k] = true;
       }
-      // Later images see this one where the earlier ones did not.
-      const cv::Mat fresh = masks[k] & ~before_mask;
-      Value(images[k]).copyTo(before_v, fresh);
-      before_mask |= masks[k];
+      before.Add(images[k], masks[k]);
     }
   }
   if (o.local) {
     // Per image in order: ratio of the earlier images' V to its own, smoothed over their
     // overlap, (G(r w) + c) / (G(w) + c): the local ratio in the overlap, 1 far from it.
     constexpr double kFade = 0.05;
-    cv::Mat before_v(images[0].size(), CV_32F, cv::Scalar(0)), before_mask = masks[0].clone();
-    cv::Mat v0;
-    Value(images[0]).convertTo(v0, CV_32F);
-    v0.copyTo(before_v, masks[0]);
+    EarlierValues before(images[0], masks[0]);
     for (int k = 1; k < n; ++k) {
-      cv::Mat hsv, ch[3];
-      cv::cvtColor(images[k], hsv, cv::COLOR_BGR2HSV);
-      cv::split(hsv, ch);
-      cv::Mat v;
-      ch[2].convertTo(v, CV_32F);
-      const cv::Mat overlap = masks[k] & before_mask;
+      const cv::Mat overlap = masks[k] & before.mask();
       if (cv::countNonZero(overlap) >= o.min_overlap) {
+        cv::Mat v, before_v;
+        Value(images[k]).convertTo(v, CV_32F);
+        before.v().convertTo(before_v, CV_32F);
         // The field is smooth: computed at 1/f of the resolution and interpolated back.
         const int f = std::max(1, static_cast<int>(o.local_sigma / 2));
         const cv::Size small((v.cols + f - 1) / f, (v.rows + f - 1) / f);
@@ -173,22 +192,14 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
         cv::GaussianBlur(w, ww, cv::Size(0, 0), sigma);
         cv::Mat ratio = (num + 1.0) / (den + 1.0);
         cv::min(cv::max(ratio, 0.5), 2.0, ratio);
-        cv::Mat rw, field;
+        cv::Mat rw, field, value;
         cv::GaussianBlur(ratio.mul(w), rw, cv::Size(0, 0), sigma);
         cv::resize((rw + kFade) / (ww + kFade), field, v.size(), 0, 0, cv::INTER_LINEAR);
-        v = v.mul(field);
-        v.convertTo(ch[2], CV_8U);
-        cv::merge(ch, 3, hsv);
-        cv::Mat adjusted;
-        cv::cvtColor(hsv, adjusted, cv::COLOR_HSV2BGR);
-        adjusted.copyTo(images[k], masks[k]);
+        cv::Mat(v.mul(field)).convertTo(value, CV_8U);
+        WithValue(images[k], value).copyTo(images[k], masks[k]);
         rep.local[k] = true;
       }
-      const cv::Mat fresh = masks[k] & ~before_mask;
-      cv::Mat vk;
-      Value(images[k]).convertTo(vk, CV_32F);
-      vk.copyTo(before_v, fresh);
-      before_mask |= masks[k];
+      before.Add(images[k], masks[k]);
     }
   }
   if (report) *report = rep;

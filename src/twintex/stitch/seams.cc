@@ -6,6 +6,7 @@
 #include <Eigen/Sparse>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 namespace twintex {
 
@@ -78,23 +79,31 @@ cv::Mat Compose(const std::vector<cv::Mat>& images, const cv::Mat& labels) {
   return composite;
 }
 
-double CompositeSeamStep(const cv::Mat& img, const cv::Mat& labels) {
-  const int rows = labels.rows, cols = labels.cols;
+// The mean of `step(r, c, rr, cc, l, m)` over the pairs of right/down neighbours (r, c), (rr, cc)
+// with different labels l, m (both images); 0 without seams.
+template <typename Step>
+double MeanOverSeams(const cv::Mat& labels, Step step) {
   double sum = 0;
   size_t n = 0;
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) {
+  for (int r = 0; r < labels.rows; ++r)
+    for (int c = 0; c < labels.cols; ++c) {
       const int l = labels.at<int>(r, c);
       if (l < 0) continue;
       for (int k : {0, 2}) {
         const int rr = r + kDy[k], cc = c + kDx[k];
-        if (rr >= rows || cc >= cols) continue;
+        if (rr >= labels.rows || cc >= labels.cols) continue;
         const int m = labels.at<int>(rr, cc);
         if (m < 0 || m == l) continue;
-        sum += ColourDistance(img.at<cv::Vec3b>(r, c), img.at<cv::Vec3b>(rr, cc)) / 3, ++n;
+        if (const auto v = step(r, c, rr, cc, l, m)) sum += *v, ++n;
       }
     }
   return n ? sum / n : 0.0;
+}
+
+double CompositeSeamStep(const cv::Mat& img, const cv::Mat& labels) {
+  return MeanOverSeams(labels, [&](int r, int c, int rr, int cc, int, int) {
+    return std::optional<double>(ColourDistance(img.at<cv::Vec3b>(r, c), img.at<cv::Vec3b>(rr, cc)) / 3);
+  });
 }
 }  // namespace
 
@@ -122,21 +131,10 @@ double SeamBrightnessStep(const std::vector<cv::Mat>& images, const std::vector<
     cv::GaussianBlur(weight, weight, cv::Size(0, 0), sigma / f);
     v[i] = value / cv::max(weight, 1e-3);
   }
-  double sum = 0;
-  size_t n = 0;
-  for (int r = 0; r < labels.rows; ++r)
-    for (int c = 0; c < labels.cols; ++c) {
-      const int l = labels.at<int>(r, c);
-      if (l < 0) continue;
-      for (int k : {0, 2}) {
-        const int rr = r + kDy[k], cc = c + kDx[k];
-        if (rr >= labels.rows || cc >= labels.cols) continue;
-        const int m = labels.at<int>(rr, cc);
-        if (m < 0 || m == l || !masks[m].at<uchar>(r, c)) continue;
-        sum += std::abs(v[l].at<float>(r / f, c / f) - v[m].at<float>(r / f, c / f)), ++n;
-      }
-    }
-  return n ? sum / n : 0.0;
+  return MeanOverSeams(labels, [&](int r, int c, int, int, int l, int m) -> std::optional<double> {
+    if (!masks[m].at<uchar>(r, c)) return std::nullopt;
+    return std::abs(v[l].at<float>(r / f, c / f) - v[m].at<float>(r / f, c / f));
+  });
 }
 
 cv::Mat PoissonBlendSeams(const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks,

@@ -301,15 +301,14 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
     observed |= st.mask;
     done.push_back(std::move(st));
   }
-  // §5.3 illumination adjustment before the seams are cut (the cut then sees consistent images).
-  std::vector<cv::Mat> raw;
-  for (const Stitched& st : done) raw.push_back(st.image);
+  // §5.3 illumination adjustment before the seams are cut (the cut then sees consistent images);
+  // `raw` keeps the images as warped for the report.
+  std::vector<cv::Mat> raw, images, masks;
+  for (const Stitched& st : done) raw.push_back(st.image), images.push_back(st.image.clone()), masks.push_back(st.mask);
   {
-    std::vector<cv::Mat> adjusted, masks;
-    for (const Stitched& st : done) adjusted.push_back(st.image.clone()), masks.push_back(st.mask);
     IlluminationReport ill;
-    AdjustIllumination(&adjusted, masks, o.illumination, &ill);
-    for (size_t n = 0; n < done.size(); ++n) done[n].image = adjusted[n];
+    AdjustIllumination(&images, masks, o.illumination, &ill);
+    for (size_t n = 0; n < done.size(); ++n) done[n].image = images[n];
     rep["stitch"]["illumination"] = {{"enabled", o.illumination.enabled}, {"gain", ill.gain}, {"bias", ill.bias},
                                      {"histogram", ill.histogram}, {"local", ill.local}, {"pairs", ill.pairs}};
   }
@@ -326,8 +325,6 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
     done[n].image.copyTo(composite, take);
     cmask |= take;
   }
-  std::vector<cv::Mat> images, masks;
-  for (const Stitched& st : done) images.push_back(st.image), masks.push_back(st.mask);
   BlendReport blend;
   const cv::Mat blended = PoissonBlendSeams(images, masks, labels, static_cast<int>(std::lround(th.strip)), &blend);
   rep["stitch"]["seams"] = {{"cut_cost", cut_total}};
@@ -335,14 +332,12 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
                             {"seam_step_before", blend.seam_step_before}, {"seam_step_after", blend.seam_step_after}};
   // Brightness steps across the seams: the photos as warped, after the illumination adjustment,
   // and after blending.
-  std::vector<cv::Mat> adjusted_images, stitched_masks;
-  for (const Stitched& st : done) adjusted_images.push_back(st.image), stitched_masks.push_back(st.mask);
   rep["stitch"]["illumination"]["seam_step"] = {{"unadjusted", SeamStep(raw, labels)},
                                                 {"adjusted", blend.seam_step_before},
                                                 {"blended", blend.seam_step_after}};
   rep["stitch"]["illumination"]["seam_brightness_step"] = {
-      {"unadjusted", SeamBrightnessStep(raw, stitched_masks, labels)},
-      {"adjusted", SeamBrightnessStep(adjusted_images, stitched_masks, labels)}};
+      {"unadjusted", SeamBrightnessStep(raw, masks, labels)},
+      {"adjusted", SeamBrightnessStep(images, masks, labels)}};
   rep["stitch"]["fallback"] = nullptr;
   PlaneTexture t;
   t.plane = plane.id;
