@@ -1,5 +1,6 @@
 // twintex: photo-real textures for piece-wise planar building proxies (TwinTex, TOG 2023).
 #include <fmt/format.h>
+#include <malloc.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
@@ -10,7 +11,17 @@
 #include "twintex/core/error.h"
 #include "twintex/core/progress.h"
 
+// glibc hands every image-sized buffer (over 128 KB) back to the kernel when it is freed, so
+// each new cv::Mat page-faults afresh: on castle-P19 that was a third of the run time (perf:
+// 5 s of 11 s in the kernel). Keep freed memory for reuse instead; the peak is unchanged.
+void KeepFreedMemory() {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest allowed value
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  mallopt(M_TOP_PAD, 256 << 20);
+}
+
 int main(int argc, char** argv) {
+  KeepFreedMemory();
   CLI::App app{"twintex: textures for abstracted building models from calibrated photos"};
   app.require_subcommand(1);
   bool quiet = false, verbose = false;

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
@@ -17,14 +18,14 @@
 #include "twintex/atlas/atlas.h"
 #include "twintex/atlas/plane_texture_cache.h"
 #include "twintex/core/progress.h"
+#include "twintex/inpaint/inpaint_plane.h"
+#include "twintex/inpaint/unseen_plane.h"
 #include "twintex/io/file_util.h"
-#include "twintex/io/model_io.h"
 #include "twintex/io/mesh_io.h"
+#include "twintex/io/model_io.h"
 #include "twintex/planes/plane.h"
 #include "twintex/scene/photo_cache.h"
 #include "twintex/scene/ray_caster.h"
-#include "twintex/inpaint/inpaint_plane.h"
-#include "twintex/inpaint/unseen_plane.h"
 #include "twintex/stitch/stitch_plane.h"
 #include "twintex/views/view_selection.h"
 
@@ -118,7 +119,8 @@ TextureConfig ReadConfig(const fs::path& path) {
   get("warp", "lambda_smooth", &c.stitch.warp.lambda_smooth);
   get("atlas", "max_texture_size", &c.atlas.max_texture_size);
   get("atlas", "padding", &c.atlas.padding);
-  for (const std::string& p : {c.planes.Check(), c.views.Check(), c.select.Check(), c.stitch.Check(), c.atlas.Check(), c.inpaint.Check()})
+  for (const std::string& p : {c.planes.Check(), c.views.Check(), c.select.Check(),
+                               c.stitch.Check(), c.atlas.Check(), c.inpaint.Check()})
     if (!p.empty()) throw InputError(path, p);
   return c;
 }
@@ -131,7 +133,8 @@ std::vector<bool> ExcludedViews(const Scene& scene, const fs::path& file) {
   for (size_t i = 0; i < scene.views.size(); ++i)
     if (names.count(scene.views[i].name)) excluded[i] = true, ++found;
   if (found != names.size())
-    throw InputError(file, fmt::format("{} of {} listed views are not in the scene", names.size() - found, names.size()));
+    throw InputError(file, fmt::format("{} of {} listed views are not in the scene",
+                                       names.size() - found, names.size()));
   return excluded;
 }
 
@@ -145,8 +148,9 @@ Eigen::Vector3d EstimateUp(const Scene& scene) {
 // What the per-plane results depend on: configuration, excluded views, scene files.
 std::string CacheKey(const TextureConfig& c, const Scene& scene, const std::vector<bool>& excluded,
                      const fs::path& config_file) {
-  std::string s = fmt::format("{}|{}|{}|{}|{}|", scene.cameras_path.string(), scene.images_dir.string(),
-                              scene.mesh_path.string(), scene.views.size(), scene.mesh ? scene.mesh->NumFaces() : 0);
+  std::string s = fmt::format("{}|{}|{}|{}|{}|", scene.cameras_path.string(),
+                              scene.images_dir.string(), scene.mesh_path.string(),
+                              scene.views.size(), scene.mesh ? scene.mesh->NumFaces() : 0);
   s += config_file.empty() ? std::string("defaults") : ReadFileBytes(config_file, true);
   s += fmt::format("|{}|{}|", c.views.max_texture_size, c.atlas.padding);
   for (bool e : excluded) s += e ? '1' : '0';
@@ -155,7 +159,8 @@ std::string CacheKey(const TextureConfig& c, const Scene& scene, const std::vect
 
 void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCandidates& c,
                         const Selection& s, const PlaneTexture& t) {
-  const PlaneTexture overlay = ComposeOverlay(plane, c, s);  // the candidates' raster (margin included)
+  const PlaneTexture overlay =
+      ComposeOverlay(plane, c, s);  // the candidates' raster (margin included)
   fs::create_directories(dir);
   // Candidate coverage: how many candidates see each texel.
   cv::Mat count(c.region.size(), CV_32F, cv::Scalar(0));
@@ -169,7 +174,7 @@ void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCand
   cv::imwrite((dir / fmt::format("plane_{:03d}_candidates.png", plane.id)).string(), heat);
   // Selection order (like the paper's Fig. 7): the texture tinted by the view that gave it.
   cv::Mat order = overlay.image.clone();
-  const cv::Scalar colours[] = {{60, 60, 230}, {60, 200, 60}, {230, 120, 40}, {40, 200, 230},
+  const cv::Scalar colours[] = {{60, 60, 230},  {60, 200, 60},  {230, 120, 40},  {40, 200, 230},
                                 {200, 60, 200}, {200, 200, 60}, {120, 120, 120}, {20, 120, 250}};
   cv::Mat done(c.region.size(), CV_8UC1, cv::Scalar(0));
   for (size_t k = 0; k < s.steps.size(); ++k) {
@@ -182,7 +187,8 @@ void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCand
     cv::Moments mo = cv::moments(m, true);
     if (mo.m00 > 0)
       cv::putText(order, std::to_string(k + 1), {int(mo.m10 / mo.m00), int(mo.m01 / mo.m00)},
-                  cv::FONT_HERSHEY_SIMPLEX, std::max(0.6, order.cols / 400.0), cv::Scalar::all(255), 2);
+                  cv::FONT_HERSHEY_SIMPLEX, std::max(0.6, order.cols / 400.0), cv::Scalar::all(255),
+                  2);
   }
   cv::imwrite((dir / fmt::format("plane_{:03d}_selection.png", plane.id)).string(), order);
   cv::imwrite((dir / fmt::format("plane_{:03d}_texture.png", plane.id)).string(), t.image);
@@ -201,10 +207,13 @@ void RegisterTexture(CLI::App* app) {
   };
   auto a = std::make_shared<Args>();
   a->scene.Add(cmd);
-  cmd->add_option("--out", a->out, "Output folder (model.obj/.mtl/.png, model.glb, report.json)")->required();
+  cmd->add_option("--out", a->out, "Output folder (model.obj/.mtl/.png, model.glb, report.json)")
+      ->required();
   cmd->add_option("--config", a->config, "YAML configuration (docs/config.md)");
-  cmd->add_option("--exclude-views", a->exclude, "File of view names never used (e.g. holdout.txt)");
-  cmd->add_option("--occluder-mesh", a->occluder_mesh, "Dense mesh that occludes as well (e.g. the MVS mesh)");
+  cmd->add_option("--exclude-views", a->exclude,
+                  "File of view names never used (e.g. holdout.txt)");
+  cmd->add_option("--occluder-mesh", a->occluder_mesh,
+                  "Dense mesh that occludes as well (e.g. the MVS mesh)");
   cmd->add_option("--plane", a->plane, "Texture only this plane (debugging)");
   cmd->add_option("--stages", a->stages,
                   "views: per-plane candidates, selection and textures into OUT/work/ (resumable); "
@@ -235,7 +244,8 @@ void RegisterTexture(CLI::App* app) {
       PolygonMesh dense = ReadMesh(input.occluder_mesh);
       for (auto& x : dense.vertices) x -= scene.origin;
       const uint32_t base = static_cast<uint32_t>(occluding.vertices.size());
-      occluding.vertices.insert(occluding.vertices.end(), dense.vertices.begin(), dense.vertices.end());
+      occluding.vertices.insert(occluding.vertices.end(), dense.vertices.begin(),
+                                dense.vertices.end());
       for (size_t f = 0; f < dense.NumFaces(); ++f) {
         std::vector<uint32_t> ids;
         for (uint32_t v : dense.Face(f)) ids.push_back(base + v);
@@ -247,17 +257,22 @@ void RegisterTexture(CLI::App* app) {
     PhotoCache photos(scene, config.cache_mb << 20);
     ViewOptions view_options = config.views;
     view_options.margin_fraction = config.stitch.enabled ? config.stitch.margin_fraction : 0;
-    view_options.max_texture_size = std::min(view_options.max_texture_size, config.atlas.max_texture_size) - 2 * config.atlas.padding;
+    view_options.max_texture_size =
+        std::min(view_options.max_texture_size, config.atlas.max_texture_size) -
+        2 * config.atlas.padding;
 
     std::vector<size_t> todo;
     for (const Plane& p : planes)
       if (a->plane < 0 || p.id == a->plane) todo.push_back(p.id);
     if (a->plane >= 0 && todo.empty())
-      throw InputError("--plane", fmt::format("no plane {} (the proxy has {})", a->plane, planes.size()));
+      throw InputError("--plane",
+                       fmt::format("no plane {} (the proxy has {})", a->plane, planes.size()));
     // The output folder: OUT/work/ holds per-plane results (kept for resuming); the model files
     // appear in OUT only when complete.
-    const bool has_products = fs::exists(a->out / "report.json") || fs::exists(a->out / "model.glb");
-    if (fs::exists(a->out) && !fs::is_directory(a->out)) throw InputError(a->out, "output exists and is not a folder");
+    const bool has_products =
+        fs::exists(a->out / "report.json") || fs::exists(a->out / "model.glb");
+    if (fs::exists(a->out) && !fs::is_directory(a->out))
+      throw InputError(a->out, "output exists and is not a folder");
     if (has_products && !a->overwrite && a->stages != "atlas")
       throw InputError(a->out, "output already exists (pass --overwrite to replace it)");
     const fs::path work = a->out / "work";
@@ -269,54 +284,81 @@ void RegisterTexture(CLI::App* app) {
     std::atomic<size_t> reused{0};
     {
       Progress progress("texture: planes", todo.size(), "planes");
-      tbb::parallel_for(size_t(0), todo.size(), [&](size_t k) {
-        const Plane& plane = planes[todo[k]];
-        if (auto cached = ReadCachedPlane(work, plane.id, key)) {
-          textured[k] = !cached->texture.image.empty();
-          textures[k] = std::move(cached->texture);
-          reports[k] = std::move(cached->report);
-          ++reused;
-          progress.Step();
-          return;
-        }
-        if (a->stages == "atlas")
-          throw InputError(work, fmt::format("no result for plane {} (run --stages views first, with the same inputs and configuration)", plane.id));
-        const PlaneCandidates candidates = FindCandidates(plane, scene, excluded, occluders, scene_scale, &photos, view_options);
-        const Selection selection = SelectViews(candidates, config.select);
-        nlohmann::json r = {{"id", plane.id}, {"area", plane.area},
-                            {"normal", {plane.normal.x(), plane.normal.y(), plane.normal.z()}},
-                            {"faces", plane.faces.size()}, {"candidates", candidates.images.size()},
-                            {"coverage_candidates", selection.coverage_candidates},
-                            {"texel_size", candidates.raster.texel},
-                            {"texture_size", {candidates.raster.width - 2 * candidates.margin, candidates.raster.height - 2 * candidates.margin}}};
-        double coverage = 0;
-        for (const auto& st : selection.steps) {
-          const ProjectedImage& p = candidates.images[st.candidate];
-          r["selected"].push_back({{"view", p.name}, {"Q", st.q}, {"Q_photo", st.q_photo},
-                                   {"Q_persp", st.q_persp}, {"Q_smooth", st.q_smooth}, {"G", st.gradient},
-                                   {"C", st.consistency}, {"A_inc_over_A_unobs", st.incremental},
-                                   {"coverage_after", st.coverage_after}});
-          coverage = st.coverage_after;
-        }
-        r["coverage_selected"] = coverage;
-        if (!selection.steps.empty()) {
-          std::optional<PlaneTexture> stitched;
-          if (config.stitch.enabled)
-            stitched = StitchPlane(plane, candidates, selection, config.stitch, &r,
-                                   a->debug ? a->out / "debug" : fs::path());
-          textures[k] = stitched ? std::move(*stitched)
-                                 : CropMargin(ComposeOverlay(plane, candidates, selection), candidates.margin);
-          textured[k] = true;
-          // §5.3: the texels no selected photo saw.
-          if (config.inpaint_enabled) r["inpaint"] = InpaintPlaneTexture(&textures[k], config.inpaint);
-          if (a->debug) WriteDebugPictures(a->out / "debug", plane, candidates, selection, textures[k]);
-        } else {
-          spdlog::debug("plane {}: no view sees it", plane.id);
-        }
-        reports[k] = std::move(r);
-        WriteCachedPlane(work, plane.id, key, CachedPlane{textures[k], reports[k]});
-        progress.Step();
+      // Largest planes first, each task claiming the next: the longest plane then starts at
+      // once instead of ending the run alone on one core.
+      std::vector<size_t> order(todo.size());
+      std::iota(order.begin(), order.end(), size_t(0));
+      std::stable_sort(order.begin(), order.end(), [&](size_t i, size_t j) {
+        return planes[todo[i]].area > planes[todo[j]].area;
       });
+      std::atomic<size_t> next{0};
+      tbb::parallel_for(
+          size_t(0), todo.size(),
+          [&](size_t) {
+            const size_t k = order[next++];
+            const Plane& plane = planes[todo[k]];
+            if (auto cached = ReadCachedPlane(work, plane.id, key)) {
+              textured[k] = !cached->texture.image.empty();
+              textures[k] = std::move(cached->texture);
+              reports[k] = std::move(cached->report);
+              ++reused;
+              progress.Step();
+              return;
+            }
+            if (a->stages == "atlas")
+              throw InputError(work, fmt::format("no result for plane {} (run --stages views "
+                                                 "first, with the same inputs and configuration)",
+                                                 plane.id));
+            const PlaneCandidates candidates = FindCandidates(plane, scene, excluded, occluders,
+                                                              scene_scale, &photos, view_options);
+            const Selection selection = SelectViews(candidates, config.select);
+            nlohmann::json r = {{"id", plane.id},
+                                {"area", plane.area},
+                                {"normal", {plane.normal.x(), plane.normal.y(), plane.normal.z()}},
+                                {"faces", plane.faces.size()},
+                                {"candidates", candidates.images.size()},
+                                {"coverage_candidates", selection.coverage_candidates},
+                                {"texel_size", candidates.raster.texel},
+                                {"texture_size",
+                                 {candidates.raster.width - 2 * candidates.margin,
+                                  candidates.raster.height - 2 * candidates.margin}}};
+            double coverage = 0;
+            for (const auto& st : selection.steps) {
+              const ProjectedImage& p = candidates.images[st.candidate];
+              r["selected"].push_back({{"view", p.name},
+                                       {"Q", st.q},
+                                       {"Q_photo", st.q_photo},
+                                       {"Q_persp", st.q_persp},
+                                       {"Q_smooth", st.q_smooth},
+                                       {"G", st.gradient},
+                                       {"C", st.consistency},
+                                       {"A_inc_over_A_unobs", st.incremental},
+                                       {"coverage_after", st.coverage_after}});
+              coverage = st.coverage_after;
+            }
+            r["coverage_selected"] = coverage;
+            if (!selection.steps.empty()) {
+              std::optional<PlaneTexture> stitched;
+              if (config.stitch.enabled)
+                stitched = StitchPlane(plane, candidates, selection, config.stitch, &r,
+                                       a->debug ? a->out / "debug" : fs::path());
+              textures[k] = stitched ? std::move(*stitched)
+                                     : CropMargin(ComposeOverlay(plane, candidates, selection),
+                                                  candidates.margin);
+              textured[k] = true;
+              // §5.3: the texels no selected photo saw.
+              if (config.inpaint_enabled)
+                r["inpaint"] = InpaintPlaneTexture(&textures[k], config.inpaint);
+              if (a->debug)
+                WriteDebugPictures(a->out / "debug", plane, candidates, selection, textures[k]);
+            } else {
+              spdlog::debug("plane {}: no view sees it", plane.id);
+            }
+            reports[k] = std::move(r);
+            WriteCachedPlane(work, plane.id, key, CachedPlane{textures[k], reports[k]});
+            progress.Step();
+          },
+          tbb::simple_partitioner());
     }
     // Planes no selected photo sees: synthesised from the most similar textured plane.
     if (config.inpaint_enabled) {
@@ -329,17 +371,22 @@ void RegisterTexture(CLI::App* app) {
         if (!textured[k]) unseen.push_back(k);
       if (!seen.empty())
         for (size_t k : unseen) {
-          textures[k] = TextureUnseenPlane(planes[todo[k]], seen_planes, seen, view_options.max_texture_size,
-                                           &reports[k]["inpaint"]);
+          textures[k] = TextureUnseenPlane(planes[todo[k]], seen_planes, seen,
+                                           view_options.max_texture_size, &reports[k]["inpaint"]);
           textured[k] = true;
         }
       if (!unseen.empty())
-        spdlog::info("{} plane(s) no photo sees: textured from similar planes (report.json: inpaint.synthesized_from)", unseen.size());
+        spdlog::info(
+            "{} plane(s) no photo sees: textured from similar planes (report.json: "
+            "inpaint.synthesized_from)",
+            unseen.size());
     }
     lap("views");
-    if (reused) spdlog::info("{} of {} planes reused from {}", reused.load(), todo.size(), work.string());
+    if (reused)
+      spdlog::info("{} of {} planes reused from {}", reused.load(), todo.size(), work.string());
     if (a->stages == "views") {
-      spdlog::info("per-plane results in {}; run with --stages atlas to make the model", work.string());
+      spdlog::info("per-plane results in {}; run with --stages atlas to make the model",
+                   work.string());
       return;
     }
     std::vector<PlaneTexture> kept;
@@ -354,13 +401,17 @@ void RegisterTexture(CLI::App* app) {
 
     rusage usage{};
     getrusage(RUSAGE_SELF, &usage);
-    nlohmann::json report = {{"planes", reports}, {"timings_s", timings},
-                             {"peak_memory_mb", usage.ru_maxrss / 1024.0},
-                             {"photo_decodes", photos.decodes()},
-                             {"stages", fmt::format("planes, view selection, {}, {}atlas",
-                                                    config.stitch.enabled ? "line-guided stitching with illumination adjustment"
-                                                                          : "overlay (stitch.enabled: false)",
-                                                    config.inpaint_enabled ? "inpainting (" + config.inpaint.backend + "), " : "")}};
+    nlohmann::json report = {
+        {"planes", reports},
+        {"timings_s", timings},
+        {"peak_memory_mb", usage.ru_maxrss / 1024.0},
+        {"photo_decodes", photos.decodes()},
+        {"stages",
+         fmt::format(
+             "planes, view selection, {}, {}atlas",
+             config.stitch.enabled ? "line-guided stitching with illumination adjustment"
+                                   : "overlay (stitch.enabled: false)",
+             config.inpaint_enabled ? "inpainting (" + config.inpaint.backend + "), " : "")}};
     size_t selected = 0, with_views = 0;
     for (const auto& r : reports)
       if (r.contains("selected")) selected += r["selected"].size(), ++with_views;
@@ -373,14 +424,14 @@ void RegisterTexture(CLI::App* app) {
     // Complete: move the products into OUT (replacing an older model's files).
     out.Commit();
     for (const auto& entry : fs::directory_iterator(a->out))
-      if (entry.path().filename().string().rfind("model", 0) == 0 && entry.path().filename() != ".model" &&
-          entry.is_regular_file())
+      if (entry.path().filename().string().rfind("model", 0) == 0 &&
+          entry.path().filename() != ".model" && entry.is_regular_file())
         fs::remove(entry.path());
     for (const auto& entry : fs::directory_iterator(a->out / ".model"))
       fs::rename(entry.path(), a->out / entry.path().filename());
     fs::remove(a->out / ".model");
-    spdlog::info("textured {} of {} planes ({} photo decodes); model in {}", kept.size(), todo.size(),
-                 photos.decodes(), (a->out / "model.glb").string());
+    spdlog::info("textured {} of {} planes ({} photo decodes); model in {}", kept.size(),
+                 todo.size(), photos.decodes(), (a->out / "model.glb").string());
   });
 }
 

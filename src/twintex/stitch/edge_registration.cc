@@ -1,15 +1,17 @@
 #include "twintex/stitch/edge_registration.h"
 
+#include <tbb/parallel_for.h>
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
-#include <tbb/parallel_for.h>
 
 namespace twintex {
 
 std::string EdgeRegistrationOptions::Check() const {
-  if (!(max_shift > 0) || !(max_rotation_deg >= 0) || !(rotation_step_deg > 0) || !(sample_step > 0))
+  if (!(max_shift > 0) || !(max_rotation_deg >= 0) || !(rotation_step_deg > 0) ||
+      !(sample_step > 0))
     return "registration: max_shift, rotation_step_deg and sample_step must be positive";
   if (min_samples < 2) return "registration.min_samples must be >= 2";
   if (!(min_contrast >= 0)) return "registration.min_contrast must be >= 0";
@@ -52,7 +54,8 @@ class EdgeMeans {
       const double x = cs * d.x() - sn * d.y() + c_.x() + m.u.x() - 0.5;
       const double y = sn * d.x() + cs * d.y() + c_.y() + m.u.y() - 0.5;
       if (!(x >= 0 && y >= 0 && x < gx_.cols - 1 && y < gx_.rows - 1)) continue;
-      const double nx = cs * s.normal.x() - sn * s.normal.y(), ny = sn * s.normal.x() + cs * s.normal.y();
+      const double nx = cs * s.normal.x() - sn * s.normal.y(),
+                   ny = sn * s.normal.x() + cs * s.normal.y();
       sums[s.edge] += std::abs(Bilinear(gx_, x, y) * nx + Bilinear(gy_, x, y) * ny);
     }
     for (size_t e = 0; e < sums.size(); ++e) sums[e] = counts_[e] ? sums[e] / counts_[e] : 0;
@@ -65,7 +68,8 @@ class EdgeMeans {
     const double fx = x - x0, fy = y - y0;
     const float* r0 = m.ptr<float>(y0);
     const float* r1 = m.ptr<float>(y0 + 1);
-    return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
+    return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) +
+           fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
   }
   const cv::Mat &gx_, &gy_;
   const std::vector<Sample>& samples_;
@@ -76,8 +80,8 @@ class EdgeMeans {
 // The score of per-edge means over the `active` edges: Σ_e w_e log(1 + m_e / s0), w_e the edge's
 // share of the active samples. The logarithm makes every edge count: moving one edge onto a
 // strong window line does not pay for leaving another's true edge.
-double Score(const std::vector<double>& means, const std::vector<int>& counts, const std::vector<bool>& active,
-             double s0) {
+double Score(const std::vector<double>& means, const std::vector<int>& counts,
+             const std::vector<bool>& active, double s0) {
   double score = 0, n = 0;
   for (size_t e = 0; e < means.size(); ++e)
     if (active[e] && counts[e]) score += counts[e] * std::log1p(means[e] / s0), n += counts[e];
@@ -92,13 +96,16 @@ struct CoarseTable {
   double max_phi = 0, step = 0;
   std::vector<float> means;  // ((k * n + dy + r) * n + dx + r) * edges + e, n = 2r + 1
   int n() const { return 2 * r + 1; }
-  const float* At(int k, int dy, int dx) const { return &means[((size_t(k) * n() + dy + r) * n() + dx + r) * edges]; }
+  const float* At(int k, int dy, int dx) const {
+    return &means[((size_t(k) * n() + dy + r) * n() + dx + r) * edges];
+  }
   double Phi(int k) const { return -max_phi + k * step; }
 };
 
 constexpr size_t kCoarseStride = 2;
 
-CoarseTable BuildCoarseTable(const cv::Mat& gx, const cv::Mat& gy, const std::vector<Sample>& samples, int edges,
+CoarseTable BuildCoarseTable(const cv::Mat& gx, const cv::Mat& gy,
+                             const std::vector<Sample>& samples, int edges,
                              const Eigen::Vector2d& c, const EdgeRegistrationOptions& o) {
   std::vector<int> counts(edges, 0);
   for (size_t i = 0; i < samples.size(); i += kCoarseStride) ++counts[samples[i].edge];
@@ -123,22 +130,29 @@ CoarseTable BuildCoarseTable(const cv::Mat& gx, const cv::Mat& gy, const std::ve
       const Eigen::Vector2d d = s.q - c;
       rotated[k].push_back({static_cast<int>(std::lround(cs * d.x() - sn * d.y() + c.x() - 0.5)),
                             static_cast<int>(std::lround(sn * d.x() + cs * d.y() + c.y() - 0.5)),
-                            float(cs * s.normal.x() - sn * s.normal.y()), float(sn * s.normal.x() + cs * s.normal.y())});
+                            float(cs * s.normal.x() - sn * s.normal.y()),
+                            float(sn * s.normal.x() + cs * s.normal.y())});
     }
   }
+  // One table row (rotation k, shift dy) at a time; per sample, all dx along one image row, so
+  // that the reads are contiguous.
   tbb::parallel_for(0, t.n_phi * n, [&](int row) {
     const int k = row / n, dy = row % n - t.r;
-    std::vector<double> sums(edges);
+    std::vector<float> sums(size_t(edges) * n, 0.f);  // [edge][dx]
+    for (size_t i = 0; i < rotated[k].size(); ++i) {
+      const Rotated& p = rotated[k][i];
+      const int y = p.y + dy;
+      if (y < 0 || y >= gx.rows) continue;
+      const int lo = std::max(-t.r, -p.x), hi = std::min(t.r, gx.cols - 1 - p.x);
+      const float* gxr = gx.ptr<float>(y) + p.x;
+      const float* gyr = gy.ptr<float>(y) + p.x;
+      float* acc = sums.data() + size_t(samples[i * kCoarseStride].edge) * n + t.r;
+      for (int dx = lo; dx <= hi; ++dx) acc[dx] += std::abs(gxr[dx] * p.nx + gyr[dx] * p.ny);
+    }
     for (int dx = -t.r; dx <= t.r; ++dx) {
-      std::fill(sums.begin(), sums.end(), 0.0);
-      for (size_t i = 0; i < rotated[k].size(); ++i) {
-        const Rotated& p = rotated[k][i];
-        const int x = p.x + dx, y = p.y + dy;
-        if (x < 0 || y < 0 || x >= gx.cols || y >= gx.rows) continue;
-        sums[samples[i * kCoarseStride].edge] += std::abs(gx.at<float>(y, x) * p.nx + gy.at<float>(y, x) * p.ny);
-      }
       float* cell = const_cast<float*>(t.At(k, dy, dx));
-      for (int e = 0; e < edges; ++e) cell[e] = counts[e] ? float(sums[e] / counts[e]) : 0.f;
+      for (int e = 0; e < edges; ++e)
+        cell[e] = counts[e] ? sums[size_t(e) * n + dx + t.r] / counts[e] : 0.f;
     }
   });
   return t;
@@ -149,9 +163,10 @@ CoarseTable BuildCoarseTable(const cv::Mat& gx, const cv::Mat& gy, const std::ve
 // pull the edge off its peak): quarter rotation steps at integer shifts around the best, and a
 // parabola through the scores at -1, 0, +1 px along each determined axis (a blurred step's
 // gradient peaks between pixels, where a finer bilinear grid is flat).
-EdgeRegistration Search(const std::vector<Sample>& samples, const std::vector<bool>& active, const EdgeMeans& means,
-                        const CoarseTable& table, double s0, const EdgeRegistrationOptions& o,
-                        const Eigen::Vector2d& c, Motion* motion) {
+EdgeRegistration Search(const std::vector<Sample>& samples, const std::vector<bool>& active,
+                        const EdgeMeans& means, const CoarseTable& table, double s0,
+                        const EdgeRegistrationOptions& o, const Eigen::Vector2d& c,
+                        Motion* motion) {
   EdgeRegistration out;
   Eigen::Matrix2d structure = Eigen::Matrix2d::Zero();
   for (const Sample& s : samples)
@@ -195,8 +210,10 @@ EdgeRegistration Search(const std::vector<Sample>& samples, const std::vector<bo
         if (v > best_value) best_value = v, best = m;
       }
   std::vector<Eigen::Vector2d> axes;
-  if (two_d) axes = {Eigen::Vector2d::UnitX(), Eigen::Vector2d::UnitY()};
-  else axes = {across};
+  if (two_d)
+    axes = {Eigen::Vector2d::UnitX(), Eigen::Vector2d::UnitY()};
+  else
+    axes = {across};
   Eigen::Vector2d refined = best.u;
   for (const Eigen::Vector2d& e : axes) {
     const double sm = score({best.phi, best.u - e}), sp = score({best.phi, best.u + e});
@@ -219,15 +236,19 @@ EdgeRegistration Search(const std::vector<Sample>& samples, const std::vector<bo
 
 }  // namespace
 
-EdgeRegistration RegisterToBoundaryEdges(const cv::Mat& gray, const cv::Mat& inside, const cv::Mat& visible,
+EdgeRegistration RegisterToBoundaryEdges(const cv::Mat& gray, const cv::Mat& inside,
+                                         const cv::Mat& visible,
                                          const std::vector<BoundaryEdge>& boundary,
                                          const EdgeRegistrationOptions& o) {
   const int r = static_cast<int>(std::ceil(o.max_shift));
   // Samples whose whole search window lies inside the photo (the frame's own edge is strong),
   // next to texels where the plane itself is visible.
   cv::Mat safe, seen;
-  cv::erode(inside, safe, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * (r + 4) + 1, 2 * (r + 4) + 1)));
-  cv::dilate(visible, seen, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * kSeenDistance + 1, 2 * kSeenDistance + 1)));
+  cv::erode(inside, safe,
+            cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * (r + 4) + 1, 2 * (r + 4) + 1)));
+  cv::dilate(visible, seen,
+             cv::getStructuringElement(cv::MORPH_RECT,
+                                       cv::Size(2 * kSeenDistance + 1, 2 * kSeenDistance + 1)));
   safe &= seen;
   std::vector<Sample> samples;
   const int edges = static_cast<int>(boundary.size());
