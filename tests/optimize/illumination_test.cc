@@ -37,11 +37,11 @@ Chain MakeChain(const std::vector<std::pair<double, double>>& exposure) {
 
 TEST(IlluminationTest, AChainOfThreeExposuresComesBackToTheReference) {
   Chain c = MakeChain({{1.0, 0}, {0.8, 10}, {1.25, -15}});
-  const double before = SeamBrightnessStep(c.images, c.masks, c.labels);
+  const double before = SeamBrightnessStep(c.images, c.masks, c.labels).mean;
   IlluminationOptions o;
   IlluminationReport r;
   AdjustIllumination(&c.images, c.masks, o, &r);
-  const double after = SeamBrightnessStep(c.images, c.masks, c.labels);
+  const double after = SeamBrightnessStep(c.images, c.masks, c.labels).mean;
   EXPECT_GT(before, 8);
   EXPECT_LT(after, 0.25 * before);
   EXPECT_EQ(r.pairs, 2);

@@ -4,7 +4,10 @@
 
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
+#include <array>
 #include <cmath>
+#include <map>
+#include <numeric>
 #include <opencv2/imgproc.hpp>
 #include <optional>
 
@@ -48,13 +51,15 @@ cv::Mat GraphCutSeam(const cv::Mat& composite, const cv::Mat& composite_mask, co
         const int q = node.at<int>(rr, cc);
         if (q >= 0) {
           if (k % 2 == 0) {  // each pair once
-            const double dq = ColourDistance(composite.at<cv::Vec3b>(rr, cc), image.at<cv::Vec3b>(rr, cc));
+            const double dq =
+                ColourDistance(composite.at<cv::Vec3b>(rr, cc), image.at<cv::Vec3b>(rr, cc));
             g.add_edge(p, q, dp + dq + kEps, dp + dq + kEps);
           }
         } else if (new_only.at<uchar>(rr, cc)) {
           g.add_tweights(p, 0, 2 * dp + kEps);  // p stays composite: pays the cut to the new image
         } else if (composite_mask.at<uchar>(rr, cc)) {
-          g.add_tweights(p, 2 * dp + kEps, 0);  // p goes to the new image: pays the cut to the composite
+          g.add_tweights(p, 2 * dp + kEps,
+                         0);  // p goes to the new image: pays the cut to the composite
         }
       }
     }
@@ -79,12 +84,11 @@ cv::Mat Compose(const std::vector<cv::Mat>& images, const cv::Mat& labels) {
   return composite;
 }
 
-// The mean of `step(r, c, rr, cc, l, m)` over the pairs of right/down neighbours (r, c), (rr, cc)
-// with different labels l, m (both images); 0 without seams.
+// The values of `step(r, c, rr, cc, l, m)` over the pairs of right/down neighbours (r, c),
+// (rr, cc) with different labels l, m (both images).
 template <typename Step>
-double MeanOverSeams(const cv::Mat& labels, Step step) {
-  double sum = 0;
-  size_t n = 0;
+std::vector<double> ValuesOverSeams(const cv::Mat& labels, Step step) {
+  std::vector<double> values;
   for (int r = 0; r < labels.rows; ++r)
     for (int c = 0; c < labels.cols; ++c) {
       const int l = labels.at<int>(r, c);
@@ -94,16 +98,27 @@ double MeanOverSeams(const cv::Mat& labels, Step step) {
         if (rr >= labels.rows || cc >= labels.cols) continue;
         const int m = labels.at<int>(rr, cc);
         if (m < 0 || m == l) continue;
-        if (const auto v = step(r, c, rr, cc, l, m)) sum += *v, ++n;
+        if (const auto v = step(r, c, rr, cc, l, m)) values.push_back(*v);
       }
     }
-  return n ? sum / n : 0.0;
+  return values;
+}
+
+double Mean(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
 }
 
 double CompositeSeamStep(const cv::Mat& img, const cv::Mat& labels) {
-  return MeanOverSeams(labels, [&](int r, int c, int rr, int cc, int, int) {
-    return std::optional<double>(ColourDistance(img.at<cv::Vec3b>(r, c), img.at<cv::Vec3b>(rr, cc)) / 3);
-  });
+  return Mean(ValuesOverSeams(labels, [&](int r, int c, int rr, int cc, int, int) {
+    return std::optional<double>(
+        ColourDistance(img.at<cv::Vec3b>(r, c), img.at<cv::Vec3b>(rr, cc)) / 3);
+  }));
 }
 }  // namespace
 
@@ -111,30 +126,47 @@ double SeamStep(const std::vector<cv::Mat>& images, const cv::Mat& labels) {
   return CompositeSeamStep(Compose(images, labels), labels);
 }
 
-double SeamBrightnessStep(const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks,
-                          const cv::Mat& labels, double sigma) {
-  // Blurred V normalised by the blurred mask, so that a mask's border does not darken it;
-  // smooth, so computed at 1/f of the resolution (looked up at the nearest coarse pixel).
+SeamBrightness SeamBrightnessStep(const std::vector<cv::Mat>& images,
+                                  const std::vector<cv::Mat>& masks, const cv::Mat& labels,
+                                  double sigma) {
+  // Both photos' V blurred over their common texels (normalised by the blurred overlap), so that
+  // they are compared on the same part of the facade even where the seam runs along the edge
+  // of the overlap; smooth, so computed at 1/f of the resolution (nearest coarse pixel).
   const int f = std::max(1, static_cast<int>(sigma / 2));
   const cv::Size small((labels.cols + f - 1) / f, (labels.rows + f - 1) / f);
-  std::vector<cv::Mat> v(images.size());
+  std::vector<cv::Mat> value(images.size());
   for (size_t i = 0; i < images.size(); ++i) {
-    cv::Mat hsv, ch[3], value, weight;
+    cv::Mat hsv, ch[3];
     cv::cvtColor(images[i], hsv, cv::COLOR_BGR2HSV);
     cv::split(hsv, ch);
-    ch[2].convertTo(value, CV_32F);
-    masks[i].convertTo(weight, CV_32F, 1.0 / 255);
-    value = value.mul(weight);
-    cv::resize(value, value, small, 0, 0, cv::INTER_AREA);
-    cv::resize(weight, weight, small, 0, 0, cv::INTER_AREA);
-    cv::GaussianBlur(value, value, cv::Size(0, 0), sigma / f);
-    cv::GaussianBlur(weight, weight, cv::Size(0, 0), sigma / f);
-    v[i] = value / cv::max(weight, 1e-3);
+    ch[2].convertTo(value[i], CV_32F);
   }
-  return MeanOverSeams(labels, [&](int r, int c, int, int, int l, int m) -> std::optional<double> {
-    if (!masks[m].at<uchar>(r, c)) return std::nullopt;
-    return std::abs(v[l].at<float>(r / f, c / f) - v[m].at<float>(r / f, c / f));
-  });
+  // Per pair of images met at a seam: each one's blurred V over their overlap.
+  std::map<std::pair<int, int>, std::array<cv::Mat, 2>> blurred;
+  auto pair_values = [&](int l, int m) -> const std::array<cv::Mat, 2>& {
+    auto [it, added] = blurred.try_emplace({l, m});
+    if (added) {
+      cv::Mat w, ww;
+      cv::Mat(masks[l] & masks[m]).convertTo(w, CV_32F, 1.0 / 255);
+      cv::resize(w, ww, small, 0, 0, cv::INTER_AREA);
+      cv::GaussianBlur(ww, ww, cv::Size(0, 0), sigma / f);
+      ww = cv::max(ww, 1e-3);
+      for (int k = 0; k < 2; ++k) {
+        cv::Mat v;
+        cv::resize(value[k ? m : l].mul(w), v, small, 0, 0, cv::INTER_AREA);
+        cv::GaussianBlur(v, v, cv::Size(0, 0), sigma / f);
+        it->second[k] = v / ww;
+      }
+    }
+    return it->second;
+  };
+  const std::vector<double> steps =
+      ValuesOverSeams(labels, [&](int r, int c, int, int, int l, int m) -> std::optional<double> {
+        if (!masks[m].at<uchar>(r, c)) return std::nullopt;
+        const auto& v = pair_values(l, m);
+        return std::abs(v[0].at<float>(r / f, c / f) - v[1].at<float>(r / f, c / f));
+      });
+  return {Mean(steps), Median(steps)};
 }
 
 cv::Mat PoissonBlendSeams(const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks,
@@ -172,7 +204,9 @@ cv::Mat PoissonBlendSeams(const std::vector<cv::Mat>& images, const std::vector<
       if (labels.at<int>(r, c) >= 0 && dist.at<float>(r, c) <= strip) index.at<int>(r, c) = n++;
   rep.unknowns = n;
   // Guidance difference f_p - f_q along (p, q).
-  auto value = [&](int img, int r, int c, int ch) { return double(images[img].at<cv::Vec3b>(r, c)[ch]); };
+  auto value = [&](int img, int r, int c, int ch) {
+    return double(images[img].at<cv::Vec3b>(r, c)[ch]);
+  };
   auto defined = [&](int img, int r, int c) { return masks[img].at<uchar>(r, c) != 0; };
   std::vector<Eigen::Triplet<double>> triplets;
   Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, 3);
@@ -197,7 +231,8 @@ cv::Mat PoissonBlendSeams(const std::vector<cv::Mat>& images, const std::vector<
           } else {
             int used = 0;
             for (int img : {lp, lq})
-              if (defined(img, r, c) && defined(img, rr, cc)) g += value(img, r, c, ch) - value(img, rr, cc, ch), ++used;
+              if (defined(img, r, c) && defined(img, rr, cc))
+                g += value(img, r, c, ch) - value(img, rr, cc, ch), ++used;
             g = used ? g / used : 0;
           }
           rhs(p, ch) += g;
@@ -206,7 +241,8 @@ cv::Mat PoissonBlendSeams(const std::vector<cv::Mat>& images, const std::vector<
         if (q >= 0)
           triplets.emplace_back(p, q, -1.0);
         else
-          for (int ch = 0; ch < 3; ++ch) rhs(p, ch) += composite.at<cv::Vec3b>(rr, cc)[ch];  // Dirichlet
+          for (int ch = 0; ch < 3; ++ch)
+            rhs(p, ch) += composite.at<cv::Vec3b>(rr, cc)[ch];  // Dirichlet
       }
       triplets.emplace_back(p, p, diag);
     }
@@ -231,7 +267,8 @@ cv::Mat PoissonBlendSeams(const std::vector<cv::Mat>& images, const std::vector<
     for (int c = 0; c < cols; ++c)
       if (const int p = index.at<int>(r, c); p >= 0)
         for (int ch = 0; ch < 3; ++ch)
-          out.at<cv::Vec3b>(r, c)[ch] = cv::saturate_cast<uchar>(std::isfinite(x(p, ch)) ? x(p, ch) : x0(p, ch));
+          out.at<cv::Vec3b>(r, c)[ch] =
+              cv::saturate_cast<uchar>(std::isfinite(x(p, ch)) ? x(p, ch) : x0(p, ch));
   rep.seam_step_after = seam_step(out);
   return out;
 }

@@ -25,9 +25,15 @@ double SeamStep(const std::vector<cv::Mat>& images, const cv::Mat& labels);
 
 // The brightness step across the seams, independent of the texture: at every pair of
 // neighbours with different labels, |V_a - V_b| of the two images' V (HSV value, Gaussian
-// blurred, sigma `sigma` px (brightness, not texture), within each image's mask) at that place, averaged; 0 without seams.
-double SeamBrightnessStep(const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks,
-                          const cv::Mat& labels, double sigma = 8);
+// blurred, sigma `sigma` px: brightness, not texture) over the texels both images cover, so
+// that both are seen on the same part of the facade; 0 without seams. The median is robust to
+// what differs in content rather than brightness (an unmodelled occluder seen in one photo).
+struct SeamBrightness {
+  double mean = 0, median = 0;
+};
+SeamBrightness SeamBrightnessStep(const std::vector<cv::Mat>& images,
+                                  const std::vector<cv::Mat>& masks, const cv::Mat& labels,
+                                  double sigma = 8);
 
 // Poisson blending in a strip of `strip` px on each side of the seams of `labels` (CV_32S, index
 // into `images`, -1 where no image): inside the strip the result's gradients follow the images'

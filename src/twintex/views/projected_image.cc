@@ -11,14 +11,20 @@
 namespace twintex {
 
 std::string ViewOptions::Check() const {
-  if (!(max_view_angle_deg > 0 && max_view_angle_deg <= 90)) return "views.max_view_angle_deg must be in (0, 90]";
-  if (!(max_texel_angle_deg > 0 && max_texel_angle_deg <= 90)) return "views.max_texel_angle_deg must be in (0, 90]";
-  if (!(max_distance_factor > 0) || !(max_texel_distance_factor > 0)) return "distance factors must be positive";
-  if (!(min_visible_fraction >= 0 && min_visible_fraction < 1)) return "views.min_visible_fraction must be in [0, 1)";
+  if (!(max_view_angle_deg > 0 && max_view_angle_deg <= 90))
+    return "views.max_view_angle_deg must be in (0, 90]";
+  if (!(max_texel_angle_deg > 0 && max_texel_angle_deg <= 90))
+    return "views.max_texel_angle_deg must be in (0, 90]";
+  if (!(max_distance_factor > 0) || !(max_texel_distance_factor > 0))
+    return "distance factors must be positive";
+  if (!(min_visible_fraction >= 0 && min_visible_fraction < 1))
+    return "views.min_visible_fraction must be in [0, 1)";
   if (!(texel_size >= 0)) return "views.texel_size must be >= 0";
-  if (max_texture_size < 16 || max_texture_size > 32768) return "views.max_texture_size must be 16..32768";
+  if (max_texture_size < 16 || max_texture_size > 32768)
+    return "views.max_texture_size must be 16..32768";
   if (visibility_cell < 1 || visibility_cell > 64) return "views.visibility_cell must be 1..64";
-  if (!(margin_fraction >= 0 && margin_fraction <= 0.5)) return "views.margin_fraction must be in [0, 0.5]";
+  if (!(margin_fraction >= 0 && margin_fraction <= 0.5))
+    return "views.margin_fraction must be in [0, 0.5]";
   return {};
 }
 
@@ -37,8 +43,10 @@ PlaneRaster MakePlaneRaster(const Plane& plane, double texel, int margin) {
   r.v = plane.v;
   r.normal = plane.normal;
   r.texel = texel;
-  r.width = std::max(1, static_cast<int>(std::ceil((plane.max.x() - plane.min.x()) / texel))) + 2 * margin;
-  r.height = std::max(1, static_cast<int>(std::ceil((plane.max.y() - plane.min.y()) / texel))) + 2 * margin;
+  r.width = std::max(1, static_cast<int>(std::ceil((plane.max.x() - plane.min.x()) / texel))) +
+            2 * margin;
+  r.height = std::max(1, static_cast<int>(std::ceil((plane.max.y() - plane.min.y()) / texel))) +
+             2 * margin;
   r.corner = plane.ToWorld({plane.min.x() - margin * texel, plane.max.y() + margin * texel});
   return r;
 }
@@ -52,9 +60,9 @@ cv::Mat PlaneRegion(const Plane& plane, const PlaneRaster& R) {
   return region;
 }
 
-PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene, const std::vector<bool>& excluded,
-                               const RayCaster& occluders, double scene_scale, PhotoCache* photos,
-                               const ViewOptions& o) {
+PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
+                               const std::vector<bool>& excluded, const RayCaster& occluders,
+                               double scene_scale, PhotoCache* photos, const ViewOptions& o) {
   PlaneCandidates out;
   const Eigen::Vector3d centre = plane.ToWorld(0.5 * (plane.min + plane.max));
   const double cos_view = std::cos(o.max_view_angle_deg * M_PI / 180);
@@ -84,9 +92,11 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene, const std
     for (const Eigen::Vector3d& X : samples) {
       const Eigen::Vector3d ray = X - C;
       const double d = ray.norm();
-      if (-ray.dot(plane.normal) / d >= cos_view && d <= o.max_distance_factor * scene_scale) passes = true;
+      if (-ray.dot(plane.normal) / d >= cos_view && d <= o.max_distance_factor * scene_scale)
+        passes = true;
       const auto px = v.Project(cam, X);
-      if (px && px->x() >= 0 && px->y() >= 0 && px->x() < cam.width && px->y() < cam.height) any_in_frustum = true;
+      if (px && px->x() >= 0 && px->y() >= 0 && px->x() < cam.width && px->y() < cam.height)
+        any_in_frustum = true;
     }
     // A plane can also fill the frustum with all samples outside: test the image centre ray.
     if (!any_in_frustum) {
@@ -116,7 +126,8 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene, const std
   }
   const double extent = std::max(plane.max.x() - plane.min.x(), plane.max.y() - plane.min.y());
   texel = std::max(texel, extent / o.max_texture_size);
-  out.margin = static_cast<int>(std::ceil(o.margin_fraction * (plane.max - plane.min).norm() / texel));
+  out.margin =
+      static_cast<int>(std::ceil(o.margin_fraction * (plane.max - plane.min).norm() / texel));
   out.raster = MakePlaneRaster(plane, texel, out.margin);
   const PlaneRaster& R = out.raster;
   out.region = PlaneRegion(plane, R);
@@ -133,13 +144,17 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene, const std
     cv::Mat grid(gh, gw, CV_8UC1, cv::Scalar(0));
     for (int gy = 0; gy < gh; ++gy)
       for (int gx = 0; gx < gw; ++gx) {
-        const int c = std::min(gx * cell + cell / 2, R.width - 1), r = std::min(gy * cell + cell / 2, R.height - 1);
+        const int c = std::min(gx * cell + cell / 2, R.width - 1),
+                  r = std::min(gy * cell + cell / 2, R.height - 1);
         const Eigen::Vector3d X = R.TexelCenter(c, r);
         const auto px = v.Project(cam, X);
-        if (!px || px->x() < 0 || px->y() < 0 || px->x() >= cam.width || px->y() >= cam.height) continue;
+        if (!px || px->x() < 0 || px->y() < 0 || px->x() >= cam.width || px->y() >= cam.height)
+          continue;
         const Eigen::Vector3d ray = X - C;
         const double dist = ray.norm();
-        if (-ray.dot(R.normal) / dist < cos_texel || dist > o.max_texel_distance_factor * scene_scale) continue;
+        if (-ray.dot(R.normal) / dist < cos_texel ||
+            dist > o.max_texel_distance_factor * scene_scale)
+          continue;
         // Occluded when anything is hit before the texel (the plane itself is not reached).
         const double tol = std::max(1e-3 * dist, 1e-4 * scene_scale);
         if (std::isfinite(occluders.FirstHit(C.cast<float>(), (ray / dist).cast<float>(), 0,
@@ -152,7 +167,8 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene, const std
     mask = mask(cv::Rect(0, 0, R.width, R.height)) & out.region;
     const double fraction = cv::countNonZero(mask) / region_texels;
     if (fraction < std::max(o.min_visible_fraction, 1e-9)) {
-      spdlog::debug("plane {}: {} sees {:.4f} of it, below views.min_visible_fraction", plane.id, v.name, fraction);
+      spdlog::debug("plane {}: {} sees {:.4f} of it, below views.min_visible_fraction", plane.id,
+                    v.name, fraction);
       return;
     }
     // Decode at the reduction that keeps at least one photo pixel per texel.
@@ -176,14 +192,21 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene, const std
     // Area-correct minification: blur by the remaining scale before sampling.
     cv::Mat source = photo->image;
     const double remaining = pixels_per_texel / reduction;
-    if (remaining > 1.2) cv::GaussianBlur(source, source, cv::Size(), 0.5 * std::sqrt(remaining * remaining - 1));
+    if (remaining > 1.2)
+      cv::GaussianBlur(source, source, cv::Size(), 0.5 * std::sqrt(remaining * remaining - 1));
     ProjectedImage& p = images[k];
     cv::warpPerspective(source, p.image, Mcv, cv::Size(R.width, R.height),
                         cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT);
-    if (out.margin > 0) {
+    // The texels the photo covers, less the one-texel fringe where bilinear sampling mixes in
+    // the black outside the frame. The visibility grid is tested at cell centres, so without
+    // this a cell straddling the frame's edge brings dark texels into the mask (and into seams).
+    {
       cv::Mat ones(source.size(), CV_8UC1, cv::Scalar(255));
-      cv::warpPerspective(ones, p.frame, Mcv, cv::Size(R.width, R.height), cv::INTER_NEAREST | cv::WARP_INVERSE_MAP,
-                          cv::BORDER_CONSTANT);
+      cv::warpPerspective(ones, p.frame, Mcv, cv::Size(R.width, R.height),
+                          cv::INTER_NEAREST | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT);
+      cv::erode(p.frame, p.frame, cv::Mat(), cv::Point(-1, -1), 1, cv::BORDER_CONSTANT,
+                cv::Scalar(255));
+      mask &= p.frame;
     }
     p.view_index = views[k].index;
     p.name = v.name;

@@ -37,7 +37,7 @@ struct ProjectedImage {
   std::string name;
   cv::Mat image;  // CV_8UC3, the plane raster's size
   cv::Mat mask;   // CV_8UC1, 255 where the texel is visible in this view
-  cv::Mat frame;  // CV_8UC1, 255 where the photo covers the texel (only with a margin)
+  cv::Mat frame;  // CV_8UC1, 255 where the photo covers the texel (one-texel fringe excluded)
   double visible_fraction = 0;         // of the plane's area
   Eigen::Vector3d direction;           // unit viewing direction, camera centre to plane centre
   double gsd = 0;                      // scene units per pixel at the plane centre
