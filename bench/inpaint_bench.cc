@@ -59,7 +59,8 @@ cv::Mat MakeHole(const std::string& kind, cv::Size size, std::mt19937& rng) {
     }
   } else {  // a rectangle of 20-30 % of the area
     const double area = 0.2 + 0.1 * u(rng), aspect = 0.6 + 0.8 * u(rng);
-    const int rw = std::min(w - 2, int(std::sqrt(area * w * h * aspect))), rh = std::min(h - 2, int(area * w * h / rw));
+    const int rw = std::min(w - 2, int(std::sqrt(area * w * h * aspect))),
+              rh = std::min(h - 2, int(area * w * h / rw));
     const int x = int(u(rng) * (w - rw)), y = int(u(rng) * (h - rh));
     hole(cv::Rect(x, y, rw, rh)).setTo(255);
   }
@@ -74,8 +75,9 @@ struct Sum {
     if (std::isfinite(m.structure)) structure += m.structure, ++structure_n;
   }
   std::string Row(const std::string& name) const {
-    return fmt::format("{:<26} {:>5} {:>8.2f} {:>7.4f} {:>9.4f} {:>9.3f} {:>8.2f}", name, n, psnr / n, ssim / n,
-                       structure_n ? structure / structure_n : NAN, sharpness / n, seconds / n);
+    return fmt::format("{:<26} {:>5} {:>8.2f} {:>7.4f} {:>9.4f} {:>9.3f} {:>8.2f}", name, n,
+                       psnr / n, ssim / n, structure_n ? structure / structure_n : NAN,
+                       sharpness / n, seconds / n);
   }
 };
 
@@ -84,20 +86,36 @@ struct Sum {
 int main(int argc, char** argv) {
   int images = 8;
   bool speed = false;
+  fs::path dump;  // --dump DIR: every result image, with its figures on stderr
   std::vector<std::string> backends = {"structure", "telea", "shiftmap"};
   std::vector<fs::path> files;
-  StructureInpaintOptions structure;  // --patch, --coherence, --coarse, --fine-iterations: tuning
+  StructureInpaintOptions structure;  // --patch, --coherence, --coarse, --label-cycles ...: tuning
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--images" && i + 1 < argc) images = std::stoi(argv[++i]);
-    else if (a == "--patch" && i + 1 < argc) structure.patch = std::stoi(argv[++i]);
-    else if (a == "--coherence" && i + 1 < argc) structure.coherence = std::stod(argv[++i]);
-    else if (a == "--reach" && i + 1 < argc) structure.lattice_reach = std::stoi(argv[++i]);
-    else if (a == "--coarse-search" && i + 1 < argc) structure.coarse_search = std::stod(argv[++i]);
-    else if (a == "--coarse" && i + 1 < argc) structure.coarse_size = std::stoi(argv[++i]);
-    else if (a == "--fine-iterations" && i + 1 < argc) structure.fine_iterations = std::stoi(argv[++i]);
-    else if (a == "--coarse-iterations" && i + 1 < argc) structure.coarse_iterations = std::stoi(argv[++i]);
-    else if (a == "--speed") speed = true;
+    if (a == "--images" && i + 1 < argc)
+      images = std::stoi(argv[++i]);
+    else if (a == "--patch" && i + 1 < argc)
+      structure.patch = std::stoi(argv[++i]);
+    else if (a == "--coherence" && i + 1 < argc)
+      structure.coherence = std::stod(argv[++i]);
+    else if (a == "--reach" && i + 1 < argc)
+      structure.lattice_reach = std::stoi(argv[++i]);
+    else if (a == "--coarse-search" && i + 1 < argc)
+      structure.coarse_search = std::stod(argv[++i]);
+    else if (a == "--coarse" && i + 1 < argc)
+      structure.coarse_size = std::stoi(argv[++i]);
+    else if (a == "--fine-iterations" && i + 1 < argc)
+      structure.fine_iterations = std::stoi(argv[++i]);
+    else if (a == "--coarse-iterations" && i + 1 < argc)
+      structure.coarse_iterations = std::stoi(argv[++i]);
+    else if (a == "--offsets" && i + 1 < argc)
+      structure.offsets.count = std::stoi(argv[++i]);
+    else if (a == "--label-cycles" && i + 1 < argc)
+      structure.label_cycles = std::stoi(argv[++i]);
+    else if (a == "--speed")
+      speed = true;
+    else if (a == "--dump" && i + 1 < argc)
+      dump = argv[++i];
     else if (a == "--backends" && i + 1 < argc) {
       backends.clear();
       std::stringstream s(argv[++i]);
@@ -108,10 +126,12 @@ int main(int argc, char** argv) {
       std::vector<std::pair<double, fs::path>> planes;
       for (const auto& e : fs::directory_iterator(a)) {
         const std::string name = e.path().filename().string();
-        if (name.rfind("plane_", 0) != 0 || name.find("_texture.png") == std::string::npos) continue;
+        if (name.rfind("plane_", 0) != 0 || name.find("_texture.png") == std::string::npos)
+          continue;
         const cv::Mat t = cv::imread(e.path().string(), cv::IMREAD_GRAYSCALE);
         if (t.empty() || std::min(t.cols, t.rows) < 128) continue;
-        if (cv::countNonZero(t) >= 0.97 * t.total()) planes.push_back({double(t.total()), e.path()});
+        if (cv::countNonZero(t) >= 0.97 * t.total())
+          planes.push_back({double(t.total()), e.path()});
       }
       std::sort(planes.rbegin(), planes.rend());
       for (size_t k = 0; k < planes.size() && k < 2; ++k) files.push_back(planes[k].second);
@@ -128,8 +148,8 @@ int main(int argc, char** argv) {
   for (int k = 0; k < images && !cmp.empty(); ++k) chosen.push_back(cmp[(k * cmp.size()) / images]);
   chosen.insert(chosen.end(), files.begin(), files.end());
 
-  fmt::print("{:<26} {:>5} {:>8} {:>7} {:>9} {:>9} {:>8}\n", "backend / mask", "cases", "PSNR", "SSIM", "structure",
-             "sharpness", "seconds");
+  fmt::print("{:<26} {:>5} {:>8} {:>7} {:>9} {:>9} {:>8}\n", "backend / mask", "cases", "PSNR",
+             "SSIM", "structure", "sharpness", "seconds");
   std::map<std::string, Sum> by_backend;
   std::map<std::string, std::map<std::string, Sum>> by_kind;
   const std::vector<std::string> kinds = {"bottom", "blobs", "side", "rectangle"};
@@ -149,10 +169,18 @@ int main(int argc, char** argv) {
         o.backend = b;
         o.structure = structure;
         const auto start = std::chrono::steady_clock::now();
-        const InpaintResult r = Inpaint(truth, known, o, b == "structure" ? directions : std::vector<double>{});
-        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        const InpaintResult r =
+            Inpaint(truth, known, o, b == "structure" ? directions : std::vector<double>{});
+        const double s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         const InpaintMetrics m = MeasureInpainting(r.image, truth, hole);
         by_backend[b].Add(m, s);
+        if (!dump.empty()) {
+          fs::create_directories(dump);
+          const std::string stem = fmt::format("{}/{:02d}_{}_{}", dump.string(), f, kinds[k], b);
+          cv::imwrite(stem + ".jpg", r.image);
+          fmt::print(stderr, "{} structure {:.3f} PSNR {:.2f}\n", stem, m.structure, m.psnr);
+        }
         by_kind[b][kinds[k]].Add(m, s);
       }
     }
@@ -165,16 +193,19 @@ int main(int argc, char** argv) {
   if (speed) {
     // The speed goal: a 30 % hole in a 2048 x 2048 facade.
     cv::Mat big;
-    cv::resize(cv::imread(chosen[0].string(), cv::IMREAD_COLOR), big, cv::Size(2048, 2048), 0, 0, cv::INTER_CUBIC);
+    cv::resize(cv::imread(chosen[0].string(), cv::IMREAD_COLOR), big, cv::Size(2048, 2048), 0, 0,
+               cv::INTER_CUBIC);
     cv::Mat hole(big.size(), CV_8UC1, cv::Scalar(0));
     hole(cv::Rect(512, 600, 1122, 1122)).setTo(255);  // 30.0 % of the area
     InpaintOptions o;
     const std::vector<double> directions = DetectLineDirections(big, hole == 0);
     const auto start = std::chrono::steady_clock::now();
     const InpaintResult r = Inpaint(big, hole == 0, o, directions);
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    fmt::print("speed: structure, 2048x2048, hole {:.1f} %: {:.2f} s (line detection included: no)\n",
-               100.0 * cv::countNonZero(hole) / hole.total(), s);
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    fmt::print(
+        "speed: structure, 2048x2048, hole {:.1f} %: {:.2f} s (line detection included: no)\n",
+        100.0 * cv::countNonZero(hole) / hole.total(), s);
   }
   return 0;
 }

@@ -1,21 +1,22 @@
 #include "test_util.h"
 
-#include "twintex/synth/demo_scene.h"
-
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <fstream>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <sstream>
+
+#include "twintex/synth/demo_scene.h"
 
 namespace twintex::test {
 namespace fs = std::filesystem;
 
 TempDir::TempDir() {
   std::random_device rd;
-  path_ = fs::temp_directory_path() / ("twintex_test_" + std::to_string(getpid()) + "_" +
-                                       std::to_string(rd()));
+  path_ = fs::temp_directory_path() /
+          ("twintex_test_" + std::to_string(getpid()) + "_" + std::to_string(rd()));
   fs::create_directories(path_);
 }
 TempDir::~TempDir() {
@@ -71,6 +72,19 @@ void WriteSmallBoxScene(const fs::path& dir, int views) {
   o.height = 48;
   o.num_views = views;
   WriteDemoScene(o, dir);
+}
+
+cv::Mat LatticeFacade(int w, int h) {
+  cv::Mat img(h, w, CV_8UC3, cv::Scalar(150, 170, 190));
+  for (int y = 12; y + 34 < h; y += 56)
+    for (int x = 10; x + 22 < w; x += 40) {
+      cv::rectangle(img, cv::Rect(x, y, 22, 34), cv::Scalar(90, 60, 40), cv::FILLED);
+      cv::rectangle(img, cv::Rect(x - 2, y + 34, 26, 4), cv::Scalar(230, 230, 230), cv::FILLED);
+    }
+  cv::Mat noise(img.size(), CV_8UC3);
+  cv::randn(noise, cv::Scalar::all(0), cv::Scalar::all(3));
+  img += noise;
+  return img;
 }
 
 }  // namespace twintex::test

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <string>
 
 #include "twintex/synth/synth_scene.h"
@@ -35,6 +36,9 @@ CommandResult RunCli(const std::string& args);
 
 // ../shared/datasets/NAME, or empty when absent (tests then GTEST_SKIP with a message).
 std::filesystem::path Dataset(const std::string& name);
+
+// A facade with a known lattice: windows every 40 px across and 56 px down, plus noise (sigma 3).
+cv::Mat LatticeFacade(int width, int height);
 
 // Writes `text` to `path`.
 void WriteText(const std::filesystem::path& path, const std::string& text);

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "test_util.h"
 #include "twintex/eval/image_metrics.h"
 #include "twintex/eval/inpaint_metrics.h"
 #include "twintex/inpaint/patch_offsets.h"
@@ -13,19 +14,7 @@
 namespace twintex {
 namespace {
 
-// A facade with a known lattice: windows every 40 px across and 56 px down, plus noise.
-cv::Mat LatticeFacade(int w, int h) {
-  cv::Mat img(h, w, CV_8UC3, cv::Scalar(150, 170, 190));
-  for (int y = 12; y + 34 < h; y += 56)
-    for (int x = 10; x + 22 < w; x += 40) {
-      cv::rectangle(img, cv::Rect(x, y, 22, 34), cv::Scalar(90, 60, 40), cv::FILLED);
-      cv::rectangle(img, cv::Rect(x - 2, y + 34, 26, 4), cv::Scalar(230, 230, 230), cv::FILLED);
-    }
-  cv::Mat noise(img.size(), CV_8UC3);
-  cv::randn(noise, cv::Scalar::all(0), cv::Scalar::all(3));
-  img += noise;
-  return img;
-}
+using test::LatticeFacade;
 
 TEST(PatchOffsetsTest, FindsTheFacadeRepetitions) {
   const cv::Mat img = LatticeFacade(320, 280);
@@ -78,7 +67,8 @@ TEST_P(InpaintBackendTest, FillsTheHoleAndKeepsTheRest) {
   EXPECT_EQ(cv::countNonZero(red & (known == 0) & (fill == 0)), 90 * 10);  // left as given
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, InpaintBackendTest, ::testing::Values("structure", "telea", "shiftmap"));
+INSTANTIATE_TEST_SUITE_P(Backends, InpaintBackendTest,
+                         ::testing::Values("structure", "telea", "shiftmap"));
 
 TEST(StructureInpaintTest, RepeatsTheLatticeWhereDiffusionBlurs) {
   const cv::Mat truth = LatticeFacade(320, 280);
@@ -92,7 +82,7 @@ TEST(StructureInpaintTest, RepeatsTheLatticeWhereDiffusionBlurs) {
   const InpaintResult t = Inpaint(truth, known, o);
   const InpaintMetrics ms = MeasureInpainting(s.image, truth, known == 0);
   const InpaintMetrics mt = MeasureInpainting(t.image, truth, known == 0);
-  EXPECT_GT(ms.psnr, 28);           // the windows come back where they were
+  EXPECT_GT(ms.psnr, 28);  // the windows come back where they were
   EXPECT_GT(ms.psnr, mt.psnr + 6);
   EXPECT_GT(ms.structure, 0.9);
   EXPECT_GT(ms.structure, mt.structure + 0.2);

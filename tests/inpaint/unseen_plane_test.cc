@@ -24,11 +24,13 @@ Plane Rectangle(int id, double w, double h, const Eigen::Vector3d& normal, doubl
 
 TEST(UnseenPlaneTest, SiblingIsTheLargestPlaneOfTheSameOrientation) {
   const Plane wall_a = Rectangle(0, 10, 5, {1, 0, 0}), wall_b = Rectangle(1, 20, 5, {0, 1, 0});
-  const Plane wall_c = Rectangle(2, 30, 5, {0.995, 0.0998, 0}), roof = Rectangle(3, 10, 10, {0, 0, 1});
+  const Plane wall_c = Rectangle(2, 30, 5, {0.995, 0.0998, 0}),
+              roof = Rectangle(3, 10, 10, {0, 0, 1});
   PlaneTexture t;
   const std::vector<const Plane*> planes = {&wall_a, &wall_b, &wall_c, &roof};
   const std::vector<const PlaneTexture*> textures = {&t, &t, &t, &t};
-  EXPECT_EQ(SiblingTexture(Rectangle(9, 4, 4, {1, 0, 0}), planes, textures), 2);  // wall_c: larger, within 6°
+  EXPECT_EQ(SiblingTexture(Rectangle(9, 4, 4, {1, 0, 0}), planes, textures),
+            2);  // wall_c: larger, within 6°
   EXPECT_EQ(SiblingTexture(Rectangle(9, 4, 4, {0, 0, -1}), planes, textures), 3);
   EXPECT_EQ(SiblingTexture(Rectangle(9, 4, 4, {0.7071, 0, 0.7071}), {&wall_b}, {&t}), -1);
 }
@@ -42,7 +44,8 @@ TEST(UnseenPlaneTest, TilesTheSiblingByWholePeriodsAndFillsEveryTexel) {
   sibling.region = PlaneRegion(sibling_plane, sibling.raster);
   sibling.image = cv::Mat(sibling.region.size(), CV_8UC3, cv::Scalar(150, 170, 190));
   for (int x = 10; x + 20 < sibling.image.cols; x += 40)
-    for (int y = 10; y + 30 < sibling.image.rows; y += 50) cv::rectangle(sibling.image, cv::Rect(x, y, 20, 30), cv::Scalar(60, 50, 40), cv::FILLED);
+    for (int y = 10; y + 30 < sibling.image.rows; y += 50)
+      cv::rectangle(sibling.image, cv::Rect(x, y, 20, 30), cv::Scalar(60, 50, 40), cv::FILLED);
   sibling.observed = sibling.region.clone();
   const Plane target = Rectangle(5, 9, 2, {0, 1, 0});
   nlohmann::json report;
@@ -54,7 +57,9 @@ TEST(UnseenPlaneTest, TilesTheSiblingByWholePeriodsAndFillsEveryTexel) {
   EXPECT_EQ(report["period_texels"][0], 40);
   EXPECT_EQ(int(report["tile_texels"][0]) % 40, 0);
   // The tiling repeats whole periods: the texture is periodic with period 40 along u.
-  EXPECT_EQ(cv::norm(t.image(cv::Rect(0, 0, 200, 100)), t.image(cv::Rect(200, 0, 200, 100)), cv::NORM_INF), 0);
+  EXPECT_EQ(cv::norm(t.image(cv::Rect(0, 0, 200, 100)), t.image(cv::Rect(200, 0, 200, 100)),
+                     cv::NORM_INF),
+            0);
   // Flat colour without a sibling.
   const PlaneTexture flat = FlatUnseenPlane(target, cv::Scalar(10, 20, 30), 0.05, 4096, &report);
   EXPECT_EQ(report["backend"], "mean colour");

@@ -18,14 +18,18 @@ InpaintBackend ParseInpaintBackend(const std::string& name) {
   if (name == "structure") return InpaintBackend::kStructure;
   if (name == "telea") return InpaintBackend::kTelea;
   if (name == "shiftmap") return InpaintBackend::kShiftmap;
-  throw std::invalid_argument("unknown inpainting backend '" + name + "' (structure, telea, shiftmap)");
+  throw std::invalid_argument("unknown inpainting backend '" + name +
+                              "' (structure, telea, shiftmap)");
 }
 
 std::string ToString(InpaintBackend b) {
   switch (b) {
-    case InpaintBackend::kStructure: return "structure";
-    case InpaintBackend::kTelea: return "telea";
-    case InpaintBackend::kShiftmap: return "shiftmap";
+    case InpaintBackend::kStructure:
+      return "structure";
+    case InpaintBackend::kTelea:
+      return "telea";
+    case InpaintBackend::kShiftmap:
+      return "shiftmap";
   }
   return "?";
 }
@@ -45,9 +49,11 @@ std::string InpaintOptions::Check() const {
 std::vector<double> LineDirections(const LineSet& lines, const cv::Size& size) {
   const LineOptions lo;
   const double s = lo.Scale(size);
-  const LineSet merged = MergeLines(lines, lo.merge_cos, std::max(1.5, lo.merge_distance * s),
-                                    std::max(1.5, lo.merge_gap * s), std::max(1.5, lo.cluster_min_length * s));
-  const auto clusters = ClusterLines(merged, size, std::max(1.5, lo.cluster_min_length * s), lo.max_center_distance, lo.max_radius);
+  const LineSet merged =
+      MergeLines(lines, lo.merge_cos, std::max(1.5, lo.merge_distance * s),
+                 std::max(1.5, lo.merge_gap * s), std::max(1.5, lo.cluster_min_length * s));
+  const auto clusters = ClusterLines(merged, size, std::max(1.5, lo.cluster_min_length * s),
+                                     lo.max_center_distance, lo.max_radius);
   std::vector<double> angles, weights;
   for (const LineCluster& c : clusters) {
     double w = 0;
@@ -94,7 +100,8 @@ LineSet ReadLineFile(const std::string& path) {
 
 InpaintResult Inpaint(const cv::Mat& image, const cv::Mat& known_in, const InpaintOptions& o,
                       const std::vector<double>& directions, const cv::Mat& fill) {
-  CV_Assert(image.type() == CV_8UC3 && known_in.type() == CV_8UC1 && known_in.size() == image.size());
+  CV_Assert(image.type() == CV_8UC3 && known_in.type() == CV_8UC1 &&
+            known_in.size() == image.size());
   const auto start = std::chrono::steady_clock::now();
   const cv::Mat known = known_in != 0;
   const cv::Mat hole = fill.empty() ? cv::Mat(known == 0) : cv::Mat((fill != 0) & (known == 0));

@@ -8,7 +8,8 @@ nlohmann::json InpaintPlaneTexture(PlaneTexture* t, const InpaintOptions& o) {
   const cv::Mat known = (t->observed != 0) & (t->region != 0);
   const cv::Mat hole = (t->region != 0) & (t->observed == 0);
   const int holes = cv::countNonZero(hole), region = cv::countNonZero(t->region);
-  nlohmann::json r = {{"backend", o.backend}, {"unobserved_texels", holes},
+  nlohmann::json r = {{"backend", o.backend},
+                      {"unobserved_texels", holes},
                       {"unobserved_fraction", region ? double(holes) / region : 0.0}};
   t->inpainted = cv::Mat(t->image.size(), CV_8UC1, cv::Scalar(0));
   if (holes == 0) {
@@ -20,7 +21,8 @@ nlohmann::json InpaintPlaneTexture(PlaneTexture* t, const InpaintOptions& o) {
     r["skipped"] = "no observed texel to fill from";
     return r;
   }
-  const std::vector<double> directions = o.backend == "structure" ? DetectLineDirections(t->image, known) : std::vector<double>{};
+  const std::vector<double> directions =
+      o.backend == "structure" ? DetectLineDirections(t->image, known) : std::vector<double>{};
   const InpaintResult result = Inpaint(t->image, known, o, directions, hole);
   t->image = result.image;
   t->inpainted = hole;
@@ -30,7 +32,8 @@ nlohmann::json InpaintPlaneTexture(PlaneTexture* t, const InpaintOptions& o) {
   for (double d : directions) degrees.push_back(d * 180 / M_PI);
   r["directions_deg"] = degrees;
   if (o.backend == "structure")
-    r["structure"] = {{"levels", result.structure.levels}, {"candidate_shifts", result.structure.offsets.size()},
+    r["structure"] = {{"levels", result.structure.levels},
+                      {"candidate_shifts", result.structure.offsets.size()},
                       {"parts", result.structure.parts}};
   return r;
 }

@@ -25,14 +25,18 @@ int64_t PatchSsd(const cv::Mat& img, cv::Point a, cv::Point b, int patch, int64_
 
 }  // namespace
 
-std::vector<cv::Point> DominantOffsets(const cv::Mat& image, const cv::Mat& known, const PatchOffsetOptions& o) {
+std::vector<cv::Point> DominantOffsets(const cv::Mat& image, const cv::Mat& known,
+                                       const PatchOffsetOptions& o) {
   const int p = o.patch;
   const int w = image.cols - p + 1, h = image.rows - p + 1;
   if (w < 4 || h < 4) return {};
   // Patches entirely known (top-left indexed).
   cv::Mat whole;
-  cv::erode(known != 0, whole, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(p, p)), cv::Point(0, 0));
-  auto valid = [&](int x, int y) { return x >= 0 && y >= 0 && x < w && y < h && whole.at<uchar>(y, x); };
+  cv::erode(known != 0, whole, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(p, p)),
+            cv::Point(0, 0));
+  auto valid = [&](int x, int y) {
+    return x >= 0 && y >= 0 && x < w && y < h && whole.at<uchar>(y, x);
+  };
   const double min_d = o.min_offset_fraction * std::max(image.cols, image.rows);
   const double min_d2 = min_d * min_d;
   std::mt19937 rng(o.seed);
@@ -89,7 +93,9 @@ std::vector<cv::Point> DominantOffsets(const cv::Mat& image, const cv::Mat& know
       if (v > 0.5f && v >= dilated.at<float>(y, x)) peaks.push_back({v, cv::Point(x - w, y - h)});
     }
   std::sort(peaks.begin(), peaks.end(), [](const auto& a, const auto& b) {
-    return a.first != b.first ? a.first > b.first : (a.second.y != b.second.y ? a.second.y < b.second.y : a.second.x < b.second.x);
+    return a.first != b.first
+               ? a.first > b.first
+               : (a.second.y != b.second.y ? a.second.y < b.second.y : a.second.x < b.second.x);
   });
   std::vector<cv::Point> out;
   for (const auto& pk : peaks) {
@@ -99,7 +105,8 @@ std::vector<cv::Point> DominantOffsets(const cv::Mat& image, const cv::Mat& know
   return out;
 }
 
-std::vector<double> PrincipalDirections(const std::vector<double>& angles, const std::vector<double>& weights) {
+std::vector<double> PrincipalDirections(const std::vector<double>& angles,
+                                        const std::vector<double>& weights) {
   // Weighted votes in 1-degree bins over [0, 180), smoothed circularly.
   std::vector<double> bins(180, 0.0);
   for (size_t i = 0; i < angles.size(); ++i) {
@@ -110,7 +117,8 @@ std::vector<double> PrincipalDirections(const std::vector<double>& angles, const
   std::vector<double> smooth(180, 0.0);
   for (int b = 0; b < 180; ++b)
     for (int d = -2; d <= 2; ++d) smooth[b] += bins[(b + d + 180) % 180] * (3 - std::abs(d));
-  const int first = static_cast<int>(std::max_element(smooth.begin(), smooth.end()) - smooth.begin());
+  const int first =
+      static_cast<int>(std::max_element(smooth.begin(), smooth.end()) - smooth.begin());
   if (smooth[first] <= 0) return {};
   int second = -1;
   for (int b = 0; b < 180; ++b) {
@@ -122,8 +130,8 @@ std::vector<double> PrincipalDirections(const std::vector<double>& angles, const
   return out;
 }
 
-std::vector<cv::Point> LatticeOffsets(const std::vector<cv::Point>& offsets, const std::vector<double>& directions,
-                                      int reach) {
+std::vector<cv::Point> LatticeOffsets(const std::vector<cv::Point>& offsets,
+                                      const std::vector<double>& directions, int reach) {
   auto angle_of = [](cv::Point v) {
     double a = std::atan2(double(v.y), double(v.x));
     if (a < 0) a += M_PI;
@@ -133,7 +141,8 @@ std::vector<cv::Point> LatticeOffsets(const std::vector<cv::Point>& offsets, con
     const double d = std::abs(a - b);
     return std::min(d, M_PI - d);
   };
-  // The basis: per principal direction the strongest offset along it (offsets come strongest first).
+  // The basis: per principal direction the strongest offset along it (offsets come strongest
+  // first).
   std::vector<cv::Point> basis;
   if (directions.size() >= 2) {
     for (double d : {directions[0], directions[1]})

@@ -10,10 +10,10 @@
 namespace twintex {
 
 struct PatchOffsetOptions {
-  int patch = 7;                 // px, odd
-  int count = 24;                // peaks kept
+  int patch = 7;                          // px, odd
+  int count = 24;                         // peaks kept
   double min_offset_fraction = 1.0 / 15;  // of the longer side: shorter offsets are not repetitions
-  int iterations = 4;            // PatchMatch sweeps
+  int iterations = 4;                     // PatchMatch sweeps
   unsigned seed = 1;
 };
 
@@ -25,12 +25,13 @@ std::vector<cv::Point> DominantOffsets(const cv::Mat& image, const cv::Mat& know
 // The principal directions of a facade's structural lines (LoL2 clusters' angles weighted by
 // their members): the first, and the strongest one at least 30 degrees from it. Radians in
 // [0, π); an empty result when there are no lines.
-std::vector<double> PrincipalDirections(const std::vector<double>& angles, const std::vector<double>& weights);
+std::vector<double> PrincipalDirections(const std::vector<double>& angles,
+                                        const std::vector<double>& weights);
 
 // Lattice shifts: integer combinations m a + n b (|m|, |n| <= `reach`, not both 0) of the
 // strongest offsets along the two principal directions (within 10 degrees), appended to
 // `offsets` without duplicates. Without directions, the two strongest non-parallel offsets.
-std::vector<cv::Point> LatticeOffsets(const std::vector<cv::Point>& offsets, const std::vector<double>& directions,
-                                      int reach = 3);
+std::vector<cv::Point> LatticeOffsets(const std::vector<cv::Point>& offsets,
+                                      const std::vector<double>& directions, int reach = 3);
 
 }  // namespace twintex

@@ -8,6 +8,8 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "twintex/inpaint/shift_labels.h"
+
 namespace twintex {
 namespace {
 
@@ -22,7 +24,8 @@ struct Level {
 };
 
 Level MakeLevel(const cv::Mat& image, const cv::Mat& known, const cv::Mat& hole) {
-  return {image.clone(), known, hole, cv::Mat(image.size(), CV_32SC2, cv::Scalar(0, 0)), known.clone()};
+  return {image.clone(), known, hole, cv::Mat(image.size(), CV_32SC2, cv::Scalar(0, 0)),
+          known.clone()};
 }
 
 class OffsetField {
@@ -59,9 +62,12 @@ class OffsetField {
     }
     double cost = n ? double(ssd) / n : 1e12;
     if (cost >= bound) return cost;
-    for (const cv::Point d : {cv::Point(1, 0), cv::Point(-1, 0), cv::Point(0, 1), cv::Point(0, -1)}) {
+    for (const cv::Point d :
+         {cv::Point(1, 0), cv::Point(-1, 0), cv::Point(0, 1), cv::Point(0, -1)}) {
       const cv::Point q = p + d;
-      if (q.x < 0 || q.y < 0 || q.x >= W || q.y >= H || l_.known.at<uchar>(q) || !l_.filled.at<uchar>(q)) continue;
+      if (q.x < 0 || q.y < 0 || q.x >= W || q.y >= H || l_.known.at<uchar>(q) ||
+          !l_.filled.at<uchar>(q))
+        continue;
       const cv::Vec2i v = l_.offset.at<cv::Vec2i>(q);
       if (v[0] != o.x || v[1] != o.y) cost += coherence_;
     }
@@ -87,7 +93,8 @@ class OffsetField {
 // The nearest known pixel of every pixel (for offsets that always exist).
 cv::Mat NearestKnown(const cv::Mat& known) {
   cv::Mat dist, labels;
-  cv::distanceTransform(known == 0, dist, labels, cv::DIST_L2, cv::DIST_MASK_5, cv::DIST_LABEL_PIXEL);
+  cv::distanceTransform(known == 0, dist, labels, cv::DIST_L2, cv::DIST_MASK_5,
+                        cv::DIST_LABEL_PIXEL);
   std::vector<cv::Point> where(static_cast<size_t>(known.total()) + 1, cv::Point(0, 0));
   for (int y = 0; y < known.rows; ++y)
     for (int x = 0; x < known.cols; ++x)
@@ -124,10 +131,104 @@ cv::Mat SplitHole(const cv::Mat& hole, double direction, double period, int* par
   return shifted;
 }
 
+// Each shift, doubled from the coarser level, moved by up to a pixel to where the known image
+// best matches itself (mean SSD over a grid of known pixels): the lattice at this level's
+// precision rather than the coarsest level's.
+void RefineShifts(const cv::Mat& image, const cv::Mat& known, std::vector<cv::Point>* shifts) {
+  const int stride = std::max(2, static_cast<int>(std::sqrt(double(image.total()) / 40000)));
+  tbb::parallel_for(size_t(0), shifts->size(), [&](size_t k) {
+    cv::Point best = (*shifts)[k];
+    double best_cost = 1e300;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const cv::Point s = (*shifts)[k] + cv::Point(dx, dy);
+        double sum = 0;
+        int n = 0;
+        for (int y = std::max(0, -s.y); y < std::min(image.rows, image.rows - s.y); y += stride) {
+          const uchar* ka = known.ptr<uchar>(y);
+          const uchar* kb = known.ptr<uchar>(y + s.y);
+          const uchar* a = image.ptr<uchar>(y);
+          const uchar* b = image.ptr<uchar>(y + s.y);
+          for (int x = std::max(0, -s.x); x < std::min(image.cols, image.cols - s.x); x += stride) {
+            if (!ka[x] || !kb[x + s.x]) continue;
+            for (int c = 0; c < 3; ++c) {
+              const double e = double(a[3 * x + c]) - b[3 * (x + s.x) + c];
+              sum += e * e;
+            }
+            ++n;
+          }
+        }
+        if (n > 100 && sum / n < best_cost) best_cost = sum / n, best = s;
+      }
+    (*shifts)[k] = best;
+  });
+}
+
+// PatchMatch sweeps on the offset field of one level (`coarsest`: all candidate shifts and a
+// wide random search; finer levels: a few candidates and a local search). Bands of rows run in
+// parallel, each scanning in order (propagation stays within its band).
+void Sweep(Level* level_io, const std::vector<cv::Point>& candidates, bool coarsest, int lev,
+           const StructureInpaintOptions& o) {
+  Level& level = *level_io;
+  const int sweeps = coarsest ? o.coarse_iterations : o.fine_iterations;
+  const int step = coarsest ? 1 : 2;  // patch subsampling at the finer levels
+  const int rows = level.image.rows;
+  const int bands = std::max(1, std::min(16, rows / 32));
+  for (int it = 0; it < sweeps * 2; ++it) {
+    // Even bands, then odd ones: bands at work together are a band apart (more than a patch),
+    // so no band reads pixels another is writing, and the result does not depend on timing.
+    const bool forward = (it / 2) % 2 == 0;
+    const int parity = it % 2;
+    tbb::parallel_for(0, (bands + 1 - parity) / 2, [&](int half_band) {
+      const int band = 2 * half_band + parity;
+      std::mt19937 brng(o.seed * 7919u + static_cast<unsigned>(lev * 1000 + (it / 2) * 37 + band));
+      OffsetField field(&level, o.patch, step, o.coherence);
+      const int y0 = band * rows / bands, y1 = (band + 1) * rows / bands;
+      const int dir = forward ? 1 : -1;
+      for (int yy = 0; yy < y1 - y0; ++yy) {
+        const int y = forward ? y0 + yy : y1 - 1 - yy;
+        for (int xx = 0; xx < level.image.cols; ++xx) {
+          const int x = forward ? xx : level.image.cols - 1 - xx;
+          if (!level.hole.at<uchar>(y, x)) continue;
+          const cv::Point p(x, y);
+          cv::Point best = field.Get(p);
+          double best_cost = field.Cost(p, best, 1e300);
+          auto consider = [&](cv::Point c) {
+            if (c == best || !field.ValidSource(p, c)) return;
+            const double cost = field.Cost(p, c, best_cost);
+            if (cost < best_cost) best_cost = cost, best = c;
+          };
+          // Propagation from the neighbours already visited in this sweep.
+          for (const cv::Point q : {cv::Point(x - dir, y), cv::Point(x, y - dir)})
+            if (q.x >= 0 && q.y >= y0 && q.x < level.image.cols && q.y < y1 &&
+                level.hole.at<uchar>(q))
+              consider(field.Get(q));
+          // Lattice shifts (a few at random at the finer levels), then random search.
+          if (coarsest) {
+            for (const cv::Point& c : candidates) consider(c);
+          } else if (!candidates.empty()) {
+            std::uniform_int_distribution<size_t> pick(0, candidates.size() - 1);
+            for (int k = 0; k < 2; ++k) consider(candidates[pick(brng)]);
+          }
+          for (int r = coarsest ? static_cast<int>(o.coarse_search *
+                                                   std::max(level.image.cols, level.image.rows))
+                                : 2;
+               r >= 1; r /= 2) {
+            std::uniform_int_distribution<int> u(-r, r);
+            consider(best + cv::Point(u(brng), u(brng)));
+          }
+          field.Set(p, best);
+        }
+      }
+    });
+  }
+}
+
 }  // namespace
 
-cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in, const std::vector<double>& directions,
-                         const StructureInpaintOptions& o, StructureInpaintReport* report, const cv::Mat& fill) {
+cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in,
+                         const std::vector<double>& directions, const StructureInpaintOptions& o,
+                         StructureInpaintReport* report, const cv::Mat& fill) {
   CV_Assert(image.type() == CV_8UC3 && known_in.size() == image.size());
   const cv::Mat known = known_in != 0;
   const cv::Mat hole0 = fill.empty() ? cv::Mat(known == 0) : cv::Mat((fill != 0) & (known == 0));
@@ -139,9 +240,12 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in, const st
   }
   // Pyramid: level 0 is the finest.
   std::vector<cv::Mat> images = {image}, knowns = {known}, holes = {hole0};
-  while (std::max(images.back().cols, images.back().rows) > o.coarse_size && std::min(images.back().cols, images.back().rows) > 2 * o.patch) {
+  while (std::max(images.back().cols, images.back().rows) > o.coarse_size &&
+         std::min(images.back().cols, images.back().rows) > 2 * o.patch) {
     cv::Mat img, k;
-    cv::resize(images.back(), img, cv::Size((images.back().cols + 1) / 2, (images.back().rows + 1) / 2), 0, 0, cv::INTER_AREA);
+    cv::resize(images.back(), img,
+               cv::Size((images.back().cols + 1) / 2, (images.back().rows + 1) / 2), 0, 0,
+               cv::INTER_AREA);
     cv::Mat kf;
     knowns.back().convertTo(kf, CV_32F, 1.0 / 255);
     cv::resize(kf, kf, img.size(), 0, 0, cv::INTER_AREA);
@@ -155,7 +259,8 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in, const st
   rep.levels = top + 1;
 
   // Candidate shifts at the coarsest level: dominant offsets and their lattice.
-  std::vector<cv::Point> candidates = LatticeOffsets(DominantOffsets(images[top], knowns[top], o.offsets), directions, o.lattice_reach);
+  std::vector<cv::Point> candidates = LatticeOffsets(
+      DominantOffsets(images[top], knowns[top], o.offsets), directions, o.lattice_reach);
   for (const cv::Point& c : candidates) rep.offsets.push_back(c * (1 << top));
 
   Level level = MakeLevel(images[top], knowns[top], holes[top]);
@@ -170,9 +275,12 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in, const st
       // Bands along the second direction, one repetition period (along the first) wide.
       double period = 0;
       for (const cv::Point& c : candidates) {
-        const double along = std::abs(c.x * std::cos(directions[0]) + c.y * std::sin(directions[0]));
-        const double across = std::abs(-c.x * std::sin(directions[0]) + c.y * std::cos(directions[0]));
-        if (along > 2 && across < 0.2 * along) period = period == 0 ? along : std::min(period, along);
+        const double along =
+            std::abs(c.x * std::cos(directions[0]) + c.y * std::sin(directions[0]));
+        const double across =
+            std::abs(-c.x * std::sin(directions[0]) + c.y * std::cos(directions[0]));
+        if (along > 2 && across < 0.2 * along)
+          period = period == 0 ? along : std::min(period, along);
       }
       if (period > 0) parts = SplitHole(hole, directions[1], period, &rep.parts);
     }
@@ -190,7 +298,8 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in, const st
     std::vector<int> rank(part_distance.size());
     std::iota(rank.begin(), rank.end(), 0);
     std::sort(rank.begin(), rank.end(), [&](int a, int b) {
-      return part_distance[a] / std::max(1, part_count[a]) < part_distance[b] / std::max(1, part_count[b]);
+      return part_distance[a] / std::max(1, part_count[a]) <
+             part_distance[b] / std::max(1, part_count[b]);
     });
     std::vector<int> position(rank.size());
     for (size_t i = 0; i < rank.size(); ++i) position[rank[i]] = static_cast<int>(i);
@@ -202,9 +311,11 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in, const st
     OffsetField field(&level, o.patch, 1, o.coherence);
     for (const auto& [part, p] : order) {
       std::vector<cv::Point> trial = candidates;
-      for (const cv::Point d : {cv::Point(1, 0), cv::Point(-1, 0), cv::Point(0, 1), cv::Point(0, -1)}) {
+      for (const cv::Point d :
+           {cv::Point(1, 0), cv::Point(-1, 0), cv::Point(0, 1), cv::Point(0, -1)}) {
         const cv::Point q = p + d;
-        if (q.x >= 0 && q.y >= 0 && q.x < hole.cols && q.y < hole.rows && level.filled.at<uchar>(q) && hole.at<uchar>(q))
+        if (q.x >= 0 && q.y >= 0 && q.x < hole.cols && q.y < hole.rows &&
+            level.filled.at<uchar>(q) && hole.at<uchar>(q))
           trial.push_back(field.Get(q));
       }
       const cv::Vec2i nk = nearest.at<cv::Vec2i>(p);
@@ -230,7 +341,8 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in, const st
       for (int y = 0; y < fine.image.rows; ++y)
         for (int x = 0; x < fine.image.cols; ++x) {
           if (!fine.hole.at<uchar>(y, x)) continue;
-          const int py = std::min(y / 2, level.offset.rows - 1), px = std::min(x / 2, level.offset.cols - 1);
+          const int py = std::min(y / 2, level.offset.rows - 1),
+                    px = std::min(x / 2, level.offset.cols - 1);
           const cv::Vec2i v = level.offset.at<cv::Vec2i>(py, px);
           cv::Point o2(2 * v[0], 2 * v[1]);
           const cv::Point p(x, y);
@@ -248,55 +360,28 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in, const st
         }
       level = fine;
       for (cv::Point& c : candidates) c *= 2;
+      RefineShifts(level.image, level.known, &candidates);
     }
-    const int sweeps = lev == top ? o.coarse_iterations : o.fine_iterations;
-    const int step = lev == top ? 1 : 2;  // patch subsampling at the finer levels
-    const int rows = level.image.rows;
-    const int bands = std::max(1, std::min(16, rows / 32));
-    for (int it = 0; it < sweeps * 2; ++it) {
-      // Even bands, then odd ones: bands at work together are a band apart (more than a patch),
-      // so no band reads pixels another is writing, and the result does not depend on timing.
-      const bool forward = (it / 2) % 2 == 0;
-      const int parity = it % 2;
-      tbb::parallel_for(0, (bands + 1 - parity) / 2, [&](int half_band) {
-        const int band = 2 * half_band + parity;
-        std::mt19937 brng(o.seed * 7919u + static_cast<unsigned>(lev * 1000 + (it / 2) * 37 + band));
-        OffsetField field(&level, o.patch, step, o.coherence);
-        const int y0 = band * rows / bands, y1 = (band + 1) * rows / bands;
-        const int dir = forward ? 1 : -1;
-        for (int yy = 0; yy < y1 - y0; ++yy) {
-          const int y = forward ? y0 + yy : y1 - 1 - yy;
-          for (int xx = 0; xx < level.image.cols; ++xx) {
-            const int x = forward ? xx : level.image.cols - 1 - xx;
-            if (!level.hole.at<uchar>(y, x)) continue;
-            const cv::Point p(x, y);
-            cv::Point best = field.Get(p);
-            double best_cost = field.Cost(p, best, 1e300);
-            auto consider = [&](cv::Point c) {
-              if (c == best || !field.ValidSource(p, c)) return;
-              const double cost = field.Cost(p, c, best_cost);
-              if (cost < best_cost) best_cost = cost, best = c;
-            };
-            // Propagation from the neighbours already visited in this sweep.
-            for (const cv::Point q : {cv::Point(x - dir, y), cv::Point(x, y - dir)})
-              if (q.x >= 0 && q.y >= y0 && q.x < level.image.cols && q.y < y1 && level.hole.at<uchar>(q))
-                consider(field.Get(q));
-            // Lattice shifts (a few at random at the finer levels), then random search.
-            if (lev == top) {
-              for (const cv::Point& c : candidates) consider(c);
-            } else if (!candidates.empty()) {
-              std::uniform_int_distribution<size_t> pick(0, candidates.size() - 1);
-              for (int k = 0; k < 2; ++k) consider(candidates[pick(brng)]);
-            }
-            for (int r = lev == top ? static_cast<int>(o.coarse_search * std::max(level.image.cols, level.image.rows)) : 2;
-                 r >= 1; r /= 2) {
-              std::uniform_int_distribution<int> u(-r, r);
-              consider(best + cv::Point(u(brng), u(brng)));
-            }
-            field.Set(p, best);
-          }
-        }
-      });
+    if (lev == top && o.label_cycles > 0 && !candidates.empty()) {
+      // He and Sun's global step in place of the coarsest level's sweeps: graph cuts on the seam
+      // energy over the candidate shifts, for the pixels deeper than half a lattice period in
+      // the hole (nearer ones keep the onion peel's local match, which sees their context).
+      // The sweeps' wide random search would break the lattice copies apart again (benchmark
+      // structure 0.7235 with them, 0.7262 without).
+      double period = 1e30;
+      for (const cv::Point& c : candidates) period = std::min(period, std::hypot(c.x, c.y));
+      cv::Mat depth;
+      cv::distanceTransform(level.hole, depth, cv::DIST_L2, cv::DIST_MASK_5);
+      ShiftLabelReport labels;
+      OptimizeShiftLabels(level.image, level.known, level.hole, candidates, o.label_cycles,
+                          &level.offset, &labels, depth > 0.5 * period);
+      rep.label_energy_before = labels.energy_before, rep.label_energy_after = labels.energy_after;
+      OffsetField field(&level, o.patch, 1, o.coherence);
+      for (int y = 0; y < level.hole.rows; ++y)
+        for (int x = 0; x < level.hole.cols; ++x)
+          if (level.hole.at<uchar>(y, x)) field.Set({x, y}, field.Get({x, y}));
+    } else {
+      Sweep(&level, candidates, lev == top, lev, o);
     }
   }
   cv::Mat out = level.image;

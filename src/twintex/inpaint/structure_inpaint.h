@@ -4,7 +4,10 @@
 // along the LoL2 principal directions are the candidate shifts of a multi-scale PatchMatch
 // (Barnes et al. 2009) on the offset field, with a coherence term so that whole windows are
 // copied; the hole is split along the second principal direction (as the paper's MMNI splits its
-// masks) and the parts filled one after another, each seeing its predecessors' fill.
+// masks) and the parts filled one after another, each seeing its predecessors' fill. At the
+// coarsest level the labelling of the hole's interior over the candidate shifts is then
+// optimised globally by graph cuts (He and Sun's step); the finer levels refine it by
+// PatchMatch, with the lattice shifts re-fitted at each level.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -15,14 +18,16 @@
 namespace twintex {
 
 struct StructureInpaintOptions {
-  int patch = 9;             // px, odd
-  int coarse_size = 256;     // longer side of the coarsest level
-  int coarse_iterations = 5; // PatchMatch sweeps at the coarsest level
-  int fine_iterations = 2;   // at each finer level
-  int lattice_reach = 3;     // lattice shifts m a + n b with |m|, |n| <= this
+  int patch = 9;                // px, odd
+  int coarse_size = 256;        // longer side of the coarsest level
+  int coarse_iterations = 5;    // PatchMatch sweeps at the coarsest level (label_cycles = 0 only)
+  int fine_iterations = 2;      // at each finer level
+  int lattice_reach = 3;        // lattice shifts m a + n b with |m|, |n| <= this
   double coarse_search = 0.25;  // random-search radius at the coarsest level, x its longer side
-  double coherence = 1000;   // cost per 4-neighbour copying with another offset (SSD units)
-  bool split = true;         // MMNI-style split along the second principal direction
+  double coherence = 1000;      // cost per 4-neighbour copying with another offset (SSD units)
+  bool split = true;            // MMNI-style split along the second principal direction
+  int label_cycles = 2;         // alpha-expansion cycles over the candidate shifts at the coarsest
+                                // level (He and Sun's label optimisation, shift_labels); 0 = off
   PatchOffsetOptions offsets;
   unsigned seed = 1;
 };
@@ -32,14 +37,16 @@ struct StructureInpaintReport {
   int levels = 0;
   std::vector<cv::Point> offsets;  // candidate shifts at full resolution (dominant + lattice)
   int parts = 0;                   // of the split
+  double label_energy_before = 0, label_energy_after = 0;  // seam energy of the coarsest level
 };
 
 // `image` 8-bit BGR; `known` non-zero where kept (the only copy sources). `directions`:
 // principal line directions (radians, PrincipalDirections), may be empty. `fill`: the texels to
 // fill (default: all that are not known); others are left as they are. Returns the image with
 // the hole filled.
-cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known, const std::vector<double>& directions,
-                         const StructureInpaintOptions& options, StructureInpaintReport* report = nullptr,
-                         const cv::Mat& fill = {});
+cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known,
+                         const std::vector<double>& directions,
+                         const StructureInpaintOptions& options,
+                         StructureInpaintReport* report = nullptr, const cv::Mat& fill = {});
 
 }  // namespace twintex

@@ -20,12 +20,12 @@ int SiblingTexture(const Plane& plane, const std::vector<const Plane*>& planes,
 
 // The texture of `plane` at the sibling's texel size (at most `max_size` texels a side), every
 // texel of its region marked inpainted. `report` gets the figures.
-PlaneTexture SynthesizeUnseenPlane(const Plane& plane, const PlaneTexture& sibling, int sibling_id, int max_size,
-                                   nlohmann::json* report);
+PlaneTexture SynthesizeUnseenPlane(const Plane& plane, const PlaneTexture& sibling, int sibling_id,
+                                   int max_size, nlohmann::json* report);
 
 // Without a sibling: the plane in one colour (the mean of the photos' texels on all planes).
-PlaneTexture FlatUnseenPlane(const Plane& plane, const cv::Scalar& colour, double texel, int max_size,
-                             nlohmann::json* report);
+PlaneTexture FlatUnseenPlane(const Plane& plane, const cv::Scalar& colour, double texel,
+                             int max_size, nlohmann::json* report);
 
 // The texture of a plane no photo sees: synthesised from its sibling among `planes` /
 // `textures` (all non-empty), or flat in the mean colour of their observed texels, at the
