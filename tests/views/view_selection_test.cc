@@ -128,5 +128,32 @@ TEST(ProjectedImageTest, RectifiedPhotoMatchesGroundTruthTexture) {
   EXPECT_EQ(photos.decodes(), c.images.size());  // each photo decoded once
 }
 
+// The photos in the cache are shared between planes: projecting a plane must not change them
+// (a plane projected again, with photos another plane already used, is the same).
+TEST(ProjectedImageTest, ProjectingLeavesTheCachedPhotosAsTheyWere) {
+  test::TempDir tmp;
+  synth::SynthOptions o = test::SmallPreset("facade", 640, 480, 4);
+  WriteSynthScene(o, tmp.path());
+  const Scene scene = LoadScene(ResolveSceneFolder(tmp.path()));
+  const auto planes = SegmentPlanes(*scene.mesh, Eigen::Vector3d::UnitZ());
+  const Plane* wall = nullptr;
+  for (const Plane& p : planes)
+    if (p.normal.y() < -0.99) wall = &p;
+  ASSERT_TRUE(wall);
+  const RayCaster occluders(*scene.mesh);
+  PhotoCache photos(scene, 1 << 30);
+  ViewOptions fine, coarse;
+  const PlaneCandidates first = FindCandidates(*wall, scene, {}, occluders, scene.mesh->Bounds().Diagonal(), &photos, fine);
+  ASSERT_FALSE(first.images.empty());
+  // Texels 1.6 photo pixels wide: the photos are blurred before sampling.
+  coarse.texel_size = 1.6 * first.raster.texel;
+  const auto blurred = FindCandidates(*wall, scene, {}, occluders, scene.mesh->Bounds().Diagonal(), &photos, coarse);
+  const PlaneCandidates again = FindCandidates(*wall, scene, {}, occluders, scene.mesh->Bounds().Diagonal(), &photos, fine);
+  ASSERT_FALSE(blurred.images.empty());
+  ASSERT_EQ(again.images.size(), first.images.size());
+  for (size_t k = 0; k < first.images.size(); ++k)
+    EXPECT_EQ(cv::norm(first.images[k].image, again.images[k].image, cv::NORM_INF), 0) << first.images[k].name;
+}
+
 }  // namespace
 }  // namespace twintex

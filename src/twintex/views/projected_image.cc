@@ -190,10 +190,15 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) Mcv.at<double>(i, j) = M(i, j);
     // Area-correct minification: blur by the remaining scale before sampling.
+    // Into a new buffer: the cached photo is shared with the other planes' threads (blurring
+    // it in place made every plane's result depend on which planes ran before it).
     cv::Mat source = photo->image;
     const double remaining = pixels_per_texel / reduction;
-    if (remaining > 1.2)
-      cv::GaussianBlur(source, source, cv::Size(), 0.5 * std::sqrt(remaining * remaining - 1));
+    if (remaining > 1.2) {
+      cv::Mat blurred;
+      cv::GaussianBlur(photo->image, blurred, cv::Size(), 0.5 * std::sqrt(remaining * remaining - 1));
+      source = blurred;
+    }
     ProjectedImage& p = images[k];
     cv::warpPerspective(source, p.image, Mcv, cv::Size(R.width, R.height),
                         cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT);
