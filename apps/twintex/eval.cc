@@ -3,8 +3,10 @@
 #include <fmt/os.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <functional>
 #include <iostream>
+#include <iterator>
 #include <set>
 
 #include "commands.h"
@@ -13,6 +15,7 @@
 #include "twintex/eval/line_straightness.h"
 #include "twintex/io/file_util.h"
 #include "twintex/io/model_io.h"
+#include "twintex/scene/scene.h"
 
 namespace twintex::cli {
 namespace fs = std::filesystem;
@@ -37,7 +40,8 @@ void RegisterEval(CLI::App* app) {
   a->scene.Add(cmd);
   cmd->add_option("--model", a->model, "Textured model (.glb or .obj)")->required();
   auto* views = cmd->add_option("--views", a->views, "Held-out view names")->delimiter(',');
-  auto* holdout = cmd->add_option("--holdout", a->holdout, "File with one held-out view name per line");
+  auto* holdout =
+      cmd->add_option("--holdout", a->holdout, "File with one held-out view name per line");
   views->excludes(holdout);
   cmd->add_option("--gt", a->gt, "Ground-truth folder of a synthetic scene (per-plane metrics)");
   cmd->add_option("--out", a->out, "Write the metrics as JSON");
@@ -45,14 +49,16 @@ void RegisterEval(CLI::App* app) {
   cmd->add_option("--lpips", a->lpips, "TorchScript LPIPS network");
   cmd->callback([a] {
     if (!a->lpips.empty())
-      throw InputError(a->lpips, "LPIPS needs the libtorch backend, which this build does not "
-                                 "include; run without --lpips (LPIPS is reported as n/a)");
+      throw InputError(a->lpips,
+                       "LPIPS needs the libtorch backend, which this build does not "
+                       "include; run without --lpips (LPIPS is reported as n/a)");
     SceneInput input = a->scene.Resolve();
     const Scene scene = LoadScene(input);
     std::set<std::string> wanted(a->views.begin(), a->views.end());
     if (!a->holdout.empty()) wanted = ReadViewList(a->holdout);
     if (a->views.empty() && a->holdout.empty()) {
-      const fs::path guess = a->scene.scene_dir.empty() ? fs::path() : a->scene.scene_dir / "holdout.txt";
+      const fs::path guess =
+          a->scene.scene_dir.empty() ? fs::path() : a->scene.scene_dir / "holdout.txt";
       if (guess.empty() || !fs::exists(guess))
         throw InputError("eval", "no held-out views: pass --views or --holdout");
       wanted = ReadViewList(guess);
@@ -61,7 +67,8 @@ void RegisterEval(CLI::App* app) {
     for (const View& v : scene.views)
       if (wanted.count(v.name)) selected.push_back(&v);
     for (const std::string& w : wanted)
-      if (std::none_of(scene.views.begin(), scene.views.end(), [&](const View& v) { return v.name == w; }))
+      if (std::none_of(scene.views.begin(), scene.views.end(),
+                       [&](const View& v) { return v.name == w; }))
         throw InputError(a->holdout.empty() ? fs::path("--views") : a->holdout,
                          fmt::format("view '{}' is not in the scene", w));
     if (selected.empty()) throw InputError("eval", "no held-out views selected");
@@ -83,18 +90,23 @@ void RegisterEval(CLI::App* app) {
     {
       Progress progress("eval: views", selected.size(), "views");
       for (const View* v : selected) {
-        const fs::path picture = a->renders.empty() ? fs::path() : a->renders / (fs::path(v->name).stem().string() + ".jpg");
-        view_metrics.push_back(EvaluateView(model_renderer, proxy_renderer.get(), scene, *v, picture));
+        const fs::path picture = a->renders.empty()
+                                     ? fs::path()
+                                     : a->renders / (fs::path(v->name).stem().string() + ".jpg");
+        view_metrics.push_back(
+            EvaluateView(model_renderer, proxy_renderer.get(), scene, *v, picture));
         progress.Step();
       }
     }
     std::vector<PlaneMetrics> plane_metrics;
     if (!a->gt.empty()) {
       const auto planes = ReadGroundTruthPlanes(a->gt);
+      const Eigen::Vector3d up = EstimateUp(scene);
       Progress progress("eval: planes", planes.size(), "planes");
       for (const auto& p : planes) {
         plane_metrics.push_back(EvaluatePlane(model_renderer, p));
         plane_metrics.back().output_texel = OutputTexelSize(model, p);
+        plane_metrics.back().facade = std::abs(p.raster.normal.normalized().dot(up)) < 0.5;
         progress.Step();
       }
     }
@@ -108,31 +120,49 @@ void RegisterEval(CLI::App* app) {
       return n ? s / n : std::numeric_limits<double>::quiet_NaN();
     };
     const double mean_shift_out = mean(plane_metrics, &PlaneMetrics::EdgeShiftOutputTexels);
+    // The facades alone (walls; the edge target is about facade edges).
+    std::vector<PlaneMetrics> facades;
+    std::copy_if(plane_metrics.begin(), plane_metrics.end(), std::back_inserter(facades),
+                 [](const PlaneMetrics& m) { return m.facade; });
     fmt::print("{:<16} {:>8} {:>7} {:>9} {:>6}\n", "view", "PSNR", "SSIM", "textured", "LPIPS");
     for (const auto& m : view_metrics)
       fmt::print("{:<16} {:>8} {:>7} {:>8}% {:>6}\n", m.name, Fmt(m.psnr, 2), Fmt(m.ssim, 4),
                  Fmt(100 * m.textured_fraction, 1), "n/a");
-    fmt::print("{:<16} {:>8} {:>7} {:>8}% {:>6}\n", "mean", Fmt(mean(view_metrics, &ViewMetrics::psnr), 2),
+    fmt::print("{:<16} {:>8} {:>7} {:>8}% {:>6}\n", "mean",
+               Fmt(mean(view_metrics, &ViewMetrics::psnr), 2),
                Fmt(mean(view_metrics, &ViewMetrics::ssim), 4),
                Fmt(100 * mean(view_metrics, &ViewMetrics::textured_fraction), 1), "n/a");
     if (!plane_metrics.empty()) {
-      fmt::print("\n{:<22} {:>8} {:>7} {:>9} {:>11} {:>10} {:>8} {:>10}\n", "plane (vs gt/)", "PSNR", "SSIM",
-                 "textured", "line err px", "edge shift", "found", "shift out");
+      fmt::print("\n{:<22} {:>8} {:>7} {:>9} {:>11} {:>10} {:>8} {:>10}\n", "plane (vs gt/)",
+                 "PSNR", "SSIM", "textured", "line err px", "edge shift", "found", "shift out");
       for (const auto& m : plane_metrics)
-        fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}% {:>10}\n", m.name, Fmt(m.psnr, 2), Fmt(m.ssim, 4),
-                   Fmt(100 * m.textured_fraction, 1), Fmt(m.line_error, 2), Fmt(m.edge_shift, 2),
-                   Fmt(100 * m.edges_found, 1), Fmt(m.EdgeShiftOutputTexels(), 2));
-      fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}% {:>10}\n", "mean", Fmt(mean(plane_metrics, &PlaneMetrics::psnr), 2),
+        fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}% {:>10}\n", m.name,
+                   Fmt(m.psnr, 2), Fmt(m.ssim, 4), Fmt(100 * m.textured_fraction, 1),
+                   Fmt(m.line_error, 2), Fmt(m.edge_shift, 2), Fmt(100 * m.edges_found, 1),
+                   Fmt(m.EdgeShiftOutputTexels(), 2));
+      fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}% {:>10}\n", "mean",
+                 Fmt(mean(plane_metrics, &PlaneMetrics::psnr), 2),
                  Fmt(mean(plane_metrics, &PlaneMetrics::ssim), 4),
                  Fmt(100 * mean(plane_metrics, &PlaneMetrics::textured_fraction), 1),
                  Fmt(mean(plane_metrics, &PlaneMetrics::line_error), 2),
                  Fmt(mean(plane_metrics, &PlaneMetrics::edge_shift), 2),
-                 Fmt(100 * mean(plane_metrics, &PlaneMetrics::edges_found), 1), Fmt(mean_shift_out, 2));
+                 Fmt(100 * mean(plane_metrics, &PlaneMetrics::edges_found), 1),
+                 Fmt(mean_shift_out, 2));
+      fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}% {:>10}\n", "mean, facades",
+                 Fmt(mean(facades, &PlaneMetrics::psnr), 2),
+                 Fmt(mean(facades, &PlaneMetrics::ssim), 4),
+                 Fmt(100 * mean(facades, &PlaneMetrics::textured_fraction), 1),
+                 Fmt(mean(facades, &PlaneMetrics::line_error), 2),
+                 Fmt(mean(facades, &PlaneMetrics::edge_shift), 2),
+                 Fmt(100 * mean(facades, &PlaneMetrics::edges_found), 1),
+                 Fmt(mean(facades, &PlaneMetrics::EdgeShiftOutputTexels), 2));
       fmt::print("(edge shift in gt texels; shift out: the same in the output's own texels)\n");
     }
-    fmt::print("\nlong lines (>= 200 px) in the textures: {}, RMS from straight {} px (max {}), {}% within 0.5 px\n",
-               straightness.lines, Fmt(straightness.rms_mean, 3), Fmt(straightness.rms_max, 3),
-               Fmt(100 * straightness.straight_fraction, 1));
+    fmt::print(
+        "\nlong lines (>= 200 px) in the textures: {}, RMS from straight {} px (max {}), {}% "
+        "within 0.5 px\n",
+        straightness.lines, Fmt(straightness.rms_mean, 3), Fmt(straightness.rms_max, 3),
+        Fmt(100 * straightness.straight_fraction, 1));
     if (!a->out.empty()) {
       nlohmann::json j;
       j["model"] = a->model.string();
@@ -142,18 +172,29 @@ void RegisterEval(CLI::App* app) {
       j["mean"] = {{"psnr", num(mean(view_metrics, &ViewMetrics::psnr))},
                    {"ssim", num(mean(view_metrics, &ViewMetrics::ssim))},
                    {"textured_fraction", num(mean(view_metrics, &ViewMetrics::textured_fraction))}};
-      j["texture_lines"] = {{"min_length_px", 200}, {"lines", straightness.lines},
-                            {"rms_mean_px", num(straightness.rms_mean)}, {"rms_max_px", num(straightness.rms_max)},
+      j["texture_lines"] = {{"min_length_px", 200},
+                            {"lines", straightness.lines},
+                            {"rms_mean_px", num(straightness.rms_mean)},
+                            {"rms_max_px", num(straightness.rms_max)},
                             {"straight_fraction", num(straightness.straight_fraction)}};
       for (const auto& m : plane_metrics) j["planes"].push_back(ToJson(m));
       if (!plane_metrics.empty())
-        j["planes_mean"] = {{"psnr", num(mean(plane_metrics, &PlaneMetrics::psnr))},
-                            {"ssim", num(mean(plane_metrics, &PlaneMetrics::ssim))},
-                            {"textured_fraction", num(mean(plane_metrics, &PlaneMetrics::textured_fraction))},
-                            {"line_error_texels", num(mean(plane_metrics, &PlaneMetrics::line_error))},
-                            {"edge_shift_texels", num(mean(plane_metrics, &PlaneMetrics::edge_shift))},
-                            {"edge_shift_output_texels", num(mean_shift_out)},
-                            {"edges_found", num(mean(plane_metrics, &PlaneMetrics::edges_found))}};
+        j["planes_mean"] = {
+            {"psnr", num(mean(plane_metrics, &PlaneMetrics::psnr))},
+            {"ssim", num(mean(plane_metrics, &PlaneMetrics::ssim))},
+            {"textured_fraction", num(mean(plane_metrics, &PlaneMetrics::textured_fraction))},
+            {"line_error_texels", num(mean(plane_metrics, &PlaneMetrics::line_error))},
+            {"edge_shift_texels", num(mean(plane_metrics, &PlaneMetrics::edge_shift))},
+            {"edge_shift_output_texels", num(mean_shift_out)},
+            {"edges_found", num(mean(plane_metrics, &PlaneMetrics::edges_found))}};
+      if (!facades.empty())
+        j["facades_mean"] = {
+            {"planes", facades.size()},
+            {"psnr", num(mean(facades, &PlaneMetrics::psnr))},
+            {"ssim", num(mean(facades, &PlaneMetrics::ssim))},
+            {"edge_shift_texels", num(mean(facades, &PlaneMetrics::edge_shift))},
+            {"edge_shift_output_texels", num(mean(facades, &PlaneMetrics::EdgeShiftOutputTexels))},
+            {"edges_found", num(mean(facades, &PlaneMetrics::edges_found))}};
       // Written next to the destination and renamed, so a failed run leaves no partial file.
       const fs::path tmp = a->out.string() + ".tmp";
       {

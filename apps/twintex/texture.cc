@@ -138,13 +138,6 @@ std::vector<bool> ExcludedViews(const Scene& scene, const fs::path& file) {
   return excluded;
 }
 
-// The scene's up direction: the mean image-up axis of the cameras (photos are mostly upright).
-Eigen::Vector3d EstimateUp(const Scene& scene) {
-  Eigen::Vector3d up = Eigen::Vector3d::Zero();
-  for (const View& v : scene.views) up -= v.R.row(1).transpose();
-  return up.norm() > 0 ? up.normalized() : Eigen::Vector3d::UnitZ();
-}
-
 // What the per-plane results depend on: configuration, excluded views, scene files.
 std::string CacheKey(const TextureConfig& c, const Scene& scene, const std::vector<bool>& excluded,
                      const fs::path& config_file) {

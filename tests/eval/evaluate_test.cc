@@ -66,6 +66,18 @@ TEST_F(EvalCliTest, OracleBeatsShiftedBeatsUntextured) {
   EXPECT_GT(best["mean"]["textured_fraction"].get<double>(), 0.99);
   EXPECT_GT(best["planes_mean"]["ssim"].get<double>(), 0.99);
   EXPECT_LT(best["planes_mean"]["line_error_texels"].get<double>(), 0.1);
+  // Walls are facades, the ground is not; the facade mean is over the walls.
+  size_t walls = 0;
+  for (const auto& p : best["planes"]) {
+    const std::string name = p["plane"];
+    if (name.find("wall") != std::string::npos) {
+      EXPECT_TRUE(p["facade"].get<bool>()) << name;
+      ++walls;
+    }
+    if (name.find("ground") != std::string::npos) EXPECT_FALSE(p["facade"].get<bool>()) << name;
+  }
+  EXPECT_GT(walls, 0u);
+  EXPECT_EQ(best["facades_mean"]["planes"].get<size_t>(), walls);
 
   // The same model with every texture shifted by 4 texels.
   TexturedModel shifted = ReadGlb(oracle);

@@ -40,8 +40,9 @@ PlaneCandidates Candidates(std::vector<ProjectedImage> images) {
 
 TEST(ViewSelectionTest, CoversThePlaneAndStops) {
   const Eigen::Vector3d front(0, 1, 0);
-  auto c = Candidates({Candidate(0, 60, front, 100), Candidate(40, 100, front, 100),
-                       Candidate(10, 50, front, 100), Candidate(0, 100, Eigen::Vector3d(1, 1, 0), 100)});
+  auto c =
+      Candidates({Candidate(0, 60, front, 100), Candidate(40, 100, front, 100),
+                  Candidate(10, 50, front, 100), Candidate(0, 100, Eigen::Vector3d(1, 1, 0), 100)});
   const Selection s = SelectViews(c, SelectOptions());
   EXPECT_NEAR(s.coverage_candidates, 1.0, 1e-12);
   ASSERT_FALSE(s.steps.empty());
@@ -74,7 +75,8 @@ TEST(ViewSelectionTest, SmoothnessPrefersConsistentColours) {
   const Eigen::Vector3d front(0, 1, 0);
   // After the first view, two candidates add the same area; the one matching the first on the
   // overlap wins.
-  auto c = Candidates({Candidate(0, 60, front, 100), Candidate(40, 100, front, 200), Candidate(40, 100, front, 100)});
+  auto c = Candidates({Candidate(0, 60, front, 100), Candidate(40, 100, front, 200),
+                       Candidate(40, 100, front, 100)});
   o.tau = 0;
   const Selection s = SelectViews(c, o);
   ASSERT_GE(s.steps.size(), 2u);
@@ -101,18 +103,22 @@ TEST(ProjectedImageTest, RectifiedPhotoMatchesGroundTruthTexture) {
   ASSERT_TRUE(wall);
   const nlohmann::json* truth = nullptr;
   for (const auto& g : gt)
-    if (g["normal"][1].get<double>() < -0.99 && std::string(g["name"]).find("wall") != std::string::npos) truth = &g;
+    if (g["normal"][1].get<double>() < -0.99 &&
+        std::string(g["name"]).find("wall") != std::string::npos)
+      truth = &g;
   ASSERT_TRUE(truth);
   ViewOptions vo;
   vo.texel_size = (*truth)["texel_size"];
   const RayCaster occluders(*scene.mesh);
   PhotoCache photos(scene, 1 << 30);
-  const PlaneCandidates c = FindCandidates(*wall, scene, {}, occluders, scene.mesh->Bounds().Diagonal(), &photos, vo);
+  const PlaneCandidates c =
+      FindCandidates(*wall, scene, {}, occluders, scene.mesh->Bounds().Diagonal(), &photos, vo);
   ASSERT_EQ(c.raster.width, (*truth)["width"].get<int>());
   ASSERT_EQ(c.raster.height, (*truth)["height"].get<int>());
   ASSERT_FALSE(c.images.empty());
   const cv::Mat texture = cv::imread((tmp / "gt" / std::string((*truth)["texture"])).string());
-  const cv::Mat mask = cv::imread((tmp / "gt" / std::string((*truth)["mask"])).string(), cv::IMREAD_GRAYSCALE);
+  const cv::Mat mask =
+      cv::imread((tmp / "gt" / std::string((*truth)["mask"])).string(), cv::IMREAD_GRAYSCALE);
   double best = 0;
   for (const ProjectedImage& p : c.images) {
     const cv::Mat both = p.mask & mask;
@@ -143,16 +149,20 @@ TEST(ProjectedImageTest, ProjectingLeavesTheCachedPhotosAsTheyWere) {
   const RayCaster occluders(*scene.mesh);
   PhotoCache photos(scene, 1 << 30);
   ViewOptions fine, coarse;
-  const PlaneCandidates first = FindCandidates(*wall, scene, {}, occluders, scene.mesh->Bounds().Diagonal(), &photos, fine);
+  const PlaneCandidates first =
+      FindCandidates(*wall, scene, {}, occluders, scene.mesh->Bounds().Diagonal(), &photos, fine);
   ASSERT_FALSE(first.images.empty());
   // Texels 1.6 photo pixels wide: the photos are blurred before sampling.
   coarse.texel_size = 1.6 * first.raster.texel;
-  const auto blurred = FindCandidates(*wall, scene, {}, occluders, scene.mesh->Bounds().Diagonal(), &photos, coarse);
-  const PlaneCandidates again = FindCandidates(*wall, scene, {}, occluders, scene.mesh->Bounds().Diagonal(), &photos, fine);
+  const auto blurred =
+      FindCandidates(*wall, scene, {}, occluders, scene.mesh->Bounds().Diagonal(), &photos, coarse);
+  const PlaneCandidates again =
+      FindCandidates(*wall, scene, {}, occluders, scene.mesh->Bounds().Diagonal(), &photos, fine);
   ASSERT_FALSE(blurred.images.empty());
   ASSERT_EQ(again.images.size(), first.images.size());
   for (size_t k = 0; k < first.images.size(); ++k)
-    EXPECT_EQ(cv::norm(first.images[k].image, again.images[k].image, cv::NORM_INF), 0) << first.images[k].name;
+    EXPECT_EQ(cv::norm(first.images[k].image, again.images[k].image, cv::NORM_INF), 0)
+        << first.images[k].name;
 }
 
 }  // namespace

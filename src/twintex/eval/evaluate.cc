@@ -60,9 +60,7 @@ std::vector<GroundTruthPlane> ReadGroundTruthPlanes(const fs::path& gt_dir) {
       GroundTruthPlane g;
       g.name = p.at("name");
       g.face = p.at("face");
-      auto vec = [&](const char* k) {
-        return Eigen::Vector3d(p.at(k)[0], p.at(k)[1], p.at(k)[2]);
-      };
+      auto vec = [&](const char* k) { return Eigen::Vector3d(p.at(k)[0], p.at(k)[1], p.at(k)[2]); };
       g.raster.corner = vec("corner");
       g.raster.u = vec("u");
       g.raster.v = vec("v");
@@ -70,7 +68,8 @@ std::vector<GroundTruthPlane> ReadGroundTruthPlanes(const fs::path& gt_dir) {
       g.raster.texel = p.at("texel_size");
       g.raster.width = p.at("width");
       g.raster.height = p.at("height");
-      const fs::path tex = gt_dir / std::string(p.at("texture")), msk = gt_dir / std::string(p.at("mask"));
+      const fs::path tex = gt_dir / std::string(p.at("texture")),
+                     msk = gt_dir / std::string(p.at("mask"));
       g.texture = cv::imread(tex.string(), cv::IMREAD_COLOR);
       g.mask = cv::imread(msk.string(), cv::IMREAD_GRAYSCALE);
       if (g.texture.empty()) throw InputError(tex, "cannot read ground-truth texture");
@@ -104,7 +103,8 @@ EdgeMaps FindEdges(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& m
 }
 }  // namespace
 
-double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask, double cap) {
+double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
+                          double cap) {
   const EdgeMaps e = FindEdges(truth, output, mask);
   const cv::Mat &gt_edges = e.gt_edges, &out_edges = e.out_edges;
   cv::Mat dist;
@@ -120,8 +120,8 @@ double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv:
   return n ? sum / n : std::numeric_limits<double>::quiet_NaN();
 }
 
-double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask, double search,
-                        double* found) {
+double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
+                        double search, double* found) {
   const EdgeMaps e = FindEdges(truth, output, mask);
   const cv::Mat &gt_edges = e.gt_edges, &out_edges = e.out_edges;
   cv::Mat gx[2], gy[2];
@@ -144,10 +144,13 @@ double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::M
       for (int dr = -w; dr <= w; ++dr)
         for (int dc = -w; dc <= w; ++dc) {
           const int rr = r + dr, cc = c + dc;
-          if (rr < 0 || cc < 0 || rr >= out_edges.rows || cc >= out_edges.cols || !out_edges.at<uchar>(rr, cc)) continue;
+          if (rr < 0 || cc < 0 || rr >= out_edges.rows || cc >= out_edges.cols ||
+              !out_edges.at<uchar>(rr, cc))
+            continue;
           const double d = std::hypot(dr, dc);
           if (d >= best) continue;
-          const double bx = gx[1].at<float>(rr, cc), by = gy[1].at<float>(rr, cc), bn = std::hypot(bx, by);
+          const double bx = gx[1].at<float>(rr, cc), by = gy[1].at<float>(rr, cc),
+                       bn = std::hypot(bx, by);
           if (bn > 1e-6 && (ax * bx + ay * by) / (an * bn) >= cos30) best = d;
         }
       if (best <= search) sum += best, ++n;
@@ -169,7 +172,8 @@ double OutputTexelSize(const TexturedModel& model, const GroundTruthPlane& plane
     const auto uv = m.FaceTexcoords(f);
     bool in_plane = true;
     for (uint32_t v : ids)
-      in_plane = in_plane && std::abs(n.dot(m.vertices[v] + model.origin) - offset) < 2 * plane.raster.texel;
+      in_plane = in_plane &&
+                 std::abs(n.dot(m.vertices[v] + model.origin) - offset) < 2 * plane.raster.texel;
     const Eigen::Vector3d a = m.FaceAreaNormal(f);
     if (!in_plane || a.norm() < 1e-12 || std::abs(a.normalized().dot(n)) < 0.99) continue;
     double uv_area = 0;  // shoelace, in texels of the face's atlas
@@ -204,7 +208,8 @@ PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane)
   return m;
 }
 
-TexturedModel GroundTruthProxyModel(const PolygonMesh& proxy, const std::vector<GroundTruthPlane>& planes) {
+TexturedModel GroundTruthProxyModel(const PolygonMesh& proxy,
+                                    const std::vector<GroundTruthPlane>& planes) {
   TexturedModel model;
   for (const GroundTruthPlane& p : planes) {
     if (p.face >= proxy.NumFaces()) throw std::invalid_argument("gt plane face out of range");
@@ -215,8 +220,9 @@ TexturedModel GroundTruthProxyModel(const PolygonMesh& proxy, const std::vector<
       ids.push_back(static_cast<uint32_t>(model.mesh.vertices.size()));
       model.mesh.vertices.push_back(proxy.vertices[v]);
       uvs.push_back(static_cast<uint32_t>(model.mesh.texcoords.size()));
-      model.mesh.texcoords.emplace_back(d.dot(p.raster.u) / (p.raster.texel * p.raster.width),
-                                        1.0 + d.dot(p.raster.v) / (p.raster.texel * p.raster.height));
+      model.mesh.texcoords.emplace_back(
+          d.dot(p.raster.u) / (p.raster.texel * p.raster.width),
+          1.0 + d.dot(p.raster.v) / (p.raster.texel * p.raster.height));
     }
     model.mesh.material_names.push_back(p.name);
     model.atlases.push_back(p.texture);
@@ -225,24 +231,34 @@ TexturedModel GroundTruthProxyModel(const PolygonMesh& proxy, const std::vector<
   return model;
 }
 
-nlohmann::json MetricJson(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json MetricJson(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
 
 nlohmann::json ToJson(const ViewMetrics& m) {
   const auto num = MetricJson;
-  return {{"view", m.name}, {"psnr", num(m.psnr)}, {"ssim", num(m.ssim)},
-          {"textured_fraction", num(m.textured_fraction)}, {"mask_pixels", m.mask_pixels},
+  return {{"view", m.name},
+          {"psnr", num(m.psnr)},
+          {"ssim", num(m.ssim)},
+          {"textured_fraction", num(m.textured_fraction)},
+          {"mask_pixels", m.mask_pixels},
           {"lpips", nullptr}};
 }
 
 nlohmann::json ToJson(const PlaneMetrics& m) {
   const auto num = MetricJson;
-  return {{"plane", m.name}, {"psnr", num(m.psnr)}, {"ssim", num(m.ssim)},
-          {"textured_fraction", num(m.textured_fraction)}, {"line_error_texels", num(m.line_error)},
-          {"edge_shift_texels", num(m.edge_shift)}, {"edges_found", num(m.edges_found)},
+  return {{"plane", m.name},
+          {"psnr", num(m.psnr)},
+          {"ssim", num(m.ssim)},
+          {"textured_fraction", num(m.textured_fraction)},
+          {"line_error_texels", num(m.line_error)},
+          {"edge_shift_texels", num(m.edge_shift)},
+          {"edges_found", num(m.edges_found)},
           // The same shift in the output's own texels (the gt raster is usually finer).
           {"output_texel", num(m.output_texel)},
           {"edge_shift_output_texels", num(m.EdgeShiftOutputTexels())},
-          {"mask_texels", m.mask_texels}};
+          {"mask_texels", m.mask_texels},
+          {"facade", m.facade}};
 }
 
 }  // namespace twintex

@@ -5,11 +5,10 @@
 
 #include <filesystem>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "twintex/core/textured_model.h"
 #include "twintex/render/orthographic.h"
@@ -47,6 +46,7 @@ struct PlaneMetrics {
   double line_error = 0;         // mean distance (texels) from true edges to the output's
   double edge_shift = 0;         // mean displacement (texels) of true edges found in the output
   double edges_found = 0;        // fraction of true edge texels found in the output
+  bool facade = false;           // a wall: normal within 60° of horizontal (not a roof or ground)
   double gt_texel = 0;           // the truth's texel size (scene units)
   double output_texel = std::numeric_limits<double>::quiet_NaN();  // the output's, on this plane
   double EdgeShiftOutputTexels() const { return edge_shift * gt_texel / output_texel; }

@@ -6,10 +6,14 @@ namespace twintex {
 
 std::string_view CalibrationFormatName(CalibrationFormat format) {
   switch (format) {
-    case CalibrationFormat::kColmapText: return "COLMAP text";
-    case CalibrationFormat::kColmapBinary: return "COLMAP binary";
-    case CalibrationFormat::kMveCam: return "MVE/texrecon .cam";
-    case CalibrationFormat::kStrecha: return "Strecha .camera";
+    case CalibrationFormat::kColmapText:
+      return "COLMAP text";
+    case CalibrationFormat::kColmapBinary:
+      return "COLMAP binary";
+    case CalibrationFormat::kMveCam:
+      return "MVE/texrecon .cam";
+    case CalibrationFormat::kStrecha:
+      return "Strecha .camera";
   }
   return "unknown";
 }
@@ -34,6 +38,12 @@ Eigen::Vector3d ChooseLocalOrigin(const Scene& scene) {
   // Rounded to whole units so the origin itself is exactly representable and readable.
   const Eigen::Vector3d c = box.Center();
   return Eigen::Vector3d(std::round(c.x()), std::round(c.y()), std::round(c.z()));
+}
+
+Eigen::Vector3d EstimateUp(const Scene& scene) {
+  Eigen::Vector3d up = Eigen::Vector3d::Zero();
+  for (const View& v : scene.views) up -= v.R.row(1).transpose();
+  return up.norm() > 0 ? up.normalized() : Eigen::Vector3d::UnitZ();
 }
 
 }  // namespace twintex

@@ -43,7 +43,7 @@ struct Scene {
   std::filesystem::path cameras_path;
   std::filesystem::path mesh_path;
   MeshCleanupReport mesh_cleanup;  // degenerate faces skipped when the mesh was read
-  std::string layout;  // "twintex", "colmap", "files"
+  std::string layout;              // "twintex", "colmap", "files"
 
   const Camera& CameraOf(const View& view) const { return cameras.at(view.camera_id); }
 
@@ -56,5 +56,8 @@ struct Scene {
 // The origin twintex uses for a scene: zero for ordinary scenes, a rounded centre when
 // coordinates are large (|x| > 1e4), see docs/conventions.md.
 Eigen::Vector3d ChooseLocalOrigin(const Scene& scene);
+
+// The scene's up direction: the mean image-up axis of the cameras (photos are mostly upright).
+Eigen::Vector3d EstimateUp(const Scene& scene);
 
 }  // namespace twintex
