@@ -119,11 +119,38 @@ void RegisterEval(CLI::App* app) {
         if (std::isfinite(std::invoke(field, m))) s += std::invoke(field, m), ++n;
       return n ? s / n : std::numeric_limits<double>::quiet_NaN();
     };
-    const double mean_shift_out = mean(plane_metrics, &PlaneMetrics::EdgeShiftOutputTexels);
     // The facades alone (walls; the edge target is about facade edges).
     std::vector<PlaneMetrics> facades;
     std::copy_if(plane_metrics.begin(), plane_metrics.end(), std::back_inserter(facades),
                  [](const PlaneMetrics& m) { return m.facade; });
+    struct PlaneMeans {
+      double psnr, ssim, textured, line_error, edge_shift, found, shift_out;
+    };
+    auto plane_means = [&](const std::vector<PlaneMetrics>& items) {
+      return PlaneMeans{mean(items, &PlaneMetrics::psnr),
+                        mean(items, &PlaneMetrics::ssim),
+                        mean(items, &PlaneMetrics::textured_fraction),
+                        mean(items, &PlaneMetrics::line_error),
+                        mean(items, &PlaneMetrics::edge_shift),
+                        mean(items, &PlaneMetrics::edges_found),
+                        mean(items, &PlaneMetrics::EdgeShiftOutputTexels)};
+    };
+    const PlaneMeans all_planes = plane_means(plane_metrics), facade_planes = plane_means(facades);
+    auto print_means = [](const char* label, const PlaneMeans& m) {
+      fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}% {:>10}\n", label, Fmt(m.psnr, 2),
+                 Fmt(m.ssim, 4), Fmt(100 * m.textured, 1), Fmt(m.line_error, 2),
+                 Fmt(m.edge_shift, 2), Fmt(100 * m.found, 1), Fmt(m.shift_out, 2));
+    };
+    auto means_json = [](const PlaneMeans& m) {
+      const auto num = MetricJson;
+      return nlohmann::json{{"psnr", num(m.psnr)},
+                            {"ssim", num(m.ssim)},
+                            {"textured_fraction", num(m.textured)},
+                            {"line_error_texels", num(m.line_error)},
+                            {"edge_shift_texels", num(m.edge_shift)},
+                            {"edge_shift_output_texels", num(m.shift_out)},
+                            {"edges_found", num(m.found)}};
+    };
     fmt::print("{:<16} {:>8} {:>7} {:>9} {:>6}\n", "view", "PSNR", "SSIM", "textured", "LPIPS");
     for (const auto& m : view_metrics)
       fmt::print("{:<16} {:>8} {:>7} {:>8}% {:>6}\n", m.name, Fmt(m.psnr, 2), Fmt(m.ssim, 4),
@@ -140,22 +167,8 @@ void RegisterEval(CLI::App* app) {
                    Fmt(m.psnr, 2), Fmt(m.ssim, 4), Fmt(100 * m.textured_fraction, 1),
                    Fmt(m.line_error, 2), Fmt(m.edge_shift, 2), Fmt(100 * m.edges_found, 1),
                    Fmt(m.EdgeShiftOutputTexels(), 2));
-      fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}% {:>10}\n", "mean",
-                 Fmt(mean(plane_metrics, &PlaneMetrics::psnr), 2),
-                 Fmt(mean(plane_metrics, &PlaneMetrics::ssim), 4),
-                 Fmt(100 * mean(plane_metrics, &PlaneMetrics::textured_fraction), 1),
-                 Fmt(mean(plane_metrics, &PlaneMetrics::line_error), 2),
-                 Fmt(mean(plane_metrics, &PlaneMetrics::edge_shift), 2),
-                 Fmt(100 * mean(plane_metrics, &PlaneMetrics::edges_found), 1),
-                 Fmt(mean_shift_out, 2));
-      fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}% {:>10}\n", "mean, facades",
-                 Fmt(mean(facades, &PlaneMetrics::psnr), 2),
-                 Fmt(mean(facades, &PlaneMetrics::ssim), 4),
-                 Fmt(100 * mean(facades, &PlaneMetrics::textured_fraction), 1),
-                 Fmt(mean(facades, &PlaneMetrics::line_error), 2),
-                 Fmt(mean(facades, &PlaneMetrics::edge_shift), 2),
-                 Fmt(100 * mean(facades, &PlaneMetrics::edges_found), 1),
-                 Fmt(mean(facades, &PlaneMetrics::EdgeShiftOutputTexels), 2));
+      print_means("mean", all_planes);
+      print_means("mean, facades", facade_planes);
       fmt::print("(edge shift in gt texels; shift out: the same in the output's own texels)\n");
     }
     fmt::print(
@@ -178,23 +191,11 @@ void RegisterEval(CLI::App* app) {
                             {"rms_max_px", num(straightness.rms_max)},
                             {"straight_fraction", num(straightness.straight_fraction)}};
       for (const auto& m : plane_metrics) j["planes"].push_back(ToJson(m));
-      if (!plane_metrics.empty())
-        j["planes_mean"] = {
-            {"psnr", num(mean(plane_metrics, &PlaneMetrics::psnr))},
-            {"ssim", num(mean(plane_metrics, &PlaneMetrics::ssim))},
-            {"textured_fraction", num(mean(plane_metrics, &PlaneMetrics::textured_fraction))},
-            {"line_error_texels", num(mean(plane_metrics, &PlaneMetrics::line_error))},
-            {"edge_shift_texels", num(mean(plane_metrics, &PlaneMetrics::edge_shift))},
-            {"edge_shift_output_texels", num(mean_shift_out)},
-            {"edges_found", num(mean(plane_metrics, &PlaneMetrics::edges_found))}};
-      if (!facades.empty())
-        j["facades_mean"] = {
-            {"planes", facades.size()},
-            {"psnr", num(mean(facades, &PlaneMetrics::psnr))},
-            {"ssim", num(mean(facades, &PlaneMetrics::ssim))},
-            {"edge_shift_texels", num(mean(facades, &PlaneMetrics::edge_shift))},
-            {"edge_shift_output_texels", num(mean(facades, &PlaneMetrics::EdgeShiftOutputTexels))},
-            {"edges_found", num(mean(facades, &PlaneMetrics::edges_found))}};
+      if (!plane_metrics.empty()) j["planes_mean"] = means_json(all_planes);
+      if (!facades.empty()) {
+        j["facades_mean"] = means_json(facade_planes);
+        j["facades_mean"]["planes"] = facades.size();
+      }
       // Written next to the destination and renamed, so a failed run leaves no partial file.
       const fs::path tmp = a->out.string() + ".tmp";
       {
