@@ -28,9 +28,10 @@ TEST(ShiftLabelsTest, GraphCutsTurnARandomLabellingIntoTheLattice) {
   std::uniform_int_distribution<size_t> pick(0, shifts.size() - 1);
   for (int y = hole_rect.y; y < hole_rect.br().y; ++y)
     for (int x = hole_rect.x; x < hole_rect.br().x; ++x) {
+      const cv::Rect image(0, 0, known.cols, known.rows);
       cv::Point s;
       do s = shifts[pick(rng)];
-      while (!known.at<uchar>(y + s.y, x + s.x));
+      while (!image.contains({x + s.x, y + s.y}) || !known.at<uchar>(y + s.y, x + s.x));
       offsets.at<cv::Vec2i>(y, x) = cv::Vec2i(s.x, s.y);
     }
   auto fill = [&](const cv::Mat& off) {
