@@ -34,7 +34,9 @@ nlohmann::json InpaintPlaneTexture(PlaneTexture* t, const InpaintOptions& o) {
   if (o.backend == "structure")
     r["structure"] = {{"levels", result.structure.levels},
                       {"candidate_shifts", result.structure.offsets.size()},
-                      {"parts", result.structure.parts}};
+                      {"parts", result.structure.parts},
+                      {"label_energy_before", result.structure.label_energy_before},
+                      {"label_energy_after", result.structure.label_energy_after}};
   return r;
 }
 

@@ -264,11 +264,13 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in,
   for (const cv::Point& c : candidates) rep.offsets.push_back(c * (1 << top));
 
   Level level = MakeLevel(images[top], knowns[top], holes[top]);
+  // Distance of the coarsest hole's pixels to the known region: the peel's order, and the depth
+  // at which the label optimisation takes over.
+  cv::Mat dist;
+  cv::distanceTransform(level.hole, dist, cv::DIST_L2, cv::DIST_MASK_5);
   {
     // Onion-peel initialisation, part by part (MMNI split), nearest-to-known first.
     const cv::Mat& hole = level.hole;
-    cv::Mat dist;
-    cv::distanceTransform(hole, dist, cv::DIST_L2, cv::DIST_MASK_5);
     cv::Mat parts(hole.size(), CV_32S, cv::Scalar(0));
     rep.parts = 1;
     if (o.split && directions.size() >= 2 && !candidates.empty()) {
@@ -370,11 +372,9 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in,
       // structure 0.7235 with them, 0.7262 without).
       double period = 1e30;
       for (const cv::Point& c : candidates) period = std::min(period, std::hypot(c.x, c.y));
-      cv::Mat depth;
-      cv::distanceTransform(level.hole, depth, cv::DIST_L2, cv::DIST_MASK_5);
       ShiftLabelReport labels;
       OptimizeShiftLabels(level.image, level.known, level.hole, candidates, o.label_cycles,
-                          &level.offset, &labels, depth > 0.5 * period);
+                          &level.offset, &labels, dist > 0.5 * period);
       rep.label_energy_before = labels.energy_before, rep.label_energy_after = labels.energy_after;
       OffsetField field(&level, o.patch, 1, o.coherence);
       for (int y = 0; y < level.hole.rows; ++y)

@@ -24,8 +24,11 @@ int SiblingTexture(const Plane& plane, const std::vector<const Plane*>& planes,
   return best_cos >= 0.9 ? best : -1;
 }
 
-PlaneTexture FlatUnseenPlane(const Plane& plane, const cv::Scalar& colour, double texel,
-                             int max_size, nlohmann::json* report) {
+namespace {
+
+// A texture for a plane no photo sees: at `texel` (coarser if the plane would not fit in
+// max_size), nothing observed, every texel of the region to be made up; the image still black.
+PlaneTexture MadeUpTexture(const Plane& plane, double texel, int max_size) {
   const double extent = std::max(plane.max.x() - plane.min.x(), plane.max.y() - plane.min.y());
   PlaneTexture t;
   t.plane = plane.id;
@@ -34,6 +37,14 @@ PlaneTexture FlatUnseenPlane(const Plane& plane, const cv::Scalar& colour, doubl
   t.observed = cv::Mat(t.region.size(), CV_8UC1, cv::Scalar(0));
   t.inpainted = t.region.clone();
   t.image = cv::Mat(t.region.size(), CV_8UC3, cv::Scalar::all(0));
+  return t;
+}
+
+}  // namespace
+
+PlaneTexture FlatUnseenPlane(const Plane& plane, const cv::Scalar& colour, double texel,
+                             int max_size, nlohmann::json* report) {
+  PlaneTexture t = MadeUpTexture(plane, texel, max_size);
   t.image.setTo(colour, t.region);
   *report = {{"backend", "mean colour"},
              {"filled_texels", cv::countNonZero(t.region)},
@@ -44,14 +55,8 @@ PlaneTexture FlatUnseenPlane(const Plane& plane, const cv::Scalar& colour, doubl
 
 PlaneTexture SynthesizeUnseenPlane(const Plane& plane, const PlaneTexture& sibling, int sibling_id,
                                    int max_size, nlohmann::json* report) {
-  const double extent = std::max(plane.max.x() - plane.min.x(), plane.max.y() - plane.min.y());
-  const double texel = std::max(sibling.raster.texel, extent / max_size);
-  PlaneTexture t;
-  t.plane = plane.id;
-  t.raster = MakePlaneRaster(plane, texel, 0);
-  t.region = PlaneRegion(plane, t.raster);
-  t.observed = cv::Mat(t.region.size(), CV_8UC1, cv::Scalar(0));
-  t.inpainted = t.region.clone();
+  PlaneTexture t = MadeUpTexture(plane, sibling.raster.texel, max_size);
+  const double texel = t.raster.texel;
   // The source: the sibling's filled part (its region's bounding box), resampled to our texel.
   const cv::Rect box = cv::boundingRect(sibling.region);
   cv::Mat source = sibling.image(box).clone();
@@ -72,7 +77,6 @@ PlaneTexture SynthesizeUnseenPlane(const Plane& plane, const PlaneTexture& sibli
   }
   const int tw = px > 0 ? std::max(px, source.cols / px * px) : source.cols;
   const int th = py > 0 ? std::max(py, source.rows / py * py) : source.rows;
-  t.image = cv::Mat(t.region.size(), CV_8UC3, cv::Scalar::all(0));
   for (int y = 0; y < t.image.rows; ++y) {
     const int from_bottom = (t.image.rows - 1 - y) % th;
     const int sy = source.rows - 1 - from_bottom;

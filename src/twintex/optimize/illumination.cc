@@ -8,7 +8,8 @@
 namespace twintex {
 
 std::string IlluminationOptions::Check() const {
-  if (min_overlap < 1 || samples_per_pair < 10) return "illumination: min_overlap >= 1, samples_per_pair >= 10";
+  if (min_overlap < 1 || samples_per_pair < 10)
+    return "illumination: min_overlap >= 1, samples_per_pair >= 10";
   if (!(regularisation >= 0)) return "illumination.regularisation must be >= 0";
   if (!(local_sigma > 0)) return "illumination.local_sigma must be positive";
   return {};
@@ -31,7 +32,7 @@ class EarlierValues {
       : v_(first.size(), CV_8UC1, cv::Scalar(0)), mask_(mask.clone()) {
     Value(first).copyTo(v_, mask);
   }
-  const cv::Mat& v() const { return v_; }      // CV_8UC1
+  const cv::Mat& v() const { return v_; }  // CV_8UC1
   const cv::Mat& mask() const { return mask_; }
   // After image k is adjusted: it covers what the earlier ones did not.
   void Add(const cv::Mat& image, const cv::Mat& mask) {
@@ -66,7 +67,8 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
   std::vector<cv::Mat>& images = *images_io;
   const int n = static_cast<int>(images.size());
   IlluminationReport rep;
-  rep.gain.assign(n, 1.0), rep.bias.assign(n, 0.0), rep.histogram.assign(n, false), rep.local.assign(n, false);
+  rep.gain.assign(n, 1.0), rep.bias.assign(n, 0.0), rep.histogram.assign(n, false),
+      rep.local.assign(n, false);
   if (n < 2 || !o.enabled) {
     if (report) *report = rep;
     return;
@@ -81,12 +83,14 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
         const cv::Mat both = masks[i] & masks[j];
         const int count = cv::countNonZero(both);
         if (count < o.min_overlap) continue;
-        const int stride = std::max(1, static_cast<int>(std::sqrt(double(count) / o.samples_per_pair)));
+        const int stride =
+            std::max(1, static_cast<int>(std::sqrt(double(count) / o.samples_per_pair)));
         PairSamples ps{i, j, {}};
         for (int y = 0; y < both.rows; y += stride)
           for (int x = 0; x < both.cols; x += stride)
             if (both.at<uchar>(y, x))
-              ps.v.push_back({values[i].at<uchar>(y, x) / 255.f, values[j].at<uchar>(y, x) / 255.f});
+              ps.v.push_back(
+                  {values[i].at<uchar>(y, x) / 255.f, values[j].at<uchar>(y, x) / 255.f});
         pairs.push_back(std::move(ps));
       }
     rep.pairs = static_cast<int>(pairs.size());
@@ -95,7 +99,10 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
     const int m = 2 * (n - 1);
     Eigen::VectorXd x = Eigen::VectorXd::Zero(m);
     for (int k = 0; k < n - 1; ++k) x(2 * k) = 1;
-    auto ab = [&](int img) { return img == 0 ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(x(2 * (img - 1)), x(2 * (img - 1) + 1)); };
+    auto ab = [&](int img) {
+      return img == 0 ? Eigen::Vector2d(1, 0)
+                      : Eigen::Vector2d(x(2 * (img - 1)), x(2 * (img - 1) + 1));
+    };
     size_t total = 0;
     for (const auto& p : pairs) total += p.v.size();
     const double delta = 0.05;
@@ -105,7 +112,7 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
       const double lambda = o.regularisation * double(total) / std::max(1, n - 1);
       for (int k = 0; k < n - 1; ++k) {
         A(2 * k, 2 * k) += lambda, rhs(2 * k) += lambda;  // a -> 1
-        A(2 * k + 1, 2 * k + 1) += lambda;                 // b -> 0
+        A(2 * k + 1, 2 * k + 1) += lambda;                // b -> 0
       }
       for (const auto& p : pairs) {
         const Eigen::Vector2d ai = ab(p.i), aj = ab(p.j);
@@ -119,8 +126,8 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
                         p.j == 0 ? -1 : 2 * (p.j - 1), p.j == 0 ? -1 : 2 * (p.j - 1) + 1};
           // Known part (image 0's fixed coefficients): c = g_known . x_known.
           double c = 0;
-          if (p.i == 0) c += vi * 1 + 1 * 0;
-          if (p.j == 0) c += -vj * 1 - 1 * 0;
+          if (p.i == 0) c += vi;  // a_0 V_i + b_0 with a_0 = 1, b_0 = 0
+          if (p.j == 0) c -= vj;
           for (int a = 0; a < 4; ++a) {
             if (idx[a] < 0) continue;
             rhs(idx[a]) -= w * g(a) * c;
@@ -133,7 +140,8 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
     }
     for (int k = 1; k < n; ++k) {
       const Eigen::Vector2d c = ab(k);
-      if (!(c(0) > 0.2 && c(0) < 5) || !std::isfinite(c(1))) continue;  // implausible: leave the image
+      if (!(c(0) > 0.2 && c(0) < 5) || !std::isfinite(c(1)))
+        continue;  // implausible: leave the image
       rep.gain[k] = c(0), rep.bias[k] = c(1);
       images[k].convertTo(images[k], CV_8UC3, c(0), 255 * c(1));
     }

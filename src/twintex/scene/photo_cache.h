@@ -16,9 +16,11 @@ namespace twintex {
 class PhotoCache {
  public:
   PhotoCache(const Scene& scene, size_t budget_bytes) : scene_(scene), budget_(budget_bytes) {}
+  // Shared by every caller (and thread) asking for the same photo and reduction: `image` must
+  // not be written, not even through a cv::Mat header copy (blur into a new Mat instead).
   struct Photo {
-    cv::Mat image;   // 8-bit BGR, undistorted
-    Camera camera;   // pinhole camera of `image`
+    cv::Mat image;  // 8-bit BGR, undistorted
+    Camera camera;  // pinhole camera of `image`
   };
   // Thread-safe. `reduction` in {1, 2, 4, 8}.
   std::shared_ptr<const Photo> Get(size_t view_index, int reduction);

@@ -58,8 +58,8 @@ cv::Mat GraphCutSeam(const cv::Mat& composite, const cv::Mat& composite_mask, co
         } else if (new_only.at<uchar>(rr, cc)) {
           g.add_tweights(p, 0, 2 * dp + kEps);  // p stays composite: pays the cut to the new image
         } else if (composite_mask.at<uchar>(rr, cc)) {
-          g.add_tweights(p, 2 * dp + kEps,
-                         0);  // p goes to the new image: pays the cut to the composite
+          // p goes to the new image: pays the cut to the composite
+          g.add_tweights(p, 2 * dp + kEps, 0);
         }
       }
     }

@@ -155,8 +155,8 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
       {"texel_px_scale", o.lines.Scale(cv::Size(size.width - 2 * m, size.height - 2 * m))},
       {"detector", o.lines.detector},
       {"margin_texels", m},
-      // The stitching frame: texel (col, row) centre = corner + (col+.5) texel u - (row+.5) texel
-      // v.
+      // The stitching frame: texel (col, row) centre
+      // = corner + (col+.5) texel u - (row+.5) texel v.
       {"raster",
        {{"corner", {c.raster.corner.x(), c.raster.corner.y(), c.raster.corner.z()}},
         {"u", {c.raster.u.x(), c.raster.u.y(), c.raster.u.z()}},
