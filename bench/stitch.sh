@@ -7,12 +7,8 @@
 # within: lines >= 200 px in the textures, their mean RMS from straight (px), % within 0.5 px.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-BUILD=${BUILD:-build}
-T="$BUILD/bin/twintex"
-OUT=${1:-$(mktemp -d)}
-mkdir -p "$OUT"
+source bench/common.sh
 printf 'stitch:\n  enabled: false\n' > "$OUT/overlay.yaml"
-echo "commit $(git rev-parse --short HEAD), $(date -u +%F), $(nproc) cores"
 [[ -d "$OUT/building" ]] || "$T" -q synth --preset building --seed 1 --pose-noise 0.3,0.05 --out "$OUT/building"
 printf "%-14s %-9s %8s %9s %8s %9s %9s %10s %9s %9s %6s %9s %7s\n" scene mode seconds heldPSNR heldSSIM gtPSNR gtSSIM edgeShift shiftOut facadeOut lines straightRMS within
 for scene in building ../shared/datasets/castle-P19 ../shared/datasets/herz-jesu-P8; do

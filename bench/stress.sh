@@ -4,11 +4,7 @@
 #   bench/stress.sh [OUT_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-BUILD=${BUILD:-build}
-T="$BUILD/bin/twintex"
-OUT=${1:-$(mktemp -d)}
-mkdir -p "$OUT"
-echo "commit $(git rev-parse --short HEAD), $(date -u +%F), $(nproc) cores"
+source bench/common.sh
 S="$OUT/building"
 [[ -d "$S" ]] || "$T" -q synth --preset building --seed 1 --out "$S"
 # 25 % of the views that are not held out, drawn with seed 1; the rest are excluded too.
