@@ -45,7 +45,7 @@ void RegisterEval(CLI::App* app) {
   views->excludes(holdout);
   cmd->add_option("--gt", a->gt, "Ground-truth folder of a synthetic scene (per-plane metrics)");
   cmd->add_option("--out", a->out, "Write the metrics as JSON");
-  cmd->add_option("--renders", a->renders, "Write photo | render | difference pictures here");
+  cmd->add_option("--renders", a->renders, "Write photo | render | difference pictures here (and, with --gt, truth | output | difference per plane)");
   cmd->add_option("--lpips", a->lpips, "TorchScript LPIPS network");
   cmd->callback([a] {
     if (!a->lpips.empty())
@@ -104,14 +104,18 @@ void RegisterEval(CLI::App* app) {
       const Eigen::Vector3d up = EstimateUp(scene);
       Progress progress("eval: planes", planes.size(), "planes");
       for (const auto& p : planes) {
-        plane_metrics.push_back(EvaluatePlane(model_renderer, p));
-        plane_metrics.back().output_texel = OutputTexelSize(model, p);
+        const fs::path picture = a->renders.empty() ? fs::path() : a->renders / (p.name + ".png");
+        plane_metrics.push_back(
+            EvaluatePlane(model_renderer, p, OutputTexelSize(model, p), picture));
         plane_metrics.back().facade = std::abs(p.raster.normal.normalized().dot(up)) < 0.5;
         progress.Step();
       }
     }
 
     const LineStraightness straightness = MeasureTextureLines(model);
+    std::vector<LineStraightness> per_plane_lines;
+    for (const PlaneMetrics& m : plane_metrics) per_plane_lines.push_back(m.truth_lines);
+    const LineStraightness truth_lines = CombineLineStraightness(per_plane_lines);
     auto mean = [](const auto& items, auto field) {
       double s = 0;
       size_t n = 0;
@@ -176,6 +180,12 @@ void RegisterEval(CLI::App* app) {
         "within 0.5 px\n",
         straightness.lines, Fmt(straightness.rms_mean, 3), Fmt(straightness.rms_max, 3),
         Fmt(100 * straightness.straight_fraction, 1));
+    if (!plane_metrics.empty())
+      fmt::print(
+          "the truth's straight long lines in the output: {} of {} found, RMS from straight {} px "
+          "(max {}), {}% within 0.5 px\n",
+          truth_lines.lines, truth_lines.truth_lines, Fmt(truth_lines.rms_mean, 3),
+          Fmt(truth_lines.rms_max, 3), Fmt(100 * truth_lines.straight_fraction, 1));
     if (!a->out.empty()) {
       nlohmann::json j;
       j["model"] = a->model.string();
@@ -190,6 +200,7 @@ void RegisterEval(CLI::App* app) {
                             {"rms_mean_px", num(straightness.rms_mean)},
                             {"rms_max_px", num(straightness.rms_max)},
                             {"straight_fraction", num(straightness.straight_fraction)}};
+      if (!plane_metrics.empty()) j["truth_lines"] = ToJson(truth_lines);
       for (const auto& m : plane_metrics) j["planes"].push_back(ToJson(m));
       if (!plane_metrics.empty()) j["planes_mean"] = means_json(all_planes);
       if (!facades.empty()) {

@@ -188,12 +188,14 @@ double OutputTexelSize(const TexturedModel& model, const GroundTruthPlane& plane
   return texels > 0 ? std::sqrt(world / texels) : std::numeric_limits<double>::quiet_NaN();
 }
 
-PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane) {
+PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane,
+                           double output_texel, const fs::path& picture) {
   // The whole raster, so that SSIM windows at the mask border see the same surroundings.
   const OrthographicResult out = RenderOrthographic(model, plane.raster, 1.0);
   PlaneMetrics m;
   m.name = plane.name;
   m.gt_texel = plane.raster.texel;
+  m.output_texel = output_texel;
   m.mask_texels = cv::countNonZero(plane.mask);
   if (m.mask_texels == 0) {
     m.psnr = m.ssim = m.textured_fraction = m.line_error = m.edge_shift = m.edges_found =
@@ -205,6 +207,15 @@ PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane)
   m.textured_fraction = static_cast<double>(cv::countNonZero(out.hit & plane.mask)) / m.mask_texels;
   m.line_error = LineAlignmentError(plane.texture, out.color, plane.mask);
   m.edge_shift = EdgeDisplacement(plane.texture, out.color, plane.mask, 5, &m.edges_found);
+  const double per_px = std::isfinite(output_texel) ? output_texel / plane.raster.texel : 1.0;
+  m.truth_lines = MeasureTruthLines(plane.texture, out.color, plane.mask, per_px);
+  if (!picture.empty()) {
+    cv::Mat diff, row;
+    cv::absdiff(out.color, plane.texture, diff);
+    diff.setTo(0, plane.mask == 0);
+    cv::hconcat(std::vector<cv::Mat>{plane.texture, out.color, diff}, row);
+    cv::imwrite(picture.string(), row);
+  }
   return m;
 }
 
@@ -235,6 +246,17 @@ nlohmann::json MetricJson(double v) {
   return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
 }
 
+nlohmann::json ToJson(const LineStraightness& s) {
+  const auto num = MetricJson;
+  return {{"min_length_px", 200},
+          {"truth_lines", s.truth_lines},
+          {"lines", s.lines},
+          {"missing", s.missing},
+          {"rms_mean_px", num(s.rms_mean)},
+          {"rms_max_px", num(s.rms_max)},
+          {"straight_fraction", num(s.straight_fraction)}};
+}
+
 nlohmann::json ToJson(const ViewMetrics& m) {
   const auto num = MetricJson;
   return {{"view", m.name},
@@ -258,7 +280,8 @@ nlohmann::json ToJson(const PlaneMetrics& m) {
           {"output_texel", num(m.output_texel)},
           {"edge_shift_output_texels", num(m.EdgeShiftOutputTexels())},
           {"mask_texels", m.mask_texels},
-          {"facade", m.facade}};
+          {"facade", m.facade},
+          {"truth_lines", ToJson(m.truth_lines)}};
 }
 
 }  // namespace twintex

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "twintex/core/textured_model.h"
+#include "twintex/eval/line_straightness.h"
 #include "twintex/render/orthographic.h"
 #include "twintex/render/renderer.h"
 #include "twintex/scene/scene.h"
@@ -51,6 +52,7 @@ struct PlaneMetrics {
   double output_texel = std::numeric_limits<double>::quiet_NaN();  // the output's, on this plane
   double EdgeShiftOutputTexels() const { return edge_shift * gt_texel / output_texel; }
   size_t mask_texels = 0;
+  LineStraightness truth_lines;  // MeasureTruthLines: the truth's straight lines in the output
 };
 
 // Mean distance, in texels, from the edge pixels of `truth` (Canny, inside `mask`) to the
@@ -69,7 +71,11 @@ double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::M
 double OutputTexelSize(const TexturedModel& model, const GroundTruthPlane& plane);
 
 // Rectifies `model` on the plane (orthographic, along its normal) and compares with the truth.
-PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane);
+// `output_texel`: the model's texel size there (OutputTexelSize; NaN: the truth's). With a
+// `picture` path, writes truth | output | difference there.
+PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane,
+                           double output_texel = std::numeric_limits<double>::quiet_NaN(),
+                           const std::filesystem::path& picture = {});
 
 // The proxy textured with the ground-truth plane textures: the best any method can do on the
 // coinciding parts (an oracle for comparisons). `proxy` in world coordinates.
@@ -80,6 +86,7 @@ TexturedModel GroundTruthProxyModel(const PolygonMesh& proxy,
 nlohmann::json MetricJson(double value);
 
 nlohmann::json ToJson(const ViewMetrics& m);
+nlohmann::json ToJson(const LineStraightness& s);
 nlohmann::json ToJson(const PlaneMetrics& m);
 
 }  // namespace twintex

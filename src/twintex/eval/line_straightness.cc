@@ -28,14 +28,98 @@ std::vector<cv::Mat> AtlasUseMasks(const TexturedModel& model) {
   return masks;
 }
 
-LineStraightness MeasureLineStraightness(const cv::Mat& image, const cv::Mat& mask, double min_length) {
-  LineStraightness out;
-  out.rms_mean = out.rms_max = out.straight_fraction = std::numeric_limits<double>::quiet_NaN();
+namespace {
+// Canny edges of a smoothed grey image with its gradients; `use` (may be empty) limits where
+// edge pixels count.
+struct EdgeField {
+  cv::Mat edges, gx, gy, magnitude, use;
+};
+EdgeField MakeEdgeField(const cv::Mat& image, const cv::Mat& use) {
+  cv::Mat gray, smooth;
+  if (image.channels() == 3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  else gray = image;
+  EdgeField f;
+  f.use = use;
+  cv::GaussianBlur(gray, smooth, cv::Size(5, 5), 1.0);
+  cv::Canny(smooth, f.edges, 30, 90);
+  cv::Sobel(smooth, f.gx, CV_32F, 1, 0);
+  cv::Sobel(smooth, f.gy, CV_32F, 0, 1);
+  cv::magnitude(f.gx, f.gy, f.magnitude);
+  return f;
+}
+
+struct EdgePoint {
+  Eigen::Vector2d p;  // sub-pixel position
+  double along;       // distance from the line's start, along it
+  double offset;      // signed distance from the line, along its normal
+  int sign;           // polarity: the gradient along or against the normal
+};
+
+// The edge pixels within `band` px of `l` (and between its ends) whose gradient is within 20
+// degrees of its normal. Sub-pixel: each is moved across the edge to the parabola peak of the
+// gradient magnitude (along the axis nearer the normal).
+std::vector<EdgePoint> EdgePointsNear(const EdgeField& f, const LineSegment& l, double band) {
+  const Eigen::Vector2d dir = (l.b - l.a).normalized(), normal(-dir.y(), dir.x());
+  const double length = l.Length(), cos20 = std::cos(20 * M_PI / 180);
+  const int pad = int(std::ceil(band)) + 2;
+  const cv::Rect box =
+      cv::Rect(cv::Point(int(std::min(l.a.x(), l.b.x())) - pad, int(std::min(l.a.y(), l.b.y())) - pad),
+               cv::Point(int(std::max(l.a.x(), l.b.x())) + pad + 1,
+                         int(std::max(l.a.y(), l.b.y())) + pad + 1)) &
+      cv::Rect(1, 1, f.edges.cols - 2, f.edges.rows - 2);
+  const bool across_x = std::abs(normal.x()) >= std::abs(normal.y());
+  std::vector<EdgePoint> points;
+  for (int y = box.y; y < box.y + box.height; ++y)
+    for (int x = box.x; x < box.x + box.width; ++x) {
+      if (!f.edges.at<uchar>(y, x) || (!f.use.empty() && !f.use.at<uchar>(y, x))) continue;
+      const Eigen::Vector2d p(x + 0.5, y + 0.5), d = p - l.a;
+      const double along = d.dot(dir);
+      if (along < 0 || along > length || std::abs(d.dot(normal)) > band + 1) continue;
+      const Eigen::Vector2d g(f.gx.at<float>(y, x), f.gy.at<float>(y, x));
+      const double gn = g.norm(), c = g.dot(normal) / std::max(gn, 1e-9);
+      if (gn < 1e-6 || std::abs(c) < cos20) continue;
+      const float m0 = f.magnitude.at<float>(y, x);
+      const float m_minus = across_x ? f.magnitude.at<float>(y, x - 1) : f.magnitude.at<float>(y - 1, x);
+      const float m_plus = across_x ? f.magnitude.at<float>(y, x + 1) : f.magnitude.at<float>(y + 1, x);
+      const double den = m_minus - 2.0 * m0 + m_plus;
+      const double shift = std::clamp(den < 0 ? 0.5 * (m_minus - m_plus) / den : 0.0, -0.5, 0.5);
+      const Eigen::Vector2d q = p + (across_x ? Eigen::Vector2d(shift, 0) : Eigen::Vector2d(0, shift));
+      const double offset = (q - l.a).dot(normal);
+      if (std::abs(offset) <= band) points.push_back({q, along, offset, c > 0 ? 1 : -1});
+    }
+  return points;
+}
+
+int MajorityPolarity(const std::vector<EdgePoint>& points) {
+  int balance = 0;
+  for (const EdgePoint& e : points) balance += e.sign;
+  return balance >= 0 ? 1 : -1;
+}
+
+// The RMS distance of the points from their total least-squares line.
+double RmsFromStraight(const std::vector<Eigen::Vector2d>& points) {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& p : points) mean += p;
+  mean /= points.size();
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& p : points) cov += (p - mean) * (p - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  return std::sqrt(std::max(0.0, eig.eigenvalues()(0)) / points.size());
+}
+
+// The positions of the points of polarity `sign` whose offset lies within `band` of `centre`.
+std::vector<Eigen::Vector2d> PointsAround(const std::vector<EdgePoint>& points, int sign,
+                                          double centre, double band) {
+  std::vector<Eigen::Vector2d> kept;
+  for (const EdgePoint& e : points)
+    if (e.sign == sign && std::abs(e.offset - centre) <= band) kept.push_back(e.p);
+  return kept;
+}
+
+LineSet LongLines(const cv::Mat& image, const cv::Mat& use, double min_length) {
   cv::Mat gray;
   if (image.channels() == 3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
   else gray = image;
-  cv::Mat use;
-  if (!mask.empty()) cv::erode(mask, use, cv::Mat(), cv::Point(-1, -1), 3);
   auto used = [&](const Eigen::Vector2d& p) {
     const int x = int(p.x()), y = int(p.y());
     return use.empty() || (x >= 0 && y >= 0 && x < use.cols && y < use.rows && use.at<uchar>(y, x));
@@ -43,84 +127,112 @@ LineStraightness MeasureLineStraightness(const cv::Mat& image, const cv::Mat& ma
   LineSet segments;
   for (const LineSegment& s : DetectSegments(gray, LineDetector::kElsed, ElsedOptions{}))
     if (used(s.a) && used(s.b)) segments.push_back(s);
-  const LineSet lines = MergeLines(segments, 0.99, 4, 20, min_length);
-  if (lines.empty()) return out;
-  cv::Mat edges, gx, gy, smooth;
-  cv::GaussianBlur(gray, smooth, cv::Size(5, 5), 1.0);
-  cv::Canny(smooth, edges, 30, 90);
-  cv::Sobel(smooth, gx, CV_32F, 1, 0);
-  cv::Sobel(smooth, gy, CV_32F, 0, 1);
-  cv::Mat magnitude;
-  cv::magnitude(gx, gy, magnitude);
-  const double cos20 = std::cos(20 * M_PI / 180);
+  return MergeLines(segments, 0.99, 4, 20, min_length);
+}
+
+cv::Mat ErodedUse(const cv::Mat& mask) {
+  cv::Mat use;
+  if (!mask.empty()) cv::erode(mask, use, cv::Mat(), cv::Point(-1, -1), 3);
+  return use;
+}
+
+// Adds one line's RMS to the running figures (finished by Finish).
+void AddLine(LineStraightness& s, double rms, double& sum, size_t& straight) {
+  ++s.lines;
+  sum += rms;
+  s.rms_max = std::max(s.rms_max, rms);
+  straight += rms <= 0.5;
+}
+void Finish(LineStraightness& s, double sum, size_t straight) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  s.rms_mean = s.lines ? sum / s.lines : nan;
+  s.straight_fraction = s.lines ? double(straight) / s.lines : nan;
+  if (!s.lines) s.rms_max = nan;
+}
+}  // namespace
+
+LineStraightness MeasureLineStraightness(const cv::Mat& image, const cv::Mat& mask, double min_length) {
+  LineStraightness out;
+  const cv::Mat use = ErodedUse(mask);
+  const LineSet lines = LongLines(image, use, min_length);
+  const EdgeField field = MakeEdgeField(image, use);
   double sum = 0;
   size_t straight = 0;
-  out.rms_max = 0;
   for (const LineSegment& l : lines) {
-    const Eigen::Vector2d dir = (l.b - l.a).normalized(), normal(-dir.y(), dir.x());
-    const double length = l.Length();
-    // Candidate pixels in the band around the line, with their polarity.
-    std::vector<Eigen::Vector2d> points;
-    std::vector<int> sign;
-    const cv::Rect box = cv::Rect(cv::Point(int(std::min(l.a.x(), l.b.x())) - 4, int(std::min(l.a.y(), l.b.y())) - 4),
-                                  cv::Point(int(std::max(l.a.x(), l.b.x())) + 5, int(std::max(l.a.y(), l.b.y())) + 5)) &
-                         cv::Rect(1, 1, gray.cols - 2, gray.rows - 2);
-    for (int y = box.y; y < box.y + box.height; ++y)
-      for (int x = box.x; x < box.x + box.width; ++x) {
-        if (!edges.at<uchar>(y, x) || (!use.empty() && !use.at<uchar>(y, x))) continue;
-        const Eigen::Vector2d p(x + 0.5, y + 0.5), d = p - l.a;
-        const double along = d.dot(dir);
-        if (along < 0 || along > length || std::abs(d.dot(normal)) > 2.5) continue;
-        const Eigen::Vector2d g(gx.at<float>(y, x), gy.at<float>(y, x));
-        const double gn = g.norm(), c = g.dot(normal) / std::max(gn, 1e-9);
-        if (gn < 1e-6 || std::abs(c) < cos20) continue;
-        // Sub-pixel: the parabola peak of the magnitude across the edge (along the axis nearer
-        // the normal).
-        const bool across_x = std::abs(normal.x()) >= std::abs(normal.y());
-        const float m0 = magnitude.at<float>(y, x);
-        const float m_minus = across_x ? magnitude.at<float>(y, x - 1) : magnitude.at<float>(y - 1, x);
-        const float m_plus = across_x ? magnitude.at<float>(y, x + 1) : magnitude.at<float>(y + 1, x);
-        const double den = m_minus - 2.0 * m0 + m_plus;
-        double offset = den < 0 ? 0.5 * (m_minus - m_plus) / den : 0;
-        offset = std::clamp(offset, -0.5, 0.5);
-        points.push_back(p + (across_x ? Eigen::Vector2d(offset, 0) : Eigen::Vector2d(0, offset)));
-        sign.push_back(c > 0 ? 1 : -1);
-      }
-    int balance = 0;
-    for (int s : sign) balance += s;
-    const int majority = balance >= 0 ? 1 : -1;
-    std::vector<Eigen::Vector2d> kept;
-    for (size_t i = 0; i < points.size(); ++i)
-      if (sign[i] == majority) kept.push_back(points[i]);
-    if (kept.size() < 0.5 * length) continue;  // an edge seen over less than half its length
-    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-    for (const auto& p : kept) mean += p;
-    mean /= kept.size();
-    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-    for (const auto& p : kept) cov += (p - mean) * (p - mean).transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
-    const double rms = std::sqrt(std::max(0.0, eig.eigenvalues()(0)) / kept.size());
-    ++out.lines;
-    sum += rms;
-    out.rms_max = std::max(out.rms_max, rms);
-    straight += rms <= 0.5;
+    // The majority polarity, so that the other side of a thin bar does not count.
+    const std::vector<EdgePoint> points = EdgePointsNear(field, l, 2.5);
+    const std::vector<Eigen::Vector2d> kept = PointsAround(points, MajorityPolarity(points), 0, 2.5);
+    if (kept.size() < 0.5 * l.Length()) continue;  // an edge seen over less than half its length
+    AddLine(out, RmsFromStraight(kept), sum, straight);
   }
-  if (out.lines == 0) {
-    out.rms_max = std::numeric_limits<double>::quiet_NaN();
-    return out;
-  }
-  out.rms_mean = sum / out.lines;
-  out.straight_fraction = double(straight) / out.lines;
+  Finish(out, sum, straight);
   return out;
 }
 
-LineStraightness MeasureTextureLines(const TexturedModel& model, double min_length) {
-  const std::vector<cv::Mat> masks = AtlasUseMasks(model);
+LineStraightness MeasureTruthLines(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
+                                   double texels_per_px, double min_length) {
+  LineStraightness out;
+  const double k = texels_per_px, band = 2.5 * k, search = 3 * k;
+  const cv::Mat use = ErodedUse(mask);
+  const EdgeField truth_field = MakeEdgeField(truth, use), out_field = MakeEdgeField(output, use);
+  double sum = 0;
+  size_t straight = 0;
+  for (const LineSegment& l : LongLines(truth, use, min_length * k)) {
+    // A single straight edge in the truth: seen along most of its length, straight, and with no
+    // parallel edge of its polarity within reach of the search below.
+    const std::vector<EdgePoint> t = EdgePointsNear(truth_field, l, band + search);
+    std::vector<EdgePoint> near;
+    std::copy_if(t.begin(), t.end(), std::back_inserter(near),
+                 [&](const EdgePoint& e) { return std::abs(e.offset) <= band; });
+    const int sign = MajorityPolarity(near);
+    const std::vector<Eigen::Vector2d> on_line = PointsAround(t, sign, 0, band);
+    const size_t all_of_sign = PointsAround(t, sign, 0, band + search).size();
+    if (on_line.size() < 0.8 * l.Length() || RmsFromStraight(on_line) > 0.25 * k ||
+        all_of_sign - on_line.size() > 0.25 * on_line.size())
+      continue;
+    ++out.truth_lines;
+    // The same edge in the output: the offset (within +-5.5 px of the true line) where most
+    // edge pixels of its polarity lie; then piece by piece (about 50 output px each, so that a
+    // step at a seam stays in), the offset within 2.5 px of that where most of the piece's lie,
+    // and those within 1.5 px of it. A piece with too few (occluded, say) is left out.
+    const std::vector<EdgePoint> o = EdgePointsNear(out_field, l, band + search);
+    auto peak = [&](const std::vector<EdgePoint>& points, double from, double to) {
+      double best_offset = 0;
+      size_t best_count = 0;
+      for (double d = from; d <= to; d += 0.25 * k) {
+        const size_t n = PointsAround(points, sign, d, 0.5 * k).size();
+        if (n > best_count) best_count = n, best_offset = d;
+      }
+      return best_offset;
+    };
+    const double line_offset = peak(o, -search, search);
+    const int pieces = std::max(4, int(std::ceil(l.Length() / (50 * k))));
+    std::vector<std::vector<EdgePoint>> in_piece(pieces);
+    for (const EdgePoint& e : o)
+      if (e.sign == sign)
+        in_piece[std::min(pieces - 1, int(e.along / l.Length() * pieces))].push_back(e);
+    std::vector<Eigen::Vector2d> found;
+    for (const std::vector<EdgePoint>& piece : in_piece) {
+      const std::vector<Eigen::Vector2d> kept = PointsAround(
+          piece, sign, peak(piece, line_offset - band, line_offset + band), 1.5 * k);
+      if (kept.size() >= 0.25 * l.Length() / pieces) found.insert(found.end(), kept.begin(), kept.end());
+    }
+    if (found.size() < 0.5 * l.Length()) {
+      ++out.missing;
+      continue;
+    }
+    AddLine(out, RmsFromStraight(found) / k, sum, straight);
+  }
+  Finish(out, sum, straight);
+  return out;
+}
+
+LineStraightness CombineLineStraightness(const std::vector<LineStraightness>& parts) {
   LineStraightness all;
   double sum = 0, straight = 0;
-  all.rms_max = 0;
-  for (size_t a = 0; a < model.atlases.size(); ++a) {
-    const LineStraightness s = MeasureLineStraightness(model.atlases[a], masks[a], min_length);
+  for (const LineStraightness& s : parts) {
+    all.truth_lines += s.truth_lines;
+    all.missing += s.missing;
     if (!s.lines) continue;
     all.lines += s.lines;
     sum += s.rms_mean * s.lines, straight += s.straight_fraction * s.lines;
@@ -131,6 +243,14 @@ LineStraightness MeasureTextureLines(const TexturedModel& model, double min_leng
   all.straight_fraction = all.lines ? straight / all.lines : nan;
   if (!all.lines) all.rms_max = nan;
   return all;
+}
+
+LineStraightness MeasureTextureLines(const TexturedModel& model, double min_length) {
+  const std::vector<cv::Mat> masks = AtlasUseMasks(model);
+  std::vector<LineStraightness> parts;
+  for (size_t a = 0; a < model.atlases.size(); ++a)
+    parts.push_back(MeasureLineStraightness(model.atlases[a], masks[a], min_length));
+  return CombineLineStraightness(parts);
 }
 
 }  // namespace twintex

@@ -15,6 +15,8 @@ struct LineStraightness {
   double rms_mean = 0;     // mean over lines of the RMS distance of their edge pixels (px)
   double rms_max = 0;
   double straight_fraction = 0;  // of lines with RMS <= 0.5 px
+  // MeasureTruthLines only: the truth's single straight edges, and those the output lacks.
+  size_t truth_lines = 0, missing = 0;
 };
 
 // Lines: ELSED segments merged loosely (|cos| >= 0.99, ends within 4 px of the line, gaps up to
@@ -27,6 +29,23 @@ struct LineStraightness {
 // chart's border against the unused background, are left out.
 LineStraightness MeasureLineStraightness(const cv::Mat& image, const cv::Mat& mask = {},
                                          double min_length = 200);
+
+// Against ground truth (`truth` and `output` on one raster, as eval rectifies them): the long
+// lines of `truth` that are single straight edges there (Canny edge pixels of one polarity along
+// at least 80 % of the line, within 0.25 output px RMS of straight, and no parallel edge of that
+// polarity within the search below), and for each the RMS from straight of the same edge in
+// `output`: the offset (within +-3 output px of the true line) where most of its edge pixels of
+// that polarity lie; then along each piece of the line (about 50 output px), those within 1.5 px
+// of the offset (within 2.5 px of the line's) where most of the piece's lie. A shifted edge is straight; a bent or broken one (a warp's kink, a step at a
+// seam) is not: a step of h half way gives an RMS of h / 4. An edge the output shows along less than
+// half the line is counted in `missing`. `texels_per_px`: raster texels per output texel (the
+// RMS and `min_length` are in output texels). This measure has no floor of its own: on the truth
+// itself every line is straight.
+LineStraightness MeasureTruthLines(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
+                                   double texels_per_px, double min_length = 200);
+
+// Lines counted, their RMS weighted by count, the larger maximum.
+LineStraightness CombineLineStraightness(const std::vector<LineStraightness>& parts);
 
 // Atlas by atlas, the texels the model's faces use (their UV polygons, rasterised).
 std::vector<cv::Mat> AtlasUseMasks(const TexturedModel& model);
