@@ -41,6 +41,19 @@ TEST(PatchOffsetsTest, PrincipalDirectionsAndLattice) {
   EXPECT_EQ(l.size(), 8u);  // 3 x 3 combinations less (0, 0)
 }
 
+TEST(PatchOffsetsTest, TheSecondDirectionIsTheVerticalsRatherThanStrongerDiagonals) {
+  // A tilted facade (4 degrees) with arches: their diagonals (149) outweigh its verticals (94).
+  const double deg = M_PI / 180;
+  const std::vector<double> d =
+      PrincipalDirections({4.2 * deg, 149.2 * deg, 94.2 * deg}, {10, 6, 4});
+  ASSERT_EQ(d.size(), 2u);
+  EXPECT_NEAR(d[1], 94.5 * deg, 1.5 * deg);
+  // Without lines 60 degrees or more from the first, the strongest 30 degrees or more.
+  const std::vector<double> e = PrincipalDirections({0.2 * deg, 40.2 * deg}, {10, 6});
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_NEAR(e[1], 40.5 * deg, 1.5 * deg);
+}
+
 class InpaintBackendTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(InpaintBackendTest, FillsTheHoleAndKeepsTheRest) {

@@ -120,10 +120,16 @@ std::vector<double> PrincipalDirections(const std::vector<double>& angles,
   const int first =
       static_cast<int>(std::max_element(smooth.begin(), smooth.end()) - smooth.begin());
   if (smooth[first] <= 0) return {};
+  // The second: the strongest at least 60 degrees from the first (a facade's verticals, rather
+  // than the diagonals of arches and gables), else at least 30.
   int second = -1;
-  for (int b = 0; b < 180; ++b) {
-    const int sep = std::min(std::abs(b - first), 180 - std::abs(b - first));
-    if (sep >= 30 && smooth[b] > 0 && (second < 0 || smooth[b] > smooth[second])) second = b;
+  for (const int min_separation : {60, 30}) {
+    for (int b = 0; b < 180; ++b) {
+      const int sep = std::min(std::abs(b - first), 180 - std::abs(b - first));
+      if (sep >= min_separation && smooth[b] > 0 && (second < 0 || smooth[b] > smooth[second]))
+        second = b;
+    }
+    if (second >= 0) break;
   }
   std::vector<double> out = {(first + 0.5) * M_PI / 180};
   if (second >= 0) out.push_back((second + 0.5) * M_PI / 180);
