@@ -224,6 +224,27 @@ void Sweep(Level* level_io, const std::vector<cv::Point>& candidates, bool coars
   }
 }
 
+// The pixels the label optimisation moves: every pixel of a hole part enclosed by the known
+// image (not touching the image border: the seam energy sees context on all its sides, and a
+// globally consistent copy beats the peel's local choices there), and of a part open to the
+// border the pixels deeper than `depth` (near the known edge the peel's patch match of the
+// context is kept, since on the open side the energy constrains nothing).
+cv::Mat LabelledPixels(const cv::Mat& hole, const cv::Mat& dist, double depth) {
+  cv::Mat out = dist > depth, part;
+  const int n = cv::connectedComponents(hole, part, 8, CV_32S);
+  std::vector<bool> open(n, false);
+  for (int y = 0; y < hole.rows; ++y)
+    for (int x = 0; x < hole.cols; ++x)
+      if ((x == 0 || y == 0 || x == hole.cols - 1 || y == hole.rows - 1))
+        open[part.at<int>(y, x)] = true;
+  for (int y = 0; y < hole.rows; ++y)
+    for (int x = 0; x < hole.cols; ++x) {
+      const int l = part.at<int>(y, x);
+      if (l > 0 && !open[l]) out.at<uchar>(y, x) = 255;
+    }
+  return out;
+}
+
 }  // namespace
 
 cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in,
@@ -366,15 +387,15 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in,
     }
     if (lev == top && o.label_cycles > 0 && !candidates.empty()) {
       // He and Sun's global step in place of the coarsest level's sweeps: graph cuts on the seam
-      // energy over the candidate shifts, for the pixels deeper than half a lattice period in
-      // the hole (nearer ones keep the onion peel's local match, which sees their context).
+      // energy over the candidate shifts, for the enclosed hole parts and the pixels of the
+      // others deeper than half a lattice period (LabelledPixels).
       // The sweeps' wide random search would break the lattice copies apart again (benchmark
       // structure 0.7235 with them, 0.7262 without).
       double period = 1e30;
       for (const cv::Point& c : candidates) period = std::min(period, std::hypot(c.x, c.y));
       ShiftLabelReport labels;
       OptimizeShiftLabels(level.image, level.known, level.hole, candidates, o.label_cycles,
-                          &level.offset, &labels, dist > 0.5 * period);
+                          &level.offset, &labels, LabelledPixels(level.hole, dist, 0.5 * period));
       rep.label_energy_before = labels.energy_before, rep.label_energy_after = labels.energy_after;
       OffsetField field(&level, o.patch, 1, o.coherence);
       for (int y = 0; y < level.hole.rows; ++y)
