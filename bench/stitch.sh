@@ -3,7 +3,8 @@
 # texture time and held-out eval on the real scenes, plus per-plane gt figures on the
 # synthetic building with calibration noise.   bench/stitch.sh [OUT_DIR]
 # edgeShift: true edges to the same output edges, gt texels; shiftOut: the same in the output's
-# texels; facadeOut: shiftOut over the walls only (no roofs, no ground); lines / straightRMS /
+# texels; facadeOut: shiftOut over the walls only (no roofs, no ground); perEdge: shiftOut over
+# the edge texels found, all planes pooled (a plane weighs what it has); lines / straightRMS /
 # within: lines >= 200 px in the textures, their mean RMS from straight (px), % within 0.5 px;
 # truthLines / truthWithin (scenes with gt/): the truth's straight long lines the output shows
 # (found/of) and % of those within 0.5 px RMS (eval's truth-referenced measure, no floor).
@@ -12,7 +13,7 @@ cd "$(dirname "$0")/.."
 source bench/common.sh
 printf 'stitch:\n  enabled: false\n' > "$OUT/overlay.yaml"
 [[ -d "$OUT/building" ]] || "$T" -q synth --preset building --seed 1 --pose-noise 0.3,0.05 --out "$OUT/building"
-printf "%-14s %-9s %8s %9s %8s %9s %9s %10s %9s %9s %6s %9s %7s %10s %11s\n" scene mode seconds heldPSNR heldSSIM gtPSNR gtSSIM edgeShift shiftOut facadeOut lines straightRMS within truthLines truthWithin
+printf "%-14s %-9s %8s %9s %8s %9s %9s %10s %9s %9s %8s %6s %9s %7s %10s %11s\n" scene mode seconds heldPSNR heldSSIM gtPSNR gtSSIM edgeShift shiftOut facadeOut perEdge lines straightRMS within truthLines truthWithin
 for scene in building ../shared/datasets/castle-P19 ../shared/datasets/herz-jesu-P8; do
   name=$(basename "$scene")
   dir=$scene; [[ $name == building ]] && dir="$OUT/building"
@@ -32,7 +33,8 @@ t = j.get("truth_lines")
 f = lambda v, d=2: "n/a" if v is None else f"{v:.{d}f}"
 print(f"{sys.argv[2]:<14} {sys.argv[3]:<9} {float(sys.argv[4]):8.1f} {f(j['mean']['psnr']):>9} {f(j['mean']['ssim'],4):>8} "
       f"{f(p.get('psnr')):>9} {f(p.get('ssim'),4):>9} {f(p.get('edge_shift_texels')):>10} "
-      f"{f(p.get('edge_shift_output_texels')):>9} {f(fm.get('edge_shift_output_texels')):>9} {j['texture_lines']['lines']:>6} "
+      f"{f(p.get('edge_shift_output_texels')):>9} {f(fm.get('edge_shift_output_texels')):>9} "
+      f"{f(p.get('edge_shift_output_texels_per_edge')):>8} {j['texture_lines']['lines']:>6} "
       f"{f(j['texture_lines']['rms_mean_px'],3):>9} {f(100 * (j['texture_lines']['straight_fraction'] or 0), 1):>7} "
       f"{(str(t['lines']) + '/' + str(t['truth_lines'])) if t else 'n/a':>10} "
       f"{f(100 * t['straight_fraction'], 1) if t and t['straight_fraction'] is not None else 'n/a':>11}")

@@ -128,7 +128,7 @@ void RegisterEval(CLI::App* app) {
     std::copy_if(plane_metrics.begin(), plane_metrics.end(), std::back_inserter(facades),
                  [](const PlaneMetrics& m) { return m.facade; });
     struct PlaneMeans {
-      double psnr, ssim, textured, line_error, edge_shift, found, shift_out;
+      double psnr, ssim, textured, line_error, edge_shift, found, shift_out, shift_out_pooled;
     };
     auto plane_means = [&](const std::vector<PlaneMetrics>& items) {
       return PlaneMeans{mean(items, &PlaneMetrics::psnr),
@@ -137,7 +137,8 @@ void RegisterEval(CLI::App* app) {
                         mean(items, &PlaneMetrics::line_error),
                         mean(items, &PlaneMetrics::edge_shift),
                         mean(items, &PlaneMetrics::edges_found),
-                        mean(items, &PlaneMetrics::EdgeShiftOutputTexels)};
+                        mean(items, &PlaneMetrics::EdgeShiftOutputTexels),
+                        PooledEdgeShiftOutputTexels(items)};
     };
     const PlaneMeans all_planes = plane_means(plane_metrics), facade_planes = plane_means(facades);
     auto print_means = [](const char* label, const PlaneMeans& m) {
@@ -153,6 +154,8 @@ void RegisterEval(CLI::App* app) {
                             {"line_error_texels", num(m.line_error)},
                             {"edge_shift_texels", num(m.edge_shift)},
                             {"edge_shift_output_texels", num(m.shift_out)},
+                            // over the edge texels found, pooled (not one vote per plane)
+                            {"edge_shift_output_texels_per_edge", num(m.shift_out_pooled)},
                             {"edges_found", num(m.found)}};
     };
     fmt::print("{:<16} {:>8} {:>7} {:>9} {:>6}\n", "view", "PSNR", "SSIM", "textured", "LPIPS");
@@ -174,6 +177,8 @@ void RegisterEval(CLI::App* app) {
       print_means("mean", all_planes);
       print_means("mean, facades", facade_planes);
       fmt::print("(edge shift in gt texels; shift out: the same in the output's own texels)\n");
+      fmt::print("shift out over the edges found, pooled: {} (facades {})\n",
+                 Fmt(all_planes.shift_out_pooled, 2), Fmt(facade_planes.shift_out_pooled, 2));
     }
     fmt::print(
         "\nlong lines (>= 200 px) in the textures: {}, RMS from straight {} px (max {}), {}% "

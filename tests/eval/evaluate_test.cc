@@ -141,5 +141,17 @@ TEST(EdgeDisplacementTest, MeasuresTheShiftOfTheSameEdges) {
   EXPECT_NEAR(found, 0, 1e-9);
 }
 
+// Pooled over edges, a plane counts by the edge texels found there, and the shift is in each
+// plane's output texels: 2 on 300 edges and 3 on 100 give (600 + 300) / 400.
+TEST(EdgeDisplacementTest, PooledShiftWeightsPlanesByTheirEdges) {
+  PlaneMetrics a, b, none;
+  a.edge_shift = 1.0, a.gt_texel = 1, a.output_texel = 0.5, a.edge_texels_found = 300;
+  b.edge_shift = 3.0, b.gt_texel = 1, b.output_texel = 1, b.edge_texels_found = 100;
+  none.edge_shift = std::numeric_limits<double>::quiet_NaN(), none.gt_texel = 1,
+  none.output_texel = 1;
+  EXPECT_NEAR(PooledEdgeShiftOutputTexels({a, b, none}), 2.25, 1e-12);
+  EXPECT_TRUE(std::isnan(PooledEdgeShiftOutputTexels({none})));
+}
+
 }  // namespace
 }  // namespace twintex

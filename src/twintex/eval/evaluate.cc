@@ -121,7 +121,7 @@ double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv:
 }
 
 double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
-                        double search, double* found) {
+                        double search, double* found, size_t* found_count) {
   const EdgeMaps e = FindEdges(truth, output, mask);
   const cv::Mat &gt_edges = e.gt_edges, &out_edges = e.out_edges;
   cv::Mat gx[2], gy[2];
@@ -156,6 +156,7 @@ double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::M
       if (best <= search) sum += best, ++n;
     }
   if (found) *found = total ? double(n) / total : std::numeric_limits<double>::quiet_NaN();
+  if (found_count) *found_count = n;
   return n ? sum / n : std::numeric_limits<double>::quiet_NaN();
 }
 
@@ -206,7 +207,8 @@ PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane,
   m.ssim = Ssim(out.color, plane.texture, plane.mask);
   m.textured_fraction = static_cast<double>(cv::countNonZero(out.hit & plane.mask)) / m.mask_texels;
   m.line_error = LineAlignmentError(plane.texture, out.color, plane.mask);
-  m.edge_shift = EdgeDisplacement(plane.texture, out.color, plane.mask, 5, &m.edges_found);
+  m.edge_shift =
+      EdgeDisplacement(plane.texture, out.color, plane.mask, 5, &m.edges_found, &m.edge_texels_found);
   const double per_px = std::isfinite(output_texel) ? output_texel / plane.raster.texel : 1.0;
   m.truth_lines = MeasureTruthLines(plane.texture, out.color, plane.mask, per_px);
   if (!picture.empty()) {
@@ -217,6 +219,17 @@ PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane,
     cv::imwrite(picture.string(), row);
   }
   return m;
+}
+
+double PooledEdgeShiftOutputTexels(const std::vector<PlaneMetrics>& planes) {
+  double sum = 0;
+  size_t n = 0;
+  for (const PlaneMetrics& m : planes) {
+    const double shift = m.EdgeShiftOutputTexels();
+    if (!std::isfinite(shift) || m.edge_texels_found == 0) continue;
+    sum += shift * m.edge_texels_found, n += m.edge_texels_found;
+  }
+  return n ? sum / n : std::numeric_limits<double>::quiet_NaN();
 }
 
 TexturedModel GroundTruthProxyModel(const PolygonMesh& proxy,
@@ -276,6 +289,7 @@ nlohmann::json ToJson(const PlaneMetrics& m) {
           {"line_error_texels", num(m.line_error)},
           {"edge_shift_texels", num(m.edge_shift)},
           {"edges_found", num(m.edges_found)},
+          {"edge_texels_found", m.edge_texels_found},
           // The same shift in the output's own texels (the gt raster is usually finer).
           {"output_texel", num(m.output_texel)},
           {"edge_shift_output_texels", num(m.EdgeShiftOutputTexels())},

@@ -47,6 +47,7 @@ struct PlaneMetrics {
   double line_error = 0;         // mean distance (texels) from true edges to the output's
   double edge_shift = 0;         // mean displacement (texels) of true edges found in the output
   double edges_found = 0;        // fraction of true edge texels found in the output
+  size_t edge_texels_found = 0;  // how many (the weight of this plane in a mean over edges)
   bool facade = false;           // a wall: normal within 60° of horizontal (not a roof or ground)
   double gt_texel = 0;           // the truth's texel size (scene units)
   double output_texel = std::numeric_limits<double>::quiet_NaN();  // the output's, on this plane
@@ -64,7 +65,11 @@ double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv:
 // pixel within `search` texels whose gradient direction agrees to within 30 degrees. Returns the
 // mean distance over the true edge pixels that have one; `found` gets their fraction.
 double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
-                        double search, double* found);
+                        double search, double* found, size_t* found_count = nullptr);
+
+// The edge shift in output texels averaged over the true edge texels found, all planes pooled
+// (each plane weighted by its edges found, not one vote per plane). NaN when none.
+double PooledEdgeShiftOutputTexels(const std::vector<PlaneMetrics>& planes);
 
 // The texel size (scene units) of `model`'s texture on the faces lying in the plane: world area
 // over texture area, summed over those faces. NaN when no face lies in it.
