@@ -15,14 +15,14 @@ std::string IlluminationOptions::Check() const {
   return {};
 }
 
-namespace {
-
-cv::Mat Value(const cv::Mat& bgr) {
+cv::Mat ValueChannel(const cv::Mat& bgr) {
   cv::Mat hsv, ch[3];
   cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);
   cv::split(hsv, ch);
   return ch[2];
 }
+
+namespace {
 
 // V of the images before the current one in stitching order: each texel from the first that
 // covers it.
@@ -30,13 +30,13 @@ class EarlierValues {
  public:
   EarlierValues(const cv::Mat& first, const cv::Mat& mask)
       : v_(first.size(), CV_8UC1, cv::Scalar(0)), mask_(mask.clone()) {
-    Value(first).copyTo(v_, mask);
+    ValueChannel(first).copyTo(v_, mask);
   }
   const cv::Mat& v() const { return v_; }  // CV_8UC1
   const cv::Mat& mask() const { return mask_; }
   // After image k is adjusted: it covers what the earlier ones did not.
   void Add(const cv::Mat& image, const cv::Mat& mask) {
-    Value(image).copyTo(v_, mask & ~mask_);
+    ValueChannel(image).copyTo(v_, mask & ~mask_);
     mask_ |= mask;
   }
 
@@ -76,7 +76,7 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
   if (o.gain_bias) {
     // Samples of every overlapping pair on a regular grid.
     std::vector<cv::Mat> values(n);
-    for (int i = 0; i < n; ++i) values[i] = Value(images[i]);
+    for (int i = 0; i < n; ++i) values[i] = ValueChannel(images[i]);
     std::vector<PairSamples> pairs;
     for (int i = 0; i < n; ++i)
       for (int j = i + 1; j < n; ++j) {
@@ -153,7 +153,7 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
     for (int k = 1; k < n; ++k) {
       const cv::Mat overlap = masks[k] & before.mask();
       if (cv::countNonZero(overlap) >= o.min_overlap) {
-        const cv::Mat v = Value(images[k]);
+        const cv::Mat v = ValueChannel(images[k]);
         double ht[256] = {0}, hr[256] = {0};
         for (int y = 0; y < overlap.rows; ++y)
           for (int x = 0; x < overlap.cols; ++x)
@@ -183,7 +183,7 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
       const cv::Mat overlap = masks[k] & before.mask();
       if (cv::countNonZero(overlap) >= o.min_overlap) {
         cv::Mat v, before_v;
-        Value(images[k]).convertTo(v, CV_32F);
+        ValueChannel(images[k]).convertTo(v, CV_32F);
         before.v().convertTo(before_v, CV_32F);
         // The field is smooth: computed at 1/f of the resolution and interpolated back.
         const int f = std::max(1, static_cast<int>(o.local_sigma / 2));

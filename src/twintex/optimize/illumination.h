@@ -13,6 +13,9 @@
 
 namespace twintex {
 
+// The V channel (HSV) of an 8-bit BGR image, CV_8UC1: the brightness §5.3 adjusts.
+cv::Mat ValueChannel(const cv::Mat& bgr);
+
 struct IlluminationOptions {
   bool enabled = true;          // illumination.enabled
   bool gain_bias = true;        // illumination.gain_bias: the joint per-image gain/bias (ours)

@@ -11,6 +11,8 @@
 #include <opencv2/imgproc.hpp>
 #include <optional>
 
+#include "twintex/optimize/illumination.h"
+
 namespace twintex {
 
 namespace {
@@ -135,12 +137,7 @@ SeamBrightness SeamBrightnessStep(const std::vector<cv::Mat>& images,
   const int f = std::max(1, static_cast<int>(sigma / 2));
   const cv::Size small((labels.cols + f - 1) / f, (labels.rows + f - 1) / f);
   std::vector<cv::Mat> value(images.size());
-  for (size_t i = 0; i < images.size(); ++i) {
-    cv::Mat hsv, ch[3];
-    cv::cvtColor(images[i], hsv, cv::COLOR_BGR2HSV);
-    cv::split(hsv, ch);
-    ch[2].convertTo(value[i], CV_32F);
-  }
+  for (size_t i = 0; i < images.size(); ++i) ValueChannel(images[i]).convertTo(value[i], CV_32F);
   // Per pair of images met at a seam: each one's blurred V over their overlap.
   std::map<std::pair<int, int>, std::array<cv::Mat, 2>> blurred;
   auto pair_values = [&](int l, int m) -> const std::array<cv::Mat, 2>& {
