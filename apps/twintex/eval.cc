@@ -45,7 +45,9 @@ void RegisterEval(CLI::App* app) {
   views->excludes(holdout);
   cmd->add_option("--gt", a->gt, "Ground-truth folder of a synthetic scene (per-plane metrics)");
   cmd->add_option("--out", a->out, "Write the metrics as JSON");
-  cmd->add_option("--renders", a->renders, "Write photo | render | difference pictures here (and, with --gt, truth | output | difference per plane)");
+  cmd->add_option("--renders", a->renders,
+                  "Write photo | render | difference pictures here (and, with --gt, truth | output "
+                  "| difference per plane)");
   cmd->add_option("--lpips", a->lpips, "TorchScript LPIPS network");
   cmd->callback([a] {
     if (!a->lpips.empty())

@@ -99,16 +99,17 @@ TEST_F(EvalCliTest, OracleBeatsShiftedBeatsUntextured) {
 }
 
 TEST_F(EvalCliTest, BadInputs) {
-  auto r = test::RunCli("eval " + dir_->path().string() + " --model " + (*dir_ / "gt/oracle.glb").string() +
-                        " --views 9999.jpg");
+  auto r = test::RunCli("eval " + dir_->path().string() + " --model " +
+                        (*dir_ / "gt/oracle.glb").string() + " --views 9999.jpg");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("view '9999.jpg' is not in the scene"), std::string::npos) << r.err;
   r = test::RunCli("eval " + dir_->path().string() + " --model " + (*dir_ / "nope.glb").string() +
                    " --views 0000.jpg");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("nope.glb"), std::string::npos) << r.err;
-  r = test::RunCli("eval " + dir_->path().string() + " --model " + (*dir_ / "gt/oracle.glb").string() +
-                   " --views 0000.jpg --lpips " + (*dir_ / "lpips.pt").string());
+  r = test::RunCli("eval " + dir_->path().string() + " --model " +
+                   (*dir_ / "gt/oracle.glb").string() + " --views 0000.jpg --lpips " +
+                   (*dir_ / "lpips.pt").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("LPIPS"), std::string::npos) << r.err;
 }

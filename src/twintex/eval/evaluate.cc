@@ -207,8 +207,8 @@ PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane,
   m.ssim = Ssim(out.color, plane.texture, plane.mask);
   m.textured_fraction = static_cast<double>(cv::countNonZero(out.hit & plane.mask)) / m.mask_texels;
   m.line_error = LineAlignmentError(plane.texture, out.color, plane.mask);
-  m.edge_shift =
-      EdgeDisplacement(plane.texture, out.color, plane.mask, 5, &m.edges_found, &m.edge_texels_found);
+  m.edge_shift = EdgeDisplacement(plane.texture, out.color, plane.mask, 5, &m.edges_found,
+                                  &m.edge_texels_found);
   const double per_px = std::isfinite(output_texel) ? output_texel / plane.raster.texel : 1.0;
   m.truth_lines = MeasureTruthLines(plane.texture, out.color, plane.mask, per_px);
   if (!picture.empty()) {

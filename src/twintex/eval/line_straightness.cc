@@ -34,10 +34,16 @@ namespace {
 struct EdgeField {
   cv::Mat edges, gx, gy, magnitude, use;
 };
-EdgeField MakeEdgeField(const cv::Mat& image, const cv::Mat& use) {
-  cv::Mat gray, smooth;
-  if (image.channels() == 3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-  else gray = image;
+cv::Mat Gray(const cv::Mat& image) {
+  if (image.channels() == 1) return image;
+  cv::Mat gray;
+  cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  return gray;
+}
+
+// `gray`: 8-bit, one channel.
+EdgeField MakeEdgeField(const cv::Mat& gray, const cv::Mat& use) {
+  cv::Mat smooth;
   EdgeField f;
   f.use = use;
   cv::GaussianBlur(gray, smooth, cv::Size(5, 5), 1.0);
@@ -62,11 +68,11 @@ std::vector<EdgePoint> EdgePointsNear(const EdgeField& f, const LineSegment& l, 
   const Eigen::Vector2d dir = (l.b - l.a).normalized(), normal(-dir.y(), dir.x());
   const double length = l.Length(), cos20 = std::cos(20 * M_PI / 180);
   const int pad = int(std::ceil(band)) + 2;
-  const cv::Rect box =
-      cv::Rect(cv::Point(int(std::min(l.a.x(), l.b.x())) - pad, int(std::min(l.a.y(), l.b.y())) - pad),
-               cv::Point(int(std::max(l.a.x(), l.b.x())) + pad + 1,
-                         int(std::max(l.a.y(), l.b.y())) + pad + 1)) &
-      cv::Rect(1, 1, f.edges.cols - 2, f.edges.rows - 2);
+  const cv::Rect box = cv::Rect(cv::Point(int(std::min(l.a.x(), l.b.x())) - pad,
+                                          int(std::min(l.a.y(), l.b.y())) - pad),
+                                cv::Point(int(std::max(l.a.x(), l.b.x())) + pad + 1,
+                                          int(std::max(l.a.y(), l.b.y())) + pad + 1)) &
+                       cv::Rect(1, 1, f.edges.cols - 2, f.edges.rows - 2);
   const bool across_x = std::abs(normal.x()) >= std::abs(normal.y());
   std::vector<EdgePoint> points;
   for (int y = box.y; y < box.y + box.height; ++y)
@@ -79,11 +85,14 @@ std::vector<EdgePoint> EdgePointsNear(const EdgeField& f, const LineSegment& l, 
       const double gn = g.norm(), c = g.dot(normal) / std::max(gn, 1e-9);
       if (gn < 1e-6 || std::abs(c) < cos20) continue;
       const float m0 = f.magnitude.at<float>(y, x);
-      const float m_minus = across_x ? f.magnitude.at<float>(y, x - 1) : f.magnitude.at<float>(y - 1, x);
-      const float m_plus = across_x ? f.magnitude.at<float>(y, x + 1) : f.magnitude.at<float>(y + 1, x);
+      const float m_minus =
+          across_x ? f.magnitude.at<float>(y, x - 1) : f.magnitude.at<float>(y - 1, x);
+      const float m_plus =
+          across_x ? f.magnitude.at<float>(y, x + 1) : f.magnitude.at<float>(y + 1, x);
       const double den = m_minus - 2.0 * m0 + m_plus;
       const double shift = std::clamp(den < 0 ? 0.5 * (m_minus - m_plus) / den : 0.0, -0.5, 0.5);
-      const Eigen::Vector2d q = p + (across_x ? Eigen::Vector2d(shift, 0) : Eigen::Vector2d(0, shift));
+      const Eigen::Vector2d q =
+          p + (across_x ? Eigen::Vector2d(shift, 0) : Eigen::Vector2d(0, shift));
       const double offset = (q - l.a).dot(normal);
       if (std::abs(offset) <= band) points.push_back({q, along, offset, c > 0 ? 1 : -1});
     }
@@ -116,10 +125,7 @@ std::vector<Eigen::Vector2d> PointsAround(const std::vector<EdgePoint>& points, 
   return kept;
 }
 
-LineSet LongLines(const cv::Mat& image, const cv::Mat& use, double min_length) {
-  cv::Mat gray;
-  if (image.channels() == 3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-  else gray = image;
+LineSet LongLines(const cv::Mat& gray, const cv::Mat& use, double min_length) {
   auto used = [&](const Eigen::Vector2d& p) {
     const int x = int(p.x()), y = int(p.y());
     return use.empty() || (x >= 0 && y >= 0 && x < use.cols && y < use.rows && use.at<uchar>(y, x));
@@ -137,31 +143,33 @@ cv::Mat ErodedUse(const cv::Mat& mask) {
 }
 
 // Adds one line's RMS to the running figures (finished by Finish).
-void AddLine(LineStraightness& s, double rms, double& sum, size_t& straight) {
+void AddLine(LineStraightness& s, double rms, double& sum, double& straight) {
   ++s.lines;
   sum += rms;
   s.rms_max = std::max(s.rms_max, rms);
   straight += rms <= 0.5;
 }
-void Finish(LineStraightness& s, double sum, size_t straight) {
+// `sum`: of the lines' RMS; `straight`: how many are within 0.5 px.
+void Finish(LineStraightness& s, double sum, double straight) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   s.rms_mean = s.lines ? sum / s.lines : nan;
-  s.straight_fraction = s.lines ? double(straight) / s.lines : nan;
+  s.straight_fraction = s.lines ? straight / s.lines : nan;
   if (!s.lines) s.rms_max = nan;
 }
 }  // namespace
 
-LineStraightness MeasureLineStraightness(const cv::Mat& image, const cv::Mat& mask, double min_length) {
+LineStraightness MeasureLineStraightness(const cv::Mat& image, const cv::Mat& mask,
+                                         double min_length) {
   LineStraightness out;
-  const cv::Mat use = ErodedUse(mask);
-  const LineSet lines = LongLines(image, use, min_length);
-  const EdgeField field = MakeEdgeField(image, use);
-  double sum = 0;
-  size_t straight = 0;
+  const cv::Mat use = ErodedUse(mask), gray = Gray(image);
+  const LineSet lines = LongLines(gray, use, min_length);
+  const EdgeField field = MakeEdgeField(gray, use);
+  double sum = 0, straight = 0;
   for (const LineSegment& l : lines) {
     // The majority polarity, so that the other side of a thin bar does not count.
     const std::vector<EdgePoint> points = EdgePointsNear(field, l, 2.5);
-    const std::vector<Eigen::Vector2d> kept = PointsAround(points, MajorityPolarity(points), 0, 2.5);
+    const std::vector<Eigen::Vector2d> kept =
+        PointsAround(points, MajorityPolarity(points), 0, 2.5);
     if (kept.size() < 0.5 * l.Length()) continue;  // an edge seen over less than half its length
     AddLine(out, RmsFromStraight(kept), sum, straight);
   }
@@ -173,11 +181,11 @@ LineStraightness MeasureTruthLines(const cv::Mat& truth, const cv::Mat& output, 
                                    double texels_per_px, double min_length) {
   LineStraightness out;
   const double k = texels_per_px, band = 2.5 * k, search = 3 * k;
-  const cv::Mat use = ErodedUse(mask);
-  const EdgeField truth_field = MakeEdgeField(truth, use), out_field = MakeEdgeField(output, use);
-  double sum = 0;
-  size_t straight = 0;
-  for (const LineSegment& l : LongLines(truth, use, min_length * k)) {
+  const cv::Mat use = ErodedUse(mask), truth_gray = Gray(truth);
+  const EdgeField truth_field = MakeEdgeField(truth_gray, use),
+                  out_field = MakeEdgeField(Gray(output), use);
+  double sum = 0, straight = 0;
+  for (const LineSegment& l : LongLines(truth_gray, use, min_length * k)) {
     // A single straight edge in the truth: seen along most of its length, straight, and with no
     // parallel edge of its polarity within reach of the search below.
     const std::vector<EdgePoint> t = EdgePointsNear(truth_field, l, band + search);
@@ -191,7 +199,7 @@ LineStraightness MeasureTruthLines(const cv::Mat& truth, const cv::Mat& output, 
         all_of_sign - on_line.size() > 0.25 * on_line.size())
       continue;
     ++out.truth_lines;
-    // The same edge in the output: the offset (within +-5.5 px of the true line) where most
+    // The same edge in the output: the offset (within +-3 px of the true line) where most
     // edge pixels of its polarity lie; then piece by piece (about 50 output px each, so that a
     // step at a seam stays in), the offset within 2.5 px of that where most of the piece's lie,
     // and those within 1.5 px of it. A piece with too few (occluded, say) is left out.
@@ -213,9 +221,10 @@ LineStraightness MeasureTruthLines(const cv::Mat& truth, const cv::Mat& output, 
         in_piece[std::min(pieces - 1, int(e.along / l.Length() * pieces))].push_back(e);
     std::vector<Eigen::Vector2d> found;
     for (const std::vector<EdgePoint>& piece : in_piece) {
-      const std::vector<Eigen::Vector2d> kept = PointsAround(
-          piece, sign, peak(piece, line_offset - band, line_offset + band), 1.5 * k);
-      if (kept.size() >= 0.25 * l.Length() / pieces) found.insert(found.end(), kept.begin(), kept.end());
+      const std::vector<Eigen::Vector2d> kept =
+          PointsAround(piece, sign, peak(piece, line_offset - band, line_offset + band), 1.5 * k);
+      if (kept.size() >= 0.25 * l.Length() / pieces)
+        found.insert(found.end(), kept.begin(), kept.end());
     }
     if (found.size() < 0.5 * l.Length()) {
       ++out.missing;
@@ -238,10 +247,7 @@ LineStraightness CombineLineStraightness(const std::vector<LineStraightness>& pa
     sum += s.rms_mean * s.lines, straight += s.straight_fraction * s.lines;
     all.rms_max = std::max(all.rms_max, s.rms_max);
   }
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  all.rms_mean = all.lines ? sum / all.lines : nan;
-  all.straight_fraction = all.lines ? straight / all.lines : nan;
-  if (!all.lines) all.rms_max = nan;
+  Finish(all, sum, straight);
   return all;
 }
 

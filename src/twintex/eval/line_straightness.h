@@ -11,8 +11,8 @@
 namespace twintex {
 
 struct LineStraightness {
-  size_t lines = 0;        // long lines measured
-  double rms_mean = 0;     // mean over lines of the RMS distance of their edge pixels (px)
+  size_t lines = 0;     // long lines measured
+  double rms_mean = 0;  // mean over lines of the RMS distance of their edge pixels (px)
   double rms_max = 0;
   double straight_fraction = 0;  // of lines with RMS <= 0.5 px
   // MeasureTruthLines only: the truth's single straight edges, and those the output lacks.
@@ -36,11 +36,11 @@ LineStraightness MeasureLineStraightness(const cv::Mat& image, const cv::Mat& ma
 // polarity within the search below), and for each the RMS from straight of the same edge in
 // `output`: the offset (within +-3 output px of the true line) where most of its edge pixels of
 // that polarity lie; then along each piece of the line (about 50 output px), those within 1.5 px
-// of the offset (within 2.5 px of the line's) where most of the piece's lie. A shifted edge is straight; a bent or broken one (a warp's kink, a step at a
-// seam) is not: a step of h half way gives an RMS of h / 4. An edge the output shows along less than
-// half the line is counted in `missing`. `texels_per_px`: raster texels per output texel (the
-// RMS and `min_length` are in output texels). This measure has no floor of its own: on the truth
-// itself every line is straight.
+// of the offset (within 2.5 px of the line's) where most of the piece's lie. A shifted edge is
+// straight; a bent or broken one (a warp's kink, a step at a seam) is not: a step of h half way
+// gives an RMS of h / 4. An edge the output shows along less than half the line is counted in
+// `missing`. `texels_per_px`: raster texels per output texel (the RMS and `min_length` are in
+// output texels). This measure has no floor of its own: on the truth itself every line is straight.
 LineStraightness MeasureTruthLines(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
                                    double texels_per_px, double min_length = 200);
 

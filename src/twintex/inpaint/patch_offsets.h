@@ -23,8 +23,8 @@ std::vector<cv::Point> DominantOffsets(const cv::Mat& image, const cv::Mat& know
                                        const PatchOffsetOptions& options);
 
 // The principal directions of a facade's structural lines (LoL2 clusters' angles weighted by
-// their members): the first, and the strongest one at least 60 degrees from it (else 30). Radians in
-// [0, π); an empty result when there are no lines.
+// their members): the first, and the strongest one at least 60 degrees from it (else 30). Radians
+// in [0, π); an empty result when there are no lines.
 std::vector<double> PrincipalDirections(const std::vector<double>& angles,
                                         const std::vector<double>& weights);
 

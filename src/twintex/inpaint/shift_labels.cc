@@ -122,7 +122,7 @@ void OptimizeShiftLabels(const cv::Mat& image, const cv::Mat& known_in, const cv
           e00 = std::min(e00, e01 + e10);  // truncation: E11 = 0 <= ... keeps it submodular
           // E = e00 + (e10 - e00) x_p - e10 x_q + (e01 + e10 - e00) (1 - x_p) x_q
           keep[vp] += e00, take[vp] += e10;
-          take[vq] -= e10, keep[vq] += 0;
+          take[vq] -= e10;
           g.add_edge(vp, vq, e01 + e10 - e00, 0);
         } else if (vp >= 0) {
           keep[vp] += cost.Pair(p, q, sp, sq), take[vp] += cost.Pair(p, q, alpha, sq);

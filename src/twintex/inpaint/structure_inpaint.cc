@@ -232,11 +232,11 @@ void Sweep(Level* level_io, const std::vector<cv::Point>& candidates, bool coars
 cv::Mat LabelledPixels(const cv::Mat& hole, const cv::Mat& dist, double depth) {
   cv::Mat out = dist > depth, part;
   const int n = cv::connectedComponents(hole, part, 8, CV_32S);
-  std::vector<bool> open(n, false);
+  std::vector<bool> open(n, false);  // a part with a pixel on the image border
+  for (int x = 0; x < hole.cols; ++x)
+    open[part.at<int>(0, x)] = open[part.at<int>(hole.rows - 1, x)] = true;
   for (int y = 0; y < hole.rows; ++y)
-    for (int x = 0; x < hole.cols; ++x)
-      if ((x == 0 || y == 0 || x == hole.cols - 1 || y == hole.rows - 1))
-        open[part.at<int>(y, x)] = true;
+    open[part.at<int>(y, 0)] = open[part.at<int>(y, hole.cols - 1)] = true;
   for (int y = 0; y < hole.rows; ++y)
     for (int x = 0; x < hole.cols; ++x) {
       const int l = part.at<int>(y, x);

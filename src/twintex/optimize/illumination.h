@@ -17,15 +17,15 @@ namespace twintex {
 cv::Mat ValueChannel(const cv::Mat& bgr);
 
 struct IlluminationOptions {
-  bool enabled = true;          // illumination.enabled
-  bool gain_bias = true;        // illumination.gain_bias: the joint per-image gain/bias (ours)
-  bool histogram = true;        // illumination.histogram: §5.3's histogram specification
+  bool enabled = true;    // illumination.enabled
+  bool gain_bias = true;  // illumination.gain_bias: the joint per-image gain/bias (ours)
+  bool histogram = true;  // illumination.histogram: §5.3's histogram specification
   // illumination.local (ours): a smooth per-image ratio field matching the images before it in
   // their overlap (Gaussian, local_sigma px), fading to 1 away from it: the view-dependent
   // brightness that one curve per image cannot take out.
   bool local = true;
   double local_sigma = 6;
-  int min_overlap = 400;        // px: smaller overlaps are not used
+  int min_overlap = 400;  // px: smaller overlaps are not used
   int samples_per_pair = 20000;
   double regularisation = 1e-5;  // pull of gain to 1 and bias to 0, per sample
   std::string Check() const;

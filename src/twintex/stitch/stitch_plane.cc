@@ -314,8 +314,8 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
     if (!debug_dir.empty()) {
       cv::Mat lol = p.image.clone();
       DrawLines(&lol, segments, cv::Scalar(160, 160, 160), 1);
-      DrawLines(&lol, lol0, cv::Scalar(0, 0, 255),
-                2);  // detected in this frame; LoL1 is registered
+      // LoL0 as detected in this frame; LoL1 (below) is registered.
+      DrawLines(&lol, lol0, cv::Scalar(0, 0, 255), 2);
       LineSet matched, others;
       for (size_t j = 0; j < lol1.lines.size(); ++j)
         (lol1.edge[j] >= 0 ? matched : others).push_back(lol1.lines[j]);
