@@ -202,12 +202,8 @@ void RegisterEval(CLI::App* app) {
       j["mean"] = {{"psnr", num(mean(view_metrics, &ViewMetrics::psnr))},
                    {"ssim", num(mean(view_metrics, &ViewMetrics::ssim))},
                    {"textured_fraction", num(mean(view_metrics, &ViewMetrics::textured_fraction))}};
-      j["texture_lines"] = {{"min_length_px", 200},
-                            {"lines", straightness.lines},
-                            {"rms_mean_px", num(straightness.rms_mean)},
-                            {"rms_max_px", num(straightness.rms_max)},
-                            {"straight_fraction", num(straightness.straight_fraction)}};
-      if (!plane_metrics.empty()) j["truth_lines"] = ToJson(truth_lines);
+      j["texture_lines"] = ToJson(straightness, false);
+      if (!plane_metrics.empty()) j["truth_lines"] = ToJson(truth_lines, true);
       for (const auto& m : plane_metrics) j["planes"].push_back(ToJson(m));
       if (!plane_metrics.empty()) j["planes_mean"] = means_json(all_planes);
       if (!facades.empty()) {

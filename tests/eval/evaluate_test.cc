@@ -74,7 +74,9 @@ TEST_F(EvalCliTest, OracleBeatsShiftedBeatsUntextured) {
       EXPECT_TRUE(p["facade"].get<bool>()) << name;
       ++walls;
     }
-    if (name.find("ground") != std::string::npos) EXPECT_FALSE(p["facade"].get<bool>()) << name;
+    if (name.find("ground") != std::string::npos) {
+      EXPECT_FALSE(p["facade"].get<bool>()) << name;
+    }
   }
   EXPECT_GT(walls, 0u);
   EXPECT_EQ(best["facades_mean"]["planes"].get<size_t>(), walls);

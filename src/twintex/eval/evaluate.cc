@@ -259,15 +259,15 @@ nlohmann::json MetricJson(double v) {
   return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
 }
 
-nlohmann::json ToJson(const LineStraightness& s) {
+nlohmann::json ToJson(const LineStraightness& s, bool against_truth) {
   const auto num = MetricJson;
-  return {{"min_length_px", 200},
-          {"truth_lines", s.truth_lines},
-          {"lines", s.lines},
-          {"missing", s.missing},
-          {"rms_mean_px", num(s.rms_mean)},
-          {"rms_max_px", num(s.rms_max)},
-          {"straight_fraction", num(s.straight_fraction)}};
+  nlohmann::json j = {{"min_length_px", 200},
+                      {"lines", s.lines},
+                      {"rms_mean_px", num(s.rms_mean)},
+                      {"rms_max_px", num(s.rms_max)},
+                      {"straight_fraction", num(s.straight_fraction)}};
+  if (against_truth) j["truth_lines"] = s.truth_lines, j["missing"] = s.missing;
+  return j;
 }
 
 nlohmann::json ToJson(const ViewMetrics& m) {
@@ -295,7 +295,7 @@ nlohmann::json ToJson(const PlaneMetrics& m) {
           {"edge_shift_output_texels", num(m.EdgeShiftOutputTexels())},
           {"mask_texels", m.mask_texels},
           {"facade", m.facade},
-          {"truth_lines", ToJson(m.truth_lines)}};
+          {"truth_lines", ToJson(m.truth_lines, true)}};
 }
 
 }  // namespace twintex

@@ -91,7 +91,8 @@ TexturedModel GroundTruthProxyModel(const PolygonMesh& proxy,
 nlohmann::json MetricJson(double value);
 
 nlohmann::json ToJson(const ViewMetrics& m);
-nlohmann::json ToJson(const LineStraightness& s);
+// `against_truth`: MeasureTruthLines figures (with the truth's line count and those missing).
+nlohmann::json ToJson(const LineStraightness& s, bool against_truth);
 nlohmann::json ToJson(const PlaneMetrics& m);
 
 }  // namespace twintex
