@@ -131,34 +131,48 @@ void RegisterEval(CLI::App* app) {
                  [](const PlaneMetrics& m) { return m.facade; });
     struct PlaneMeans {
       double psnr, ssim, textured, line_error, edge_shift, found, shift_out, shift_out_pooled;
+      double seen_found, seen_shift_out, seen_shift_out_pooled;
     };
     auto plane_means = [&](const std::vector<PlaneMetrics>& items) {
+      auto shift_out = [](bool seen) {
+        return [seen](const PlaneMetrics& m) {
+          return m.OutputTexels(seen ? m.seen_edges : m.edges);
+        };
+      };
       return PlaneMeans{mean(items, &PlaneMetrics::psnr),
                         mean(items, &PlaneMetrics::ssim),
                         mean(items, &PlaneMetrics::textured_fraction),
                         mean(items, &PlaneMetrics::line_error),
-                        mean(items, &PlaneMetrics::edge_shift),
-                        mean(items, &PlaneMetrics::edges_found),
-                        mean(items, &PlaneMetrics::EdgeShiftOutputTexels),
-                        PooledEdgeShiftOutputTexels(items)};
+                        mean(items, [](const PlaneMetrics& m) { return m.edges.texels; }),
+                        mean(items, [](const PlaneMetrics& m) { return m.edges.found; }),
+                        mean(items, shift_out(false)),
+                        PooledEdgeShiftOutputTexels(items),
+                        mean(items, [](const PlaneMetrics& m) { return m.seen_edges.found; }),
+                        mean(items, shift_out(true)),
+                        PooledEdgeShiftOutputTexels(items, true)};
     };
     const PlaneMeans all_planes = plane_means(plane_metrics), facade_planes = plane_means(facades);
     auto print_means = [](const char* label, const PlaneMeans& m) {
-      fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}% {:>10}\n", label, Fmt(m.psnr, 2),
-                 Fmt(m.ssim, 4), Fmt(100 * m.textured, 1), Fmt(m.line_error, 2),
-                 Fmt(m.edge_shift, 2), Fmt(100 * m.found, 1), Fmt(m.shift_out, 2));
+      fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}% {:>10} {:>10}\n", label,
+                 Fmt(m.psnr, 2), Fmt(m.ssim, 4), Fmt(100 * m.textured, 1), Fmt(m.line_error, 2),
+                 Fmt(m.edge_shift, 2), Fmt(100 * m.found, 1), Fmt(m.shift_out, 2),
+                 Fmt(m.seen_shift_out, 2));
     };
     auto means_json = [](const PlaneMeans& m) {
       const auto num = MetricJson;
-      return nlohmann::json{{"psnr", num(m.psnr)},
-                            {"ssim", num(m.ssim)},
-                            {"textured_fraction", num(m.textured)},
-                            {"line_error_texels", num(m.line_error)},
-                            {"edge_shift_texels", num(m.edge_shift)},
-                            {"edge_shift_output_texels", num(m.shift_out)},
-                            // over the edge texels found, pooled (not one vote per plane)
-                            {"edge_shift_output_texels_per_edge", num(m.shift_out_pooled)},
-                            {"edges_found", num(m.found)}};
+      return nlohmann::json{
+          {"psnr", num(m.psnr)},
+          {"ssim", num(m.ssim)},
+          {"textured_fraction", num(m.textured)},
+          {"line_error_texels", num(m.line_error)},
+          {"edge_shift_texels", num(m.edge_shift)},
+          {"edge_shift_output_texels", num(m.shift_out)},
+          // over the edge texels found, pooled (not one vote per plane)
+          {"edge_shift_output_texels_per_edge", num(m.shift_out_pooled)},
+          {"edges_found", num(m.found)},
+          {"seen", {{"edge_shift_output_texels", num(m.seen_shift_out)},
+                    {"edge_shift_output_texels_per_edge", num(m.seen_shift_out_pooled)},
+                    {"edges_found", num(m.seen_found)}}}};
     };
     fmt::print("{:<16} {:>8} {:>7} {:>9} {:>6}\n", "view", "PSNR", "SSIM", "textured", "LPIPS");
     for (const auto& m : view_metrics)
@@ -169,18 +183,23 @@ void RegisterEval(CLI::App* app) {
                Fmt(mean(view_metrics, &ViewMetrics::ssim), 4),
                Fmt(100 * mean(view_metrics, &ViewMetrics::textured_fraction), 1), "n/a");
     if (!plane_metrics.empty()) {
-      fmt::print("\n{:<22} {:>8} {:>7} {:>9} {:>11} {:>10} {:>8} {:>10}\n", "plane (vs gt/)",
-                 "PSNR", "SSIM", "textured", "line err px", "edge shift", "found", "shift out");
+      fmt::print("\n{:<22} {:>8} {:>7} {:>9} {:>11} {:>10} {:>8} {:>10} {:>10}\n",
+                 "plane (vs gt/)", "PSNR", "SSIM", "textured", "line err px", "edge shift",
+                 "found", "shift out", "seen shift");
       for (const auto& m : plane_metrics)
-        fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}% {:>10}\n", m.name,
+        fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}% {:>10} {:>10}\n", m.name,
                    Fmt(m.psnr, 2), Fmt(m.ssim, 4), Fmt(100 * m.textured_fraction, 1),
-                   Fmt(m.line_error, 2), Fmt(m.edge_shift, 2), Fmt(100 * m.edges_found, 1),
-                   Fmt(m.EdgeShiftOutputTexels(), 2));
+                   Fmt(m.line_error, 2), Fmt(m.edges.texels, 2), Fmt(100 * m.edges.found, 1),
+                   Fmt(m.OutputTexels(m.edges), 2), Fmt(m.OutputTexels(m.seen_edges), 2));
       print_means("mean", all_planes);
       print_means("mean, facades", facade_planes);
-      fmt::print("(edge shift in gt texels; shift out: the same in the output's own texels)\n");
-      fmt::print("shift out over the edges found, pooled: {} (facades {})\n",
-                 Fmt(all_planes.shift_out_pooled, 2), Fmt(facade_planes.shift_out_pooled, 2));
+      fmt::print(
+          "(edge shift in gt texels; shift out: the same in the output's own texels; seen shift: "
+          "shift out over the texels an input photo sees, gt/ seen masks)\n");
+      fmt::print("shift out over the edges found, pooled: {} (facades {}); seen: {} (facades {})\n",
+                 Fmt(all_planes.shift_out_pooled, 2), Fmt(facade_planes.shift_out_pooled, 2),
+                 Fmt(all_planes.seen_shift_out_pooled, 2),
+                 Fmt(facade_planes.seen_shift_out_pooled, 2));
     }
     fmt::print(
         "\nlong lines (>= 200 px) in the textures: {}, RMS from straight {} px (max {}), {}% "

@@ -27,6 +27,7 @@
 #include "twintex/scene/photo_cache.h"
 #include "twintex/scene/ray_caster.h"
 #include "twintex/stitch/stitch_plane.h"
+#include "twintex/views/occluders.h"
 #include "twintex/views/view_selection.h"
 
 namespace twintex::cli {
@@ -36,6 +37,7 @@ namespace {
 struct TextureConfig {
   PlaneOptions planes;
   ViewOptions views;
+  OccluderOptions occluders;
   SelectOptions select;
   StitchOptions stitch;
   AtlasOptions atlas;
@@ -74,6 +76,11 @@ TextureConfig ReadConfig(const fs::path& path) {
   get("views", "texel_size", &c.views.texel_size);
   get("views", "max_texture_size", &c.views.max_texture_size);
   get("views", "visibility_cell", &c.views.visibility_cell);
+  get("views", "occluders", &c.occluders.enabled);
+  get("views", "occluder_cell", &c.occluders.cell);
+  get("views", "occluder_threshold", &c.occluders.threshold);
+  get("views", "occluder_min_agreeing", &c.occluders.min_agreeing);
+  get("views", "occluder_min_cells", &c.occluders.min_cells);
   get("select", "lambda_gradient", &c.select.lambda_gradient);
   get("select", "lambda_consistency", &c.select.lambda_consistency);
   get("select", "lambda_persp", &c.select.lambda_persp);
@@ -119,7 +126,7 @@ TextureConfig ReadConfig(const fs::path& path) {
   get("warp", "lambda_smooth", &c.stitch.warp.lambda_smooth);
   get("atlas", "max_texture_size", &c.atlas.max_texture_size);
   get("atlas", "padding", &c.atlas.padding);
-  for (const std::string& p : {c.planes.Check(), c.views.Check(), c.select.Check(),
+  for (const std::string& p : {c.planes.Check(), c.views.Check(), c.occluders.Check(), c.select.Check(),
                                c.stitch.Check(), c.atlas.Check(), c.inpaint.Check()})
     if (!p.empty()) throw InputError(path, p);
   return c;
@@ -302,8 +309,9 @@ void RegisterTexture(CLI::App* app) {
               throw InputError(work, fmt::format("no result for plane {} (run --stages views "
                                                  "first, with the same inputs and configuration)",
                                                  plane.id));
-            const PlaneCandidates candidates = FindCandidates(plane, scene, excluded, occluders,
-                                                              scene_scale, &photos, view_options);
+            PlaneCandidates candidates = FindCandidates(plane, scene, excluded, occluders,
+                                                        scene_scale, &photos, view_options);
+            const OccluderReport hidden = MaskOccluders(&candidates, config.occluders);
             const Selection selection = SelectViews(candidates, config.select);
             nlohmann::json r = {{"id", plane.id},
                                 {"area", plane.area},
@@ -311,6 +319,11 @@ void RegisterTexture(CLI::App* app) {
                                 {"faces", plane.faces.size()},
                                 {"candidates", candidates.images.size()},
                                 {"coverage_candidates", selection.coverage_candidates},
+                                {"occluders",
+                                 {{"enabled", config.occluders.enabled},
+                                  {"cells", hidden.cells},
+                                  {"flagged_cells", hidden.flagged_cells},
+                                  {"removed_fraction", hidden.removed_fraction}}},
                                 {"texel_size", candidates.raster.texel},
                                 {"texture_size",
                                  {candidates.raster.width - 2 * candidates.margin,

@@ -66,6 +66,9 @@ TEST_F(EvalCliTest, OracleBeatsShiftedBeatsUntextured) {
   EXPECT_GT(best["mean"]["textured_fraction"].get<double>(), 0.99);
   EXPECT_GT(best["planes_mean"]["ssim"].get<double>(), 0.99);
   EXPECT_LT(best["planes_mean"]["line_error_texels"].get<double>(), 0.1);
+  // Over the texels an input photo sees (gt/ seen masks), the oracle's edges are where they are.
+  EXPECT_LT(best["planes_mean"]["seen"]["edge_shift_output_texels"].get<double>(), 0.1);
+  EXPECT_GT(best["planes"][0]["seen_fraction"].get<double>(), 0.0);
   // Walls are facades, the ground is not; the facade mean is over the walls.
   size_t walls = 0;
   for (const auto& p : best["planes"]) {
@@ -148,9 +151,9 @@ TEST(EdgeDisplacementTest, MeasuresTheShiftOfTheSameEdges) {
 // plane's output texels: 2 on 300 edges and 3 on 100 give (600 + 300) / 400.
 TEST(EdgeDisplacementTest, PooledShiftWeightsPlanesByTheirEdges) {
   PlaneMetrics a, b, none;
-  a.edge_shift = 1.0, a.gt_texel = 1, a.output_texel = 0.5, a.edge_texels_found = 300;
-  b.edge_shift = 3.0, b.gt_texel = 1, b.output_texel = 1, b.edge_texels_found = 100;
-  none.edge_shift = std::numeric_limits<double>::quiet_NaN(), none.gt_texel = 1,
+  a.edges.texels = 1.0, a.gt_texel = 1, a.output_texel = 0.5, a.edges.texels_found = 300;
+  b.edges.texels = 3.0, b.gt_texel = 1, b.output_texel = 1, b.edges.texels_found = 100;
+  none.edges.texels = std::numeric_limits<double>::quiet_NaN(), none.gt_texel = 1,
   none.output_texel = 1;
   EXPECT_NEAR(PooledEdgeShiftOutputTexels({a, b, none}), 2.25, 1e-12);
   EXPECT_TRUE(std::isnan(PooledEdgeShiftOutputTexels({none})));

@@ -93,13 +93,26 @@ TEST(SynthSceneTest, WritesEverythingTheIssueLists) {
   const auto planes = nlohmann::json::parse(test::ReadText(tmp / "gt" / "planes.json"))["planes"];
   ASSERT_EQ(planes.size(), proxy.NumFaces());
   int walls_with_detail = 0;
+  double seen_total = 0, mask_total = 0;
   for (const auto& p : planes) {
     const double f = p["coincident_fraction"];
     if (std::string(p["name"]).find("wall") != std::string::npos && f > 0.3 && f < 0.97) ++walls_with_detail;
     const cv::Mat mask = cv::imread((tmp / "gt" / std::string(p["mask"])).string(), cv::IMREAD_GRAYSCALE);
     EXPECT_EQ(mask.cols, p["width"].get<int>());
+    // What the input photos see of it: part of the mask, as planes.json says.
+    const cv::Mat seen = cv::imread((tmp / "gt" / std::string(p["seen"])).string(), cv::IMREAD_GRAYSCALE);
+    ASSERT_EQ(seen.size(), mask.size());
+    EXPECT_EQ(cv::countNonZero(seen & ~mask), 0);
+    if (cv::countNonZero(mask) > 0) {
+      EXPECT_NEAR(p["seen_fraction"].get<double>(), double(cv::countNonZero(seen)) / cv::countNonZero(mask), 1e-9);
+    }
+    seen_total += cv::countNonZero(seen), mask_total += cv::countNonZero(mask);
   }
   EXPECT_GE(walls_with_detail, 8);
+  // Nine input photos see much of the building, not all of it (walls facing away, parts behind
+  // trees and other walls).
+  EXPECT_GT(seen_total, 0.3 * mask_total);
+  EXPECT_LT(seen_total, 0.99 * mask_total);
   // The written calibration is perturbed by about the requested amount.
   const Scene s = LoadScene(ResolveSceneFolder(tmp.path()));
   const auto photo = nlohmann::json::parse(test::ReadText(tmp / "gt" / "photometric.json"));

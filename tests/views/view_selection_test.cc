@@ -122,7 +122,7 @@ TEST(ProjectedImageTest, RectifiedPhotoMatchesGroundTruthTexture) {
   double best = 0;
   for (const ProjectedImage& p : c.images) {
     const cv::Mat both = p.mask & mask;
-    if (cv::countNonZero(both) < both.total() / 4) continue;
+    if (cv::countNonZero(both) < static_cast<int>(both.total() / 4)) continue;
     best = std::max(best, Ssim(p.image, texture, both));
     // A 3-texel shift of the same projection scores lower (the metric sees misalignment).
     cv::Mat shifted;

@@ -76,6 +76,14 @@ std::vector<GroundTruthPlane> ReadGroundTruthPlanes(const fs::path& gt_dir) {
       if (g.mask.empty()) throw InputError(msk, "cannot read ground-truth mask");
       if (g.texture.cols != g.raster.width || g.texture.rows != g.raster.height)
         throw InputError(tex, "size differs from planes.json");
+      if (g.mask.size() != g.texture.size()) throw InputError(msk, "size differs from planes.json");
+      if (p.contains("seen")) {  // scenes written before the seen masks have none
+        const fs::path seen = gt_dir / std::string(p.at("seen"));
+        g.seen = cv::imread(seen.string(), cv::IMREAD_GRAYSCALE);
+        if (g.seen.empty()) throw InputError(seen, "cannot read seen mask");
+        if (g.seen.size() != g.texture.size())
+          throw InputError(seen, "size differs from planes.json");
+      }
       planes.push_back(std::move(g));
     }
   } catch (const nlohmann::json::exception& e) {
@@ -199,16 +207,21 @@ PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane,
   m.output_texel = output_texel;
   m.mask_texels = cv::countNonZero(plane.mask);
   if (m.mask_texels == 0) {
-    m.psnr = m.ssim = m.textured_fraction = m.line_error = m.edge_shift = m.edges_found =
-        std::numeric_limits<double>::quiet_NaN();
+    m.psnr = m.ssim = m.textured_fraction = m.line_error = std::numeric_limits<double>::quiet_NaN();
     return m;
   }
   m.psnr = Psnr(out.color, plane.texture, plane.mask);
   m.ssim = Ssim(out.color, plane.texture, plane.mask);
   m.textured_fraction = static_cast<double>(cv::countNonZero(out.hit & plane.mask)) / m.mask_texels;
   m.line_error = LineAlignmentError(plane.texture, out.color, plane.mask);
-  m.edge_shift = EdgeDisplacement(plane.texture, out.color, plane.mask, 5, &m.edges_found,
-                                  &m.edge_texels_found);
+  m.edges.texels = EdgeDisplacement(plane.texture, out.color, plane.mask, 5, &m.edges.found,
+                                    &m.edges.texels_found);
+  if (!plane.seen.empty()) {
+    const cv::Mat seen = plane.mask & plane.seen;
+    m.seen_fraction = static_cast<double>(cv::countNonZero(seen)) / m.mask_texels;
+    m.seen_edges.texels = EdgeDisplacement(plane.texture, out.color, seen, 5, &m.seen_edges.found,
+                                           &m.seen_edges.texels_found);
+  }
   const double per_px = std::isfinite(output_texel) ? output_texel / plane.raster.texel : 1.0;
   m.truth_lines = MeasureTruthLines(plane.texture, out.color, plane.mask, per_px);
   if (!picture.empty()) {
@@ -221,13 +234,14 @@ PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane,
   return m;
 }
 
-double PooledEdgeShiftOutputTexels(const std::vector<PlaneMetrics>& planes) {
+double PooledEdgeShiftOutputTexels(const std::vector<PlaneMetrics>& planes, bool seen) {
   double sum = 0;
   size_t n = 0;
   for (const PlaneMetrics& m : planes) {
-    const double shift = m.EdgeShiftOutputTexels();
-    if (!std::isfinite(shift) || m.edge_texels_found == 0) continue;
-    sum += shift * m.edge_texels_found, n += m.edge_texels_found;
+    const EdgeShift& e = seen ? m.seen_edges : m.edges;
+    const double shift = m.OutputTexels(e);
+    if (!std::isfinite(shift) || e.texels_found == 0) continue;
+    sum += shift * e.texels_found, n += e.texels_found;
   }
   return n ? sum / n : std::numeric_limits<double>::quiet_NaN();
 }
@@ -287,12 +301,17 @@ nlohmann::json ToJson(const PlaneMetrics& m) {
           {"ssim", num(m.ssim)},
           {"textured_fraction", num(m.textured_fraction)},
           {"line_error_texels", num(m.line_error)},
-          {"edge_shift_texels", num(m.edge_shift)},
-          {"edges_found", num(m.edges_found)},
-          {"edge_texels_found", m.edge_texels_found},
+          {"edge_shift_texels", num(m.edges.texels)},
+          {"edges_found", num(m.edges.found)},
+          {"edge_texels_found", m.edges.texels_found},
           // The same shift in the output's own texels (the gt raster is usually finer).
           {"output_texel", num(m.output_texel)},
-          {"edge_shift_output_texels", num(m.EdgeShiftOutputTexels())},
+          {"edge_shift_output_texels", num(m.OutputTexels(m.edges))},
+          {"seen_fraction", num(m.seen_fraction)},
+          {"seen", {{"edge_shift_texels", num(m.seen_edges.texels)},
+                    {"edges_found", num(m.seen_edges.found)},
+                    {"edge_texels_found", m.seen_edges.texels_found},
+                    {"edge_shift_output_texels", num(m.OutputTexels(m.seen_edges))}}},
           {"mask_texels", m.mask_texels},
           {"facade", m.facade},
           {"truth_lines", ToJson(m.truth_lines, true)}};

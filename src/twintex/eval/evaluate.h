@@ -37,21 +37,32 @@ struct GroundTruthPlane {
   size_t face = 0;
   PlaneRaster raster;
   cv::Mat texture, mask;
+  cv::Mat seen;  // the texels of `mask` an input photo sees unoccluded (empty when not given)
 };
 std::vector<GroundTruthPlane> ReadGroundTruthPlanes(const std::filesystem::path& gt_dir);
+
+// The true edges found in the output (EdgeDisplacement) over a part of a plane.
+struct EdgeShift {
+  double texels = std::numeric_limits<double>::quiet_NaN();  // mean displacement, gt texels
+  double found = std::numeric_limits<double>::quiet_NaN();   // fraction of true edge texels found
+  size_t texels_found = 0;  // how many (the weight of the plane in a mean over edges)
+};
 
 struct PlaneMetrics {
   std::string name;
   double psnr = 0, ssim = 0;
   double textured_fraction = 0;  // of the gt mask
   double line_error = 0;         // mean distance (texels) from true edges to the output's
-  double edge_shift = 0;         // mean displacement (texels) of true edges found in the output
-  double edges_found = 0;        // fraction of true edge texels found in the output
-  size_t edge_texels_found = 0;  // how many (the weight of this plane in a mean over edges)
-  bool facade = false;           // a wall: normal within 60° of horizontal (not a roof or ground)
-  double gt_texel = 0;           // the truth's texel size (scene units)
+  EdgeShift edges;               // over the gt mask
+  // Over the part of the mask an input photo sees (GroundTruthPlane::seen): an edge that every
+  // photo sees through a tree has no "same edge" in any output. NaN without a seen mask.
+  EdgeShift seen_edges;
+  double seen_fraction = std::numeric_limits<double>::quiet_NaN();  // of the gt mask
+  bool facade = false;  // a wall: normal within 60° of horizontal (not a roof or ground)
+  double gt_texel = 0;  // the truth's texel size (scene units)
   double output_texel = std::numeric_limits<double>::quiet_NaN();  // the output's, on this plane
-  double EdgeShiftOutputTexels() const { return edge_shift * gt_texel / output_texel; }
+  // An edge shift in the output's own texels (the gt raster is usually finer).
+  double OutputTexels(const EdgeShift& e) const { return e.texels * gt_texel / output_texel; }
   size_t mask_texels = 0;
   LineStraightness truth_lines;  // MeasureTruthLines: the truth's straight lines in the output
 };
@@ -67,9 +78,10 @@ double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv:
 double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
                         double search, double* found, size_t* found_count = nullptr);
 
-// The edge shift in output texels averaged over the true edge texels found, all planes pooled
-// (each plane weighted by its edges found, not one vote per plane). NaN when none.
-double PooledEdgeShiftOutputTexels(const std::vector<PlaneMetrics>& planes);
+// The edge shift (`edges`, or `seen_edges` with `seen`) in output texels averaged over the true
+// edge texels found, all planes pooled (each plane weighted by its edges found, not one vote per
+// plane). NaN when none.
+double PooledEdgeShiftOutputTexels(const std::vector<PlaneMetrics>& planes, bool seen = false);
 
 // The texel size (scene units) of `model`'s texture on the faces lying in the plane: world area
 // over texture area, summed over those faces. NaN when no face lies in it.

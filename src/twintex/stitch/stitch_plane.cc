@@ -301,6 +301,7 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
     cv::dilate(p.mask, source_mask,
                cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * grow + 1, 2 * grow + 1)));
     source_mask &= frame;
+    if (!p.occluded.empty()) source_mask &= ~p.occluded;  // views/occluders: not where it is hidden
     Stitched st;
     cv::remap(p.image, st.image, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
     cv::remap(source_mask, st.mask, map, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_CONSTANT);

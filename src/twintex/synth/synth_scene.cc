@@ -197,6 +197,35 @@ size_t RenderPlaneTruth(const Renderer& buildings, const PlaneFrame& p, cv::Mat*
   return cv::countNonZero(inside);
 }
 
+// The texels of `mask` that at least one of `views` sees: the true surface point in frame, in
+// front of the plane, and no static geometry (trees, parked cars, other walls, balconies) on
+// the way to the camera. Where none does, no texturing method can show the truth's edges.
+cv::Mat SeenMask(const Renderer& world, const PlaneFrame& p, const cv::Mat& mask,
+                 const Camera& camera, const std::vector<const View*>& views) {
+  cv::Mat seen(mask.size(), CV_8UC1, cv::Scalar(0));
+  tbb::parallel_for(0, mask.rows, [&](int r) {
+    for (int c = 0; c < mask.cols; ++c) {
+      if (!mask.at<uchar>(r, c)) continue;
+      // Just outside the true surface, which lies within 1 cm of the plane where it coincides.
+      const Vec3 X = p.TexelCenter(c, r) + 0.015 * p.normal;
+      for (const View* v : views) {
+        const Vec3 to_camera = v->Center() - X;
+        if (to_camera.dot(p.normal) <= 0) continue;
+        const auto px = v->Project(camera, X);
+        if (!px || px->x() < 0 || px->y() < 0 || px->x() >= camera.width ||
+            px->y() >= camera.height)
+          continue;
+        const float dist = static_cast<float>(to_camera.norm());
+        if (world.Trace(X.cast<float>(), (to_camera / dist).cast<float>(), 0, 0, dist).hit)
+          continue;
+        seen.at<uchar>(r, c) = 255;
+        break;
+      }
+    }
+  });
+  return seen;
+}
+
 nlohmann::json Json(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
 }  // namespace
@@ -428,8 +457,15 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
     auto out = fmt::output_file((dir / "gt" / "photometric.json").string());
     out.print("{}\n", photo_json.dump(1));
   }
+  // Every `step`-th photo is held out for evaluation (holdout.txt); the others are the input.
+  const size_t holdout_step =
+      o.holdout_fraction > 0 ? static_cast<size_t>(std::round(1 / o.holdout_fraction)) : 0;
+  auto held_out = [&](size_t i) { return holdout_step && i % holdout_step == holdout_step / 2; };
   {
     const Renderer buildings_only(world.buildings.model());
+    std::vector<const View*> input_views;
+    for (size_t i = 0; i < n; ++i)
+      if (!held_out(i)) input_views.push_back(&views[i]);
     nlohmann::json planes;
     Progress progress("synth: plane truth", world.proxy.NumFaces(), "planes");
     for (size_t k = 0; k < world.proxy.NumFaces(); ++k) {
@@ -441,11 +477,16 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
       const std::string file = fmt::format("{:03d}", k);
       cv::imwrite((dir / "gt" / "planes" / (file + ".png")).string(), texture);
       cv::imwrite((dir / "gt" / "planes" / (file + "_mask.png")).string(), mask);
+      const cv::Mat seen = SeenMask(static_renderer, p, mask, camera, input_views);
+      cv::imwrite((dir / "gt" / "planes" / (file + "_seen.png")).string(), seen);
+      const double coincident = cv::countNonZero(mask);
       planes.push_back({{"face", k}, {"name", name}, {"texture", "planes/" + file + ".png"},
-                        {"mask", "planes/" + file + "_mask.png"}, {"corner", Json(p.corner)},
+                        {"mask", "planes/" + file + "_mask.png"},
+                        {"seen", "planes/" + file + "_seen.png"}, {"corner", Json(p.corner)},
                         {"u", Json(p.u)}, {"v", Json(p.v)}, {"normal", Json(p.normal)},
                         {"texel_size", p.texel}, {"width", p.width}, {"height", p.height},
-                        {"coincident_fraction", cv::countNonZero(mask) / std::max(1.0, double(inside))}});
+                        {"coincident_fraction", coincident / std::max(1.0, double(inside))},
+                        {"seen_fraction", cv::countNonZero(seen) / std::max(1.0, coincident)}});
       progress.Step();
     }
     nlohmann::json doc = {{"pixel_to_world", "X = corner + (col + 0.5) * texel_size * u - (row + 0.5) * texel_size * v"},
@@ -461,9 +502,8 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
   }
   {
     auto out = fmt::output_file((dir / "holdout.txt").string());
-    const size_t step = o.holdout_fraction > 0 ? static_cast<size_t>(std::round(1 / o.holdout_fraction)) : 0;
-    for (size_t i = 0; step && i < n; ++i)
-      if (i % step == step / 2) out.print("{}\n", views[i].name);
+    for (size_t i = 0; i < n; ++i)
+      if (held_out(i)) out.print("{}\n", views[i].name);
   }
   nlohmann::json j;
   j["generator"] = "twintex synth";

@@ -38,6 +38,7 @@ struct ProjectedImage {
   cv::Mat image;  // CV_8UC3, the plane raster's size
   cv::Mat mask;   // CV_8UC1, 255 where the texel is visible in this view
   cv::Mat frame;  // CV_8UC1, 255 where the photo covers the texel (one-texel fringe excluded)
+  cv::Mat occluded;  // CV_8UC1, taken from `mask`: an occluder hides the plane (MaskOccluders)
   double visible_fraction = 0;         // of the plane's area
   Eigen::Vector3d direction;           // unit viewing direction, camera centre to plane centre
   double gsd = 0;                      // scene units per pixel at the plane centre

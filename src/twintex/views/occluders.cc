@@ -1,0 +1,176 @@
+#include "twintex/views/occluders.h"
+
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+namespace twintex {
+
+std::string OccluderOptions::Check() const {
+  if (cell < 1 || cell > 256) return "views.occluder_cell must be 1..256";
+  if (!(threshold > 0)) return "views.occluder_threshold must be positive";
+  if (min_agreeing < 2) return "views.occluder_min_agreeing must be >= 2";
+  if (min_cells < 1 || min_cells > 64) return "views.occluder_min_cells must be 1..64";
+  return {};
+}
+
+namespace {
+
+// Mean colour per cell of one candidate, where its mask covers at least half of the cell.
+struct CellColours {
+  std::vector<Eigen::Vector3f> colour;
+  std::vector<uint8_t> valid;
+};
+
+CellColours MeanPerCell(const ProjectedImage& p, int cell, int gw, int gh) {
+  std::vector<Eigen::Vector3f> sum(static_cast<size_t>(gw) * gh, Eigen::Vector3f::Zero());
+  std::vector<int> count(sum.size(), 0);
+  for (int r = 0; r < p.mask.rows; ++r) {
+    const uchar* m = p.mask.ptr<uchar>(r);
+    const cv::Vec3b* px = p.image.ptr<cv::Vec3b>(r);
+    const size_t row = static_cast<size_t>(r / cell) * gw;
+    for (int c = 0; c < p.mask.cols; ++c)
+      if (m[c]) {
+        sum[row + c / cell] += Eigen::Vector3f(px[c][0], px[c][1], px[c][2]);
+        ++count[row + c / cell];
+      }
+  }
+  CellColours out;
+  out.colour.assign(sum.size(), Eigen::Vector3f::Zero());
+  out.valid.assign(sum.size(), 0);
+  for (int gy = 0; gy < gh; ++gy)
+    for (int gx = 0; gx < gw; ++gx) {
+      const size_t k = static_cast<size_t>(gy) * gw + gx;
+      const int area = (std::min((gx + 1) * cell, p.mask.cols) - gx * cell) *
+                       (std::min((gy + 1) * cell, p.mask.rows) - gy * cell);
+      if (count[k] == 0 || 2 * count[k] < area) continue;
+      out.colour[k] = sum[k] / static_cast<float>(count[k]);
+      out.valid[k] = 1;
+    }
+  return out;
+}
+
+// The densest mode of `x` (mean shift from the sample with the highest kernel density,
+// Gaussian kernel of `sigma`) and which samples lie within `threshold` of it.
+Eigen::Vector3f DensestMode(const std::vector<Eigen::Vector3f>& x, float sigma) {
+  const float k = -0.5f / (sigma * sigma);
+  size_t best = 0;
+  float best_density = -1;
+  for (size_t a = 0; a < x.size(); ++a) {
+    float d = 0;
+    for (const auto& b : x) d += std::exp(k * (x[a] - b).squaredNorm());
+    if (d > best_density) best_density = d, best = a;
+  }
+  Eigen::Vector3f mode = x[best];
+  for (int it = 0; it < 5; ++it) {
+    Eigen::Vector3f acc = Eigen::Vector3f::Zero();
+    float w = 0;
+    for (const auto& b : x) {
+      const float wi = std::exp(k * (mode - b).squaredNorm());
+      acc += wi * b, w += wi;
+    }
+    mode = acc / w;
+  }
+  return mode;
+}
+
+// Per cell: the candidates far from the consensus (outlier[i][cell]), where one is reached.
+// Colours are multiplied by `gain` (per candidate and channel) first.
+size_t FindOutliers(const std::vector<CellColours>& cells, const std::vector<Eigen::Vector3f>& gain,
+                    const OccluderOptions& o, std::vector<std::vector<uint8_t>>* outlier,
+                    std::vector<Eigen::Vector3f>* consensus, std::vector<uint8_t>* decided) {
+  const size_t n = cells.size(), m = cells[0].colour.size();
+  outlier->assign(n, std::vector<uint8_t>(m, 0));
+  consensus->assign(m, Eigen::Vector3f::Zero());
+  decided->assign(m, 0);
+  const float t2 = static_cast<float>(o.threshold * o.threshold);
+  tbb::parallel_for(size_t(0), m, [&](size_t k) {
+    std::vector<Eigen::Vector3f> x;
+    std::vector<size_t> who;
+    for (size_t i = 0; i < n; ++i)
+      if (cells[i].valid[k])
+        x.push_back(cells[i].colour[k].cwiseProduct(gain[i])), who.push_back(i);
+    if (static_cast<int>(x.size()) < o.min_agreeing) return;
+    const Eigen::Vector3f mode = DensestMode(x, static_cast<float>(o.threshold / 2));
+    size_t agreeing = 0;
+    for (const auto& c : x) agreeing += (c - mode).squaredNorm() <= t2;
+    if (static_cast<int>(agreeing) < o.min_agreeing || 2 * agreeing <= x.size()) return;
+    (*consensus)[k] = mode;
+    (*decided)[k] = 1;
+    for (size_t j = 0; j < x.size(); ++j)
+      if ((x[j] - mode).squaredNorm() > t2) (*outlier)[who[j]][k] = 1;
+  });
+  return std::count(decided->begin(), decided->end(), 1);
+}
+
+}  // namespace
+
+OccluderReport MaskOccluders(PlaneCandidates* c, const OccluderOptions& o) {
+  OccluderReport report;
+  const size_t n = c->images.size();
+  if (!o.enabled || static_cast<int>(n) < o.min_agreeing) return report;
+  const int W = c->raster.width, H = c->raster.height, s = o.cell;
+  const int gw = (W + s - 1) / s, gh = (H + s - 1) / s;
+  std::vector<CellColours> cells(n);
+  tbb::parallel_for(size_t(0), n,
+                    [&](size_t i) { cells[i] = MeanPerCell(c->images[i], s, gw, gh); });
+
+  // Exposure and white balance differ between photos: a first consensus on the raw colours,
+  // then each candidate's gain per channel (median ratio over its agreeing cells), then again.
+  std::vector<Eigen::Vector3f> gain(n, Eigen::Vector3f::Ones()), consensus;
+  std::vector<std::vector<uint8_t>> outlier;
+  std::vector<uint8_t> decided;
+  FindOutliers(cells, gain, o, &outlier, &consensus, &decided);
+  for (size_t i = 0; i < n; ++i) {
+    std::vector<float> ratio[3];
+    for (size_t k = 0; k < consensus.size(); ++k)
+      if (decided[k] && cells[i].valid[k] && !outlier[i][k])
+        for (int ch = 0; ch < 3; ++ch)
+          if (cells[i].colour[k][ch] > 8)
+            ratio[ch].push_back(consensus[k][ch] / cells[i].colour[k][ch]);
+    for (int ch = 0; ch < 3; ++ch) {
+      if (ratio[ch].size() < 16) continue;
+      std::nth_element(ratio[ch].begin(), ratio[ch].begin() + ratio[ch].size() / 2,
+                       ratio[ch].end());
+      gain[i][ch] = std::clamp(ratio[ch][ratio[ch].size() / 2], 0.5f, 2.0f);
+    }
+  }
+  report.cells = FindOutliers(cells, gain, o, &outlier, &consensus, &decided);
+
+  // Texels: the outlier cells, grown by half a cell (an occluder's fringe shifts a cell's mean
+  // less than the threshold), inside each candidate's mask.
+  std::vector<cv::Mat> occluded(n);
+  cv::Mat unoccluded(H, W, CV_8UC1, cv::Scalar(0));
+  const cv::Mat grow = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(s | 1, s | 1));
+  for (size_t i = 0; i < n; ++i) {
+    cv::Mat grid(gh, gw, CV_8UC1, outlier[i].data()), texels;
+    if (o.min_cells > 1)
+      cv::morphologyEx(
+          grid, grid, cv::MORPH_OPEN,
+          cv::getStructuringElement(cv::MORPH_RECT, cv::Size(o.min_cells, o.min_cells)));
+    report.flagged_cells += cv::countNonZero(grid);
+    cv::resize(grid * 255, texels, cv::Size(gw * s, gh * s), 0, 0, cv::INTER_NEAREST);
+    cv::dilate(texels(cv::Rect(0, 0, W, H)), occluded[i], grow);
+    occluded[i] &= c->images[i].mask;
+    unoccluded |= c->images[i].mask & ~occluded[i];
+  }
+  // Only where another candidate sees the texel unoccluded: nothing becomes unobserved.
+  double removed = 0, total = 0;
+  const double region = std::max(1, cv::countNonZero(c->region));
+  for (size_t i = 0; i < n; ++i) {
+    ProjectedImage& p = c->images[i];
+    total += cv::countNonZero(p.mask);
+    occluded[i] &= unoccluded;
+    removed += cv::countNonZero(occluded[i]);
+    p.mask &= ~occluded[i];
+    p.occluded = occluded[i];
+    p.visible_fraction = cv::countNonZero(p.mask & c->region) / region;
+  }
+  report.removed_fraction = total > 0 ? removed / total : 0;
+  return report;
+}
+
+}  // namespace twintex
