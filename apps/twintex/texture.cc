@@ -95,6 +95,7 @@ TextureConfig ReadConfig(const fs::path& path) {
   get("registration", "max_rotation_deg", &c.stitch.edges.max_rotation_deg);
   get("registration", "shift_prior", &c.stitch.edges.shift_prior);
   get("registration", "min_contrast", &c.stitch.edges.min_contrast);
+  get("registration", "single_edge_max_shift", &c.stitch.edges.single_edge_max_shift);
   get("lines", "match_distance_registered", &c.stitch.registered_match_distance);
   get("blend", "strip_width", &c.stitch.blend_strip);
   get("illumination", "enabled", &c.stitch.illumination.enabled);

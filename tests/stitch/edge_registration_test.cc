@@ -36,14 +36,16 @@ Facade MakeFacade(double angle_deg, const Eigen::Vector2d& shift) {
   };
   fill(corners, 180);
   for (double y = 60; y < 240; y += 45)
-    for (double x = 75; x < 330; x += 45) fill({{x, y}, {x + 25, y}, {x + 25, y + 30}, {x, y + 30}}, 30);
+    for (double x = 75; x < 330; x += 45)
+      fill({{x, y}, {x + 25, y}, {x + 25, y + 30}, {x, y + 30}}, 30);
   cv::resize(big, f.gray, cv::Size(400, 300), 0, 0, cv::INTER_AREA);
   return f;
 }
 
 double CornerError(const Facade& f, const Rigid2& T) {
   double worst = 0;
-  for (const BoundaryEdge& e : f.boundary) worst = std::max(worst, (T(f.S(e.segment.a)) - e.segment.a).norm());
+  for (const BoundaryEdge& e : f.boundary)
+    worst = std::max(worst, (T(f.S(e.segment.a)) - e.segment.a).norm());
   return worst;
 }
 
@@ -68,18 +70,48 @@ TEST(EdgeRegistrationTest, OneVisibleDirectionDeterminesOnlyTheShiftAcrossIt) {
   visible(cv::Rect(120, 45, 160, 30)).setTo(255);
   EdgeRegistrationOptions o;
   o.max_shift = 15;
+  o.single_edge_max_shift = 15;  // one edge may move it (the default holds 5 px: next test)
   const EdgeRegistration r = RegisterToBoundaryEdges(f.gray, all, visible, f.boundary, o);
   ASSERT_TRUE(r.determined);
   EXPECT_EQ(r.dof, 1);
   EXPECT_NEAR(r.transform.t.y(), -5, 0.3);
   EXPECT_NEAR(r.transform.t.x(), 0, 1e-9);
+  EXPECT_FALSE(r.single_edge_held);
+  o.single_edge_max_shift = EdgeRegistrationOptions().single_edge_max_shift;
+  const EdgeRegistration held = RegisterToBoundaryEdges(f.gray, all, visible, f.boundary, o);
+  EXPECT_TRUE(held.single_edge_held);
+  EXPECT_TRUE(held.transform.t.isZero());
+}
+
+// The failure that single_edge_max_shift prevents: the wall goes on above B_i's top edge (an
+// upper storey set back, the same colour), so that edge has no contrast, and a bright band runs
+// 8 px below it. Seen only there, the one edge takes the band's edge for itself.
+TEST(EdgeRegistrationTest, OneEdgeDoesNotJumpToABandParallelToIt) {
+  cv::Mat gray(300, 400, CV_8UC1, cv::Scalar(180));
+  gray.rowRange(58, 66).setTo(240);
+  const std::vector<Eigen::Vector2d> corners = {{60, 50}, {340, 50}, {340, 250}, {60, 250}};
+  const auto boundary = BoundaryEdges({corners});
+  const cv::Mat all(gray.size(), CV_8UC1, cv::Scalar(255));
+  cv::Mat visible(gray.size(), CV_8UC1, cv::Scalar(0));
+  visible(cv::Rect(120, 45, 160, 30)).setTo(255);
+  EdgeRegistrationOptions o;
+  o.max_shift = 15;
+  o.single_edge_max_shift = 15;
+  const EdgeRegistration jumped = RegisterToBoundaryEdges(gray, all, visible, boundary, o);
+  ASSERT_TRUE(jumped.determined);
+  EXPECT_GT(std::abs(jumped.transform.t.y()), 6);  // the band's edge, 8 px away
+  o.single_edge_max_shift = EdgeRegistrationOptions().single_edge_max_shift;
+  const EdgeRegistration held = RegisterToBoundaryEdges(gray, all, visible, boundary, o);
+  EXPECT_TRUE(held.single_edge_held);
+  EXPECT_TRUE(held.transform.t.isZero());
 }
 
 TEST(EdgeRegistrationTest, TooLittleOfTheBoundaryInsideThePhotoIsNotDetermined) {
   const Facade f = MakeFacade(0, {0, 0});
   cv::Mat inside(f.gray.size(), CV_8UC1, cv::Scalar(0));
   inside(cv::Rect(150, 100, 100, 100)).setTo(255);  // a crop of the wall without its edges
-  const EdgeRegistration r = RegisterToBoundaryEdges(f.gray, inside, inside, f.boundary, EdgeRegistrationOptions{});
+  const EdgeRegistration r =
+      RegisterToBoundaryEdges(f.gray, inside, inside, f.boundary, EdgeRegistrationOptions{});
   EXPECT_FALSE(r.determined);
   EXPECT_TRUE(r.transform.t.isZero());
 }

@@ -16,6 +16,7 @@ std::string EdgeRegistrationOptions::Check() const {
   if (min_samples < 2) return "registration.min_samples must be >= 2";
   if (!(min_contrast >= 0)) return "registration.min_contrast must be >= 0";
   if (!(shift_prior >= 0)) return "registration.shift_prior must be >= 0";
+  if (!(single_edge_max_shift >= 0)) return "registration.single_edge_max_shift must be >= 0";
   return {};
 }
 
@@ -299,6 +300,12 @@ EdgeRegistration RegisterToBoundaryEdges(const cv::Mat& gray, const cv::Mat& ins
     out.weak_edges_dropped = true;
   }
   out.contrast = contrast;  // where the first search placed the edges
+  int strong = 0;
+  for (int e = 0; e < edges; ++e) strong += means.counts()[e] && contrast[e] >= o.min_contrast;
+  if (out.determined && strong <= 1 && out.transform.t.norm() > o.single_edge_max_shift) {
+    out.transform = Rigid2();
+    out.single_edge_held = true;
+  }
   return out;
 }
 

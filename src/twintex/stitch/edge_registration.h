@@ -16,34 +16,41 @@
 namespace twintex {
 
 struct EdgeRegistrationOptions {
-  double max_shift = 30;         // registration.max_shift (px): the search radius
-  double max_rotation_deg = 1;   // registration.max_rotation_deg
+  double max_shift = 30;        // registration.max_shift (px): the search radius
+  double max_rotation_deg = 1;  // registration.max_rotation_deg
   double rotation_step_deg = 0.25;
   // registration.shift_prior: the score loses shift_prior x (|shift| / max_shift)^2, so that of
   // two near-equal maxima (a facade's repeated horizontal lines) the smaller motion wins.
   double shift_prior = 3;
-  double sample_step = 1.5;      // px between samples along B_i
-  int min_samples = 40;          // per direction; fewer: that direction is not determined
+  double sample_step = 1.5;  // px between samples along B_i
+  int min_samples = 40;      // per direction; fewer: that direction is not determined
   // registration.min_contrast: an edge whose mean gradient across it, where the search put it,
   // is below this x the photo's mean gradient does not take part (a second search without it).
   double min_contrast = 1.5;
+  // registration.single_edge_max_shift (px): when one boundary edge alone fixes the motion (the
+  // others unseen or without contrast), a shift beyond this is not taken: a facade's bands run
+  // parallel to its edges, and one edge cannot tell them from itself (synthetic building, true
+  // poses: such shifts made it worse in 7 of 10 cases over three seeds). Identity then.
+  double single_edge_max_shift = 3;
   std::string Check() const;
 };
 
 struct EdgeRegistration {
-  Rigid2 transform;          // projection -> B_i's texel frame, like ICP's
-  bool determined = false;   // false: too little of B_i inside the photo; identity
-  int dof = 0;               // 3: rotation and shift; 1: shift across one edge direction only
+  Rigid2 transform;         // projection -> B_i's texel frame, like ICP's
+  bool determined = false;  // false: too little of B_i inside the photo; identity
+  int dof = 0;              // 3: rotation and shift; 1: shift across one edge direction only
   size_t samples = 0;
   bool weak_edges_dropped = false;
-  std::vector<double> contrast;  // per boundary edge seen: mean gradient across it / the photo's
+  bool single_edge_held = false;  // single_edge_max_shift: the motion found was not taken
+  std::vector<double> contrast;   // per boundary edge seen: mean gradient across it / the photo's
   double score_identity = 0, score = 0;  // mean |gradient . normal| along B_i
 };
 
 // `gray`: the projection (8-bit); `inside`: where it holds photo pixels (non-zero); `visible`:
 // where the photo sees the plane itself (samples of B_i need it within a few pixels: elsewhere
 // the projection shows an occluder).
-EdgeRegistration RegisterToBoundaryEdges(const cv::Mat& gray, const cv::Mat& inside, const cv::Mat& visible,
+EdgeRegistration RegisterToBoundaryEdges(const cv::Mat& gray, const cv::Mat& inside,
+                                         const cv::Mat& visible,
                                          const std::vector<BoundaryEdge>& boundary,
                                          const EdgeRegistrationOptions& options);
 

@@ -209,6 +209,7 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
                      {"dof", by_edges.dof},
                      {"samples", by_edges.samples},
                      {"weak_edges_dropped", by_edges.weak_edges_dropped},
+                     {"single_edge_held", by_edges.single_edge_held},
                      {"edge_contrast", by_edges.contrast},
                      {"score_identity", by_edges.score_identity},
                      {"score", by_edges.score},
