@@ -303,6 +303,7 @@ EdgeRegistration RegisterToBoundaryEdges(const cv::Mat& gray, const cv::Mat& ins
   int strong = 0;
   for (int e = 0; e < edges; ++e) strong += means.counts()[e] && contrast[e] >= o.min_contrast;
   if (out.determined && strong <= 1 && out.transform.t.norm() > o.single_edge_max_shift) {
+    out.held = out.transform;
     out.transform = Rigid2();
     out.single_edge_held = true;
   }

@@ -31,6 +31,7 @@ struct EdgeRegistrationOptions {
   // others unseen or without contrast), a shift beyond this is not taken: a facade's bands run
   // parallel to its edges, and one edge cannot tell them from itself (synthetic building, true
   // poses: such shifts made it worse in 7 of 10 cases over three seeds). Identity then.
+  // StitchPlane applies it to the first image of a plane only.
   double single_edge_max_shift = 3;
   std::string Check() const;
 };
@@ -42,6 +43,7 @@ struct EdgeRegistration {
   size_t samples = 0;
   bool weak_edges_dropped = false;
   bool single_edge_held = false;  // single_edge_max_shift: the motion found was not taken
+  Rigid2 held;                    // that motion (identity unless single_edge_held)
   std::vector<double> contrast;   // per boundary edge seen: mean gradient across it / the photo's
   double score_identity = 0, score = 0;  // mean |gradient . normal| along B_i
 };

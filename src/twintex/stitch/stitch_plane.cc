@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -204,7 +205,12 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
                  {"used", align.converged}};
     EdgeRegistration by_edges;
     if (o.registration == "edges") {
-      by_edges = RegisterToBoundaryEdges(gray, frame, p.mask, boundary, o.edges);
+      // The first image is registered to B_i alone, so one edge may not move it far
+      // (single_edge_max_shift); the later ones are also matched to the lines stitched before
+      // them, and holding them at identity measured worse (bench/RESULTS.md).
+      EdgeRegistrationOptions eo = o.edges;
+      if (n > 0) eo.single_edge_max_shift = std::numeric_limits<double>::infinity();
+      by_edges = RegisterToBoundaryEdges(gray, frame, p.mask, boundary, eo);
       ir["edges"] = {{"determined", by_edges.determined},
                      {"dof", by_edges.dof},
                      {"samples", by_edges.samples},
