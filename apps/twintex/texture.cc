@@ -127,8 +127,9 @@ TextureConfig ReadConfig(const fs::path& path) {
   get("warp", "lambda_smooth", &c.stitch.warp.lambda_smooth);
   get("atlas", "max_texture_size", &c.atlas.max_texture_size);
   get("atlas", "padding", &c.atlas.padding);
-  for (const std::string& p : {c.planes.Check(), c.views.Check(), c.occluders.Check(), c.select.Check(),
-                               c.stitch.Check(), c.atlas.Check(), c.inpaint.Check()})
+  for (const std::string& p :
+       {c.planes.Check(), c.views.Check(), c.occluders.Check(), c.select.Check(), c.stitch.Check(),
+        c.atlas.Check(), c.inpaint.Check()})
     if (!p.empty()) throw InputError(path, p);
   return c;
 }

@@ -24,7 +24,7 @@ struct OccluderOptions {
 
 struct OccluderReport {
   size_t cells = 0;             // cells where a consensus was reached
-  size_t flagged_cells = 0;     // (candidate, cell) pairs far from the consensus
+  size_t flagged_cells = 0;     // (candidate, cell) pairs far from the consensus, after the opening
   double removed_fraction = 0;  // texels taken from the candidates' masks, of their total
 };
 
