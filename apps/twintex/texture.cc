@@ -193,6 +193,20 @@ void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCand
                   2);
   }
   cv::imwrite((dir / fmt::format("plane_{:03d}_selection.png", plane.id)).string(), order);
+  // The occluder check (views/occluders): where a selected view lost texels to it, what that
+  // view saw there (tinted magenta) over the composite the others give.
+  cv::Mat hidden = overlay.image.clone(), shown(c.region.size(), CV_8UC1, cv::Scalar(0));
+  for (const SelectionStep& st : s.steps) {
+    const ProjectedImage& p = c.images[st.candidate];
+    if (p.occluded.empty()) continue;
+    const cv::Mat m = p.occluded & ~shown;
+    cv::Mat blended;
+    cv::addWeighted(p.image, 0.5, cv::Mat(p.image.size(), CV_8UC3, cv::Scalar(255, 0, 255)), 0.5,
+                    0, blended);
+    blended.copyTo(hidden, m);
+    shown |= m;
+  }
+  cv::imwrite((dir / fmt::format("plane_{:03d}_occluders.png", plane.id)).string(), hidden);
   cv::imwrite((dir / fmt::format("plane_{:03d}_texture.png", plane.id)).string(), t.image);
 }
 

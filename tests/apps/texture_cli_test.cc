@@ -30,7 +30,7 @@ TEST_F(TextureCliTest, TexturesTheBuildingWithinTheIssueLimits) {
                               " --out " + out.string() + " --debug");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* f : {"model.obj", "model.mtl", "model_atlas_0.png", "model.glb", "report.json",
-                        "debug/plane_000_selection.png"})
+                        "debug/plane_000_selection.png", "debug/plane_000_occluders.png"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   const auto report = nlohmann::json::parse(test::ReadText(out / "report.json"));
   const std::string holdout = test::ReadText(scene / "holdout.txt");
