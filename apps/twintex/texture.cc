@@ -201,8 +201,8 @@ void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCand
     if (p.occluded.empty()) continue;
     const cv::Mat m = p.occluded & ~shown;
     cv::Mat blended;
-    cv::addWeighted(p.image, 0.5, cv::Mat(p.image.size(), CV_8UC3, cv::Scalar(255, 0, 255)), 0.5,
-                    0, blended);
+    cv::addWeighted(p.image, 0.5, cv::Mat(p.image.size(), CV_8UC3, cv::Scalar(255, 0, 255)), 0.5, 0,
+                    blended);
     blended.copyTo(hidden, m);
     shown |= m;
   }
