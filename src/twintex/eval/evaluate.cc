@@ -98,15 +98,19 @@ namespace {
 struct EdgeMaps {
   cv::Mat gt_gray, out_gray, gt_edges, out_edges;
 };
-EdgeMaps FindEdges(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask) {
+cv::Mat Inner(const cv::Mat& mask) {
+  cv::Mat inner;
+  cv::erode(mask, inner, cv::Mat(), cv::Point(-1, -1), 3);
+  return inner;
+}
+// Without a mask, the truth's edges everywhere.
+EdgeMaps FindEdges(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask = {}) {
   EdgeMaps e;
   cv::cvtColor(truth, e.gt_gray, cv::COLOR_BGR2GRAY);
   cv::cvtColor(output, e.out_gray, cv::COLOR_BGR2GRAY);
   cv::Canny(e.gt_gray, e.gt_edges, 50, 150);
   cv::Canny(e.out_gray, e.out_edges, 50, 150);
-  cv::Mat inner;
-  cv::erode(mask, inner, cv::Mat(), cv::Point(-1, -1), 3);
-  e.gt_edges.setTo(0, inner == 0);
+  if (!mask.empty()) e.gt_edges.setTo(0, Inner(mask) == 0);
   return e;
 }
 }  // namespace
@@ -130,25 +134,39 @@ double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv:
 
 double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
                         double search, double* found, size_t* found_count) {
-  const EdgeMaps e = FindEdges(truth, output, mask);
-  const cv::Mat &gt_edges = e.gt_edges, &out_edges = e.out_edges;
+  const EdgeShift e = EdgeDisplacements(truth, output, {mask}, search)[0];
+  if (found) *found = e.found;
+  if (found_count) *found_count = e.texels_found;
+  return e.texels;
+}
+
+std::vector<EdgeShift> EdgeDisplacements(const cv::Mat& truth, const cv::Mat& output,
+                                         const std::vector<cv::Mat>& masks, double search) {
+  const EdgeMaps e = FindEdges(truth, output);
+  const cv::Mat& out_edges = e.out_edges;
+  std::vector<cv::Mat> inner;
+  cv::Mat any(truth.size(), CV_8UC1, cv::Scalar(0));
+  for (const cv::Mat& m : masks) {
+    inner.push_back(Inner(m) & e.gt_edges);
+    any |= inner.back();
+  }
   cv::Mat gx[2], gy[2];
   const cv::Mat* grays[2] = {&e.gt_gray, &e.out_gray};
   for (int i = 0; i < 2; ++i) {
     cv::Sobel(*grays[i], gx[i], CV_32F, 1, 0);
     cv::Sobel(*grays[i], gy[i], CV_32F, 0, 1);
   }
+  // Per true edge pixel, the distance to the nearest agreeing output edge (above `search`:
+  // none; a pixel without gradient direction has none).
   const int w = static_cast<int>(std::ceil(search));
   const double cos30 = std::cos(M_PI / 6);
-  double sum = 0;
-  size_t n = 0, total = 0;
-  for (int r = 0; r < gt_edges.rows; ++r)
-    for (int c = 0; c < gt_edges.cols; ++c) {
-      if (!gt_edges.at<uchar>(r, c)) continue;
-      ++total;
+  cv::Mat best(truth.size(), CV_64F, cv::Scalar(search + 1));
+  for (int r = 0; r < any.rows; ++r)
+    for (int c = 0; c < any.cols; ++c) {
+      if (!any.at<uchar>(r, c)) continue;
       const double ax = gx[0].at<float>(r, c), ay = gy[0].at<float>(r, c), an = std::hypot(ax, ay);
       if (an < 1e-6) continue;
-      double best = search + 1;
+      double& b = best.at<double>(r, c);
       for (int dr = -w; dr <= w; ++dr)
         for (int dc = -w; dc <= w; ++dc) {
           const int rr = r + dr, cc = c + dc;
@@ -156,16 +174,30 @@ double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::M
               !out_edges.at<uchar>(rr, cc))
             continue;
           const double d = std::hypot(dr, dc);
-          if (d >= best) continue;
+          if (d >= b) continue;
           const double bx = gx[1].at<float>(rr, cc), by = gy[1].at<float>(rr, cc),
                        bn = std::hypot(bx, by);
-          if (bn > 1e-6 && (ax * bx + ay * by) / (an * bn) >= cos30) best = d;
+          if (bn > 1e-6 && (ax * bx + ay * by) / (an * bn) >= cos30) b = d;
         }
-      if (best <= search) sum += best, ++n;
     }
-  if (found) *found = total ? double(n) / total : std::numeric_limits<double>::quiet_NaN();
-  if (found_count) *found_count = n;
-  return n ? sum / n : std::numeric_limits<double>::quiet_NaN();
+  std::vector<EdgeShift> shifts;
+  for (const cv::Mat& edges : inner) {
+    double sum = 0;
+    size_t n = 0, total = 0;
+    for (int r = 0; r < edges.rows; ++r)
+      for (int c = 0; c < edges.cols; ++c) {
+        if (!edges.at<uchar>(r, c)) continue;
+        ++total;
+        const double b = best.at<double>(r, c);
+        if (b <= search) sum += b, ++n;
+      }
+    EdgeShift s;
+    s.found = total ? double(n) / total : std::numeric_limits<double>::quiet_NaN();
+    s.texels_found = n;
+    s.texels = n ? sum / n : std::numeric_limits<double>::quiet_NaN();
+    shifts.push_back(s);
+  }
+  return shifts;
 }
 
 double OutputTexelSize(const TexturedModel& model, const GroundTruthPlane& plane) {
@@ -214,14 +246,14 @@ PlaneMetrics EvaluatePlane(const Renderer& model, const GroundTruthPlane& plane,
   m.ssim = Ssim(out.color, plane.texture, plane.mask);
   m.textured_fraction = static_cast<double>(cv::countNonZero(out.hit & plane.mask)) / m.mask_texels;
   m.line_error = LineAlignmentError(plane.texture, out.color, plane.mask);
-  m.edges.texels = EdgeDisplacement(plane.texture, out.color, plane.mask, 5, &m.edges.found,
-                                    &m.edges.texels_found);
+  std::vector<cv::Mat> parts = {plane.mask};
   if (!plane.seen.empty()) {
-    const cv::Mat seen = plane.mask & plane.seen;
-    m.seen_fraction = static_cast<double>(cv::countNonZero(seen)) / m.mask_texels;
-    m.seen_edges.texels = EdgeDisplacement(plane.texture, out.color, seen, 5, &m.seen_edges.found,
-                                           &m.seen_edges.texels_found);
+    parts.push_back(plane.mask & plane.seen);
+    m.seen_fraction = static_cast<double>(cv::countNonZero(parts.back())) / m.mask_texels;
   }
+  const std::vector<EdgeShift> shifts = EdgeDisplacements(plane.texture, out.color, parts, 5);
+  m.edges = shifts[0];
+  if (shifts.size() > 1) m.seen_edges = shifts[1];
   const double per_px = std::isfinite(output_texel) ? output_texel / plane.raster.texel : 1.0;
   m.truth_lines = MeasureTruthLines(plane.texture, out.color, plane.mask, per_px);
   if (!picture.empty()) {

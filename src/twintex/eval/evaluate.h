@@ -77,6 +77,10 @@ double LineAlignmentError(const cv::Mat& truth, const cv::Mat& output, const cv:
 // mean distance over the true edge pixels that have one; `found` gets their fraction.
 double EdgeDisplacement(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
                         double search, double* found, size_t* found_count = nullptr);
+// The same over several masks, the edges and the search done once (each true edge pixel's
+// nearest agreeing output edge does not depend on the mask).
+std::vector<EdgeShift> EdgeDisplacements(const cv::Mat& truth, const cv::Mat& output,
+                                         const std::vector<cv::Mat>& masks, double search);
 
 // The edge shift (`edges`, or `seen_edges` with `seen`) in output texels averaged over the true
 // edge texels found, all planes pooled (each plane weighted by its edges found, not one vote per

@@ -53,8 +53,8 @@ CellColours MeanPerCell(const ProjectedImage& p, int cell, int gw, int gh) {
   return out;
 }
 
-// The densest mode of `x` (mean shift from the sample with the highest kernel density,
-// Gaussian kernel of `sigma`) and which samples lie within `threshold` of it.
+// The densest mode of `x`: mean shift from the sample with the highest kernel density
+// (Gaussian kernel of `sigma`).
 Eigen::Vector3f DensestMode(const std::vector<Eigen::Vector3f>& x, float sigma) {
   const float k = -0.5f / (sigma * sigma);
   size_t best = 0;
