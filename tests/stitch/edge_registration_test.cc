@@ -104,6 +104,7 @@ TEST(EdgeRegistrationTest, OneEdgeDoesNotJumpToABandParallelToIt) {
   const EdgeRegistration held = RegisterToBoundaryEdges(gray, all, visible, boundary, o);
   EXPECT_TRUE(held.single_edge_held);
   EXPECT_TRUE(held.transform.t.isZero());
+  EXPECT_NEAR(held.held.t.y(), jumped.transform.t.y(), 1e-9);  // what it did not take
 }
 
 TEST(EdgeRegistrationTest, TooLittleOfTheBoundaryInsideThePhotoIsNotDetermined) {

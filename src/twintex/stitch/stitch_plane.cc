@@ -216,6 +216,7 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
                      {"samples", by_edges.samples},
                      {"weak_edges_dropped", by_edges.weak_edges_dropped},
                      {"single_edge_held", by_edges.single_edge_held},
+                     {"held_translation_px", {by_edges.held.t.x(), by_edges.held.t.y()}},
                      {"edge_contrast", by_edges.contrast},
                      {"score_identity", by_edges.score_identity},
                      {"score", by_edges.score},
