@@ -4,7 +4,8 @@
     bench/true_registration.py SCENE OUT      (OUT: a `twintex texture SCENE --out OUT` folder)
 
 For each plane and each photo its stitching registered (report.json, `stitch.images`): where
-the written, noisy calibration (SCENE/sparse) puts the content of 49 points of the plane's
+the written, noisy calibration (SCENE/sparse; for a photo whose pose the run refined,
+report.json's `poses`) puts the content of 49 points of the plane's
 stitching raster, against where the true pose (SCENE/gt/photometric.json) puts it, in texels
 (the mean displacement D); then what is left after the registration's shift t (|D + t|; the
 rotation, below 1 degree, is left out). `held` marks a first image whose one-edge shift
@@ -46,6 +47,12 @@ def main(scene, out):
     K = [[f, 0, cx], [0, f, cy], [0, 0, 1]]
     truth = json.load(open(f"{scene}/gt/photometric.json"))["views"]
     report = json.load(open(f"{out}/report.json"))
+    # Photos whose pose the run refined (stitch/pose_refinement) were projected with that pose.
+    refined = set()
+    for q in report.get("poses", []):
+        if q.get("accepted"):
+            noisy[q["view"]] = (rotation(q["qvec"]), q["tvec"])
+            refined.add(q["view"])
     before, after = [], []
     print(f"{'plane':>5} {'image':>5} {'view':<10} {'how':<6} {'none':>6} {'registered':>10}")
     for p in report["planes"]:
@@ -93,7 +100,8 @@ def main(scene, out):
             none, reg = math.hypot(dx, dy), math.hypot(dx + t[0], dy + t[1])
             before.append(none)
             after.append(reg)
-            held = " held" if e.get("single_edge_held") else ""
+            held = (" held" if e.get("single_edge_held") else "") + \
+                (" pose refined" if im["view"] in refined else "")
             print(f"{p['id']:>5} {k:>5} {im['view']:<10} {how:<6} {none:6.1f} {reg:10.1f}{held}")
     med = lambda x: sorted(x)[len(x) // 2] if x else float("nan")
     print(f"median: none {med(before):.2f}, registered {med(after):.2f} texels ({len(after)} photos)")

@@ -26,6 +26,7 @@
 #include "twintex/planes/plane.h"
 #include "twintex/scene/photo_cache.h"
 #include "twintex/scene/ray_caster.h"
+#include "twintex/stitch/pose_refinement.h"
 #include "twintex/stitch/stitch_plane.h"
 #include "twintex/views/occluders.h"
 #include "twintex/views/view_selection.h"
@@ -40,6 +41,7 @@ struct TextureConfig {
   OccluderOptions occluders;
   SelectOptions select;
   StitchOptions stitch;
+  PoseRefinementOptions poses;  // with stitching only: the overlay (#4) keeps the input poses
   AtlasOptions atlas;
   bool inpaint_enabled = true;  // inpaint.enabled
   InpaintOptions inpaint;
@@ -96,6 +98,17 @@ TextureConfig ReadConfig(const fs::path& path) {
   get("registration", "shift_prior", &c.stitch.edges.shift_prior);
   get("registration", "min_contrast", &c.stitch.edges.min_contrast);
   get("registration", "single_edge_max_shift", &c.stitch.edges.single_edge_max_shift);
+  get("registration", "refine_poses", &c.poses.enabled);
+  get("registration", "refined_max_shift", &c.stitch.refined_max_shift);
+  get("registration", "pose_max_shift", &c.poses.max_shift);
+  get("registration", "pose_max_side", &c.poses.max_side);
+  get("registration", "pose_shift_prior", &c.poses.shift_prior);
+  get("registration", "pose_min_agreement", &c.poses.min_agreement);
+  get("registration", "pose_min_edges", &c.poses.min_edges);
+  get("registration", "pose_min_agreement_gain", &c.poses.min_agreement_gain);
+  get("registration", "pose_sample_step", &c.poses.sample_step);
+  get("registration", "pose_passes", &c.poses.passes);
+  get("registration", "pose_position_iterations", &c.poses.position_iterations);
   get("lines", "match_distance_registered", &c.stitch.registered_match_distance);
   get("blend", "strip_width", &c.stitch.blend_strip);
   get("illumination", "enabled", &c.stitch.illumination.enabled);
@@ -129,7 +142,7 @@ TextureConfig ReadConfig(const fs::path& path) {
   get("atlas", "padding", &c.atlas.padding);
   for (const std::string& p :
        {c.planes.Check(), c.views.Check(), c.occluders.Check(), c.select.Check(), c.stitch.Check(),
-        c.atlas.Check(), c.inpaint.Check()})
+        c.poses.Check(), c.atlas.Check(), c.inpaint.Check()})
     if (!p.empty()) throw InputError(path, p);
   return c;
 }
@@ -248,7 +261,7 @@ void RegisterTexture(CLI::App* app) {
     const TextureConfig config = ReadConfig(a->config);
     SceneInput input = a->scene.Resolve();
     if (!a->occluder_mesh.empty()) input.occluder_mesh = a->occluder_mesh;
-    const Scene scene = LoadScene(input);
+    Scene scene = LoadScene(input);  // poses may be refined below, in memory only
     if (!scene.mesh) throw InputError("--mesh", "texture needs a proxy mesh");
     const std::vector<bool> excluded = ExcludedViews(scene, a->exclude);
     lap("load");
@@ -276,6 +289,17 @@ void RegisterTexture(CLI::App* app) {
     view_options.max_texture_size =
         std::min(view_options.max_texture_size, config.atlas.max_texture_size) -
         2 * config.atlas.padding;
+
+    // Each photo's orientation to the proxy's edges (not in the paper: stitch/pose_refinement).
+    std::vector<PoseRefinement> poses;
+    if (config.stitch.enabled && config.poses.enabled && a->stages != "atlas") {
+      poses = RefinePoses(&scene, planes, occluders, excluded, &photos, config.stitch.edges,
+                          config.poses);
+      lap("poses");
+    }
+    std::vector<bool> refined(scene.views.size(), false);
+    for (const PoseRefinement& p : poses)
+      if (p.accepted) refined[p.view_index] = true;
 
     std::vector<size_t> todo;
     for (const Plane& p : planes)
@@ -327,6 +351,7 @@ void RegisterTexture(CLI::App* app) {
                                                  plane.id));
             PlaneCandidates candidates = FindCandidates(plane, scene, excluded, occluders,
                                                         scene_scale, &photos, view_options);
+            for (ProjectedImage& p : candidates.images) p.pose_refined = refined[p.view_index];
             const OccluderReport hidden = MaskOccluders(&candidates, config.occluders);
             const Selection selection = SelectViews(candidates, config.select);
             nlohmann::json r = {{"id", plane.id},
@@ -437,6 +462,7 @@ void RegisterTexture(CLI::App* app) {
     size_t selected = 0, with_views = 0;
     for (const auto& r : reports)
       if (r.contains("selected")) selected += r["selected"].size(), ++with_views;
+    for (const PoseRefinement& p : poses) report["poses"].push_back(ToJson(p));
     report["mean_selected_views"] = with_views ? double(selected) / with_views : 0.0;
     report["planes_reused_from_work"] = reused.load();
     {

@@ -23,6 +23,7 @@ std::string StitchOptions::Check() const {
   if (registration != "edges" && registration != "icp")
     return "stitch.registration must be edges or icp";
   if (!(registered_match_distance > 0)) return "lines.match_distance_registered must be positive";
+  if (!(refined_max_shift >= 0)) return "registration.refined_max_shift must be >= 0";
   for (const std::string& p :
        {lines.Check(), icp.Check(), warp.Check(), edges.Check(), illumination.Check()})
     if (!p.empty()) return p;
@@ -204,12 +205,15 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
                  {"translation_px", {align.transform.t.x(), align.transform.t.y()}},
                  {"used", align.converged}};
     EdgeRegistration by_edges;
-    if (o.registration == "edges") {
+    // A photo whose pose was refined to the proxy's edges (refined_max_shift 0) is not moved.
+    const bool trusted = p.pose_refined && o.refined_max_shift == 0;
+    if (o.registration == "edges" && !trusted) {
       // The first image is registered to B_i alone, so one edge may not move it far
       // (single_edge_max_shift); the later ones are also matched to the lines stitched before
       // them, and holding them at identity measured worse (bench/RESULTS.md).
       EdgeRegistrationOptions eo = o.edges;
       if (n > 0) eo.single_edge_max_shift = std::numeric_limits<double>::infinity();
+      if (p.pose_refined) eo.max_shift = std::min(eo.max_shift, o.refined_max_shift);
       by_edges = RegisterToBoundaryEdges(gray, frame, p.mask, boundary, eo);
       ir["edges"] = {{"determined", by_edges.determined},
                      {"dof", by_edges.dof},
@@ -223,15 +227,15 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
                      {"rotation_deg", by_edges.transform.AngleDeg()},
                      {"translation_px", {by_edges.transform.t.x(), by_edges.transform.t.y()}}};
     }
-    ir["registration"] = by_edges.determined ? "edges" : "icp";
-    if (!by_edges.determined) {
+    ir["registration"] = trusted ? "pose" : by_edges.determined ? "edges" : "icp";
+    if (!trusted && !by_edges.determined) {
       if (align.converged && align.rms_after > o.max_icp_rms_fraction * th.icp_distance)
         return fail(fmt::format("{}: ICP residual {:.1f} px too high", p.name, align.rms_after));
       if (std::abs(align.transform.AngleDeg()) > o.max_rotation_deg)
         return fail(fmt::format("{}: ICP rotation {:.1f} deg too large", p.name,
                                 align.transform.AngleDeg()));
     }
-    const Rigid2& T = by_edges.determined ? by_edges.transform : align.transform;
+    const Rigid2 T = trusted ? Rigid2() : by_edges.determined ? by_edges.transform : align.transform;
     // LoL1: registered lines matched to B_i and refined (i-iv); LoL2 clusters.
     const LineSet lines = Transformed(MergeLines(segments, o.lines.merge_cos, th.merge_distance,
                                                  th.merge_gap, th.cluster_min_length),
@@ -239,7 +243,7 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
     // D_l: the paper's 10 px allows for ICP's residual; after the edge registration a line more
     // than a few px from B_i or from a stitched line is another line (measured: #5 note).
     const double match_distance =
-        by_edges.determined ? o.registered_match_distance : th.match_distance;
+        trusted || by_edges.determined ? o.registered_match_distance : th.match_distance;
     const LoL1 lol1 = MatchBoundary(lines, boundary, o.lines.match_angle_deg, match_distance,
                                     th.match_nonoverlap);
     const auto lol2 = ClusterLines(lol1.lines, size, th.cluster_min_length,

@@ -30,6 +30,11 @@ struct StitchOptions {
   // enough) or "icp" (the paper's).
   std::string registration = "edges";
   EdgeRegistrationOptions edges;
+  // registration.refined_max_shift (px): the search radius instead of registration.max_shift
+  // for a photo whose pose was refined to the proxy's edges (stitch/pose_refinement); 0: such a
+  // photo is not moved at all (synthetic building, true poses: the refined poses are off by
+  // 0.1-0.2 texels on the planes, a per-plane search added 0.1-0.3).
+  double refined_max_shift = 0;
   double registered_match_distance = 3;  // lines.match_distance_registered: D_l (px) after it
   IlluminationOptions illumination;  // §5.3, before the seams
   LineOptions lines;

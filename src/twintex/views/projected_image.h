@@ -42,6 +42,7 @@ struct ProjectedImage {
   double visible_fraction = 0;         // of the plane's area
   Eigen::Vector3d direction;           // unit viewing direction, camera centre to plane centre
   double gsd = 0;                      // scene units per pixel at the plane centre
+  bool pose_refined = false;  // the photo's pose was refined to the proxy's edges (stitch/)
 };
 
 struct PlaneCandidates {
