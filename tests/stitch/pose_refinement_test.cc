@@ -1,0 +1,133 @@
+#include "twintex/stitch/pose_refinement.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "test_util.h"
+#include "twintex/scene/scene_loader.h"
+
+namespace twintex {
+namespace {
+
+struct Pose {
+  Eigen::Matrix3d R;
+  Eigen::Vector3d t;
+};
+
+// The true poses a synthetic scene was rendered with (world frame).
+std::map<std::string, Pose> TruePoses(const std::filesystem::path& dir) {
+  const auto views = nlohmann::json::parse(test::ReadText(dir / "gt" / "photometric.json"))["views"];
+  std::map<std::string, Pose> out;
+  for (auto it = views.begin(); it != views.end(); ++it) {
+    const auto& q = it.value()["true_pose"]["qvec"];
+    const auto& t = it.value()["true_pose"]["tvec"];
+    out[it.key()] = {Eigen::Quaterniond(q[0], q[1], q[2], q[3]).toRotationMatrix(),
+                     Eigen::Vector3d(t[0], t[1], t[2])};
+  }
+  return out;
+}
+
+// Median image distance (px) between where `view`'s pose and the true pose put the proxy's
+// vertices (those in front of the camera and inside the photo).
+double MedianReprojectionError(const Scene& scene, const View& view, const Pose& truth) {
+  const Camera& camera = scene.CameraOf(view);
+  const Eigen::Vector3d t = scene.WorldTranslation(view);
+  std::vector<double> d;
+  for (const Eigen::Vector3d& local : scene.mesh->vertices) {
+    const Eigen::Vector3d X = local + scene.origin;
+    const Eigen::Vector3d a = view.R * X + t, b = truth.R * X + truth.t;
+    if (a.z() < 0.1 || b.z() < 0.1) continue;
+    const Eigen::Vector2d pa = camera.ImgFromCam(a.head<2>() / a.z());
+    const Eigen::Vector2d pb = camera.ImgFromCam(b.head<2>() / b.z());
+    if (pb.x() < 0 || pb.y() < 0 || pb.x() >= camera.width || pb.y() >= camera.height) continue;
+    d.push_back((pa - pb).norm());
+  }
+  if (d.empty()) return -1;
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  return d[d.size() / 2];
+}
+
+struct Refined {
+  std::vector<PoseRefinement> results;
+  std::vector<double> before, after;  // per accepted view
+  size_t views = 0;
+};
+
+Refined RefineSynthetic(double noise_deg, double noise_dist) {
+  test::TempDir tmp;
+  synth::SynthOptions o = test::SmallPreset("building", 800, 600, 12);
+  o.pose_noise_deg = noise_deg;
+  o.pose_noise_dist = noise_dist;
+  o.supersampling = 1;
+  synth::WriteSynthScene(o, tmp.path());
+  Scene scene = LoadScene(ResolveSceneFolder(tmp.path()));
+  const Scene input = scene;
+  const auto truth = TruePoses(tmp.path());
+  const auto planes = SegmentPlanes(*scene.mesh, EstimateUp(scene));
+  const RayCaster occluders(*scene.mesh);
+  PhotoCache photos(scene, 1 << 30);
+  Refined r;
+  r.views = scene.views.size();
+  r.results = RefinePoses(&scene, planes, occluders, std::vector<bool>(scene.views.size(), false),
+                          &photos, EdgeRegistrationOptions(), PoseRefinementOptions());
+  for (const PoseRefinement& p : r.results) {
+    const View& refined = scene.views[p.view_index];
+    const View& original = input.views[p.view_index];
+    if (!p.accepted) {
+      EXPECT_TRUE(refined.R.isApprox(original.R) && refined.t.isApprox(original.t)) << p.view;
+      continue;
+    }
+    r.before.push_back(MedianReprojectionError(input, original, truth.at(p.view)));
+    r.after.push_back(MedianReprojectionError(scene, refined, truth.at(p.view)));
+  }
+  return r;
+}
+
+double Median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// The synthetic building with the benchmark's calibration error: most photos are refined, and
+// those are brought to within a pixel of their true poses.
+TEST(PoseRefinementTest, RecoversTheTruePoses) {
+  const Refined r = RefineSynthetic(0.3, 0.05);
+  ASSERT_EQ(r.results.size(), r.views);
+  ASSERT_GE(r.after.size(), r.views / 2);
+  const double before = Median(r.before), after = Median(r.after);
+  std::cerr << "median reprojection error of the refined photos: " << before << " -> " << after
+            << " px (" << r.after.size() << " of " << r.views << " photos refined)\n";
+  EXPECT_GT(before, 1.5);  // at 800 px wide, 0.3 degrees is about 4 px
+  EXPECT_LT(after, 0.6);
+  EXPECT_LT(after, 0.25 * before);
+  // Measured over all the proxy's vertices, seen or not: a photo whose error was already small
+  // may lose a little where it sees no edge (0.25 px at most here).
+  for (size_t k = 0; k < r.after.size(); ++k) EXPECT_LT(r.after[k], r.before[k] + 1.0);
+}
+
+// Poses that already agree with the edges stay where they are.
+TEST(PoseRefinementTest, KeepsCorrectPoses) {
+  const Refined r = RefineSynthetic(0, 0);
+  for (size_t k = 0; k < r.after.size(); ++k) EXPECT_LT(r.after[k], 0.5);
+  for (const PoseRefinement& p : r.results)
+    if (p.accepted) {
+      EXPECT_LT(p.shift_px, 0.6) << p.view;
+    }
+}
+
+TEST(PoseRefinementTest, OptionsCheck) {
+  PoseRefinementOptions o;
+  EXPECT_EQ(o.Check(), "");
+  o.min_agreement = 1.5;
+  EXPECT_NE(o.Check(), "");
+  o = {};
+  o.passes = 0;
+  EXPECT_NE(o.Check(), "");
+}
+
+}  // namespace
+}  // namespace twintex
