@@ -20,7 +20,8 @@ struct Pose {
 
 // The true poses a synthetic scene was rendered with (world frame).
 std::map<std::string, Pose> TruePoses(const std::filesystem::path& dir) {
-  const auto views = nlohmann::json::parse(test::ReadText(dir / "gt" / "photometric.json"))["views"];
+  const auto views =
+      nlohmann::json::parse(test::ReadText(dir / "gt" / "photometric.json"))["views"];
   std::map<std::string, Pose> out;
   for (auto it = views.begin(); it != views.end(); ++it) {
     const auto& q = it.value()["true_pose"]["qvec"];

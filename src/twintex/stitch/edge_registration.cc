@@ -20,6 +20,27 @@ std::string EdgeRegistrationOptions::Check() const {
   return {};
 }
 
+double BilinearAt(const cv::Mat& m, double x, double y) {
+  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+  const double fx = x - x0, fy = y - y0;
+  const float* r0 = m.ptr<float>(y0);
+  const float* r1 = m.ptr<float>(y0 + 1);
+  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) +
+         fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
+}
+
+EdgeGradient ComputeEdgeGradient(const cv::Mat& gray, const cv::Mat& inside) {
+  EdgeGradient g;
+  cv::Mat smooth, magnitude;
+  gray.convertTo(smooth, CV_32F);
+  cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), 1.0);
+  cv::Sobel(smooth, g.gx, CV_32F, 1, 0, 3, 1.0 / 8);
+  cv::Sobel(smooth, g.gy, CV_32F, 0, 1, 3, 1.0 / 8);
+  cv::magnitude(g.gx, g.gy, magnitude);
+  g.mean = std::max(1e-3, inside.empty() ? cv::mean(magnitude)[0] : cv::mean(magnitude, inside)[0]);
+  return g;
+}
+
 namespace {
 
 constexpr int kSeenDistance = 3;  // px from B_i to a texel where the plane is visible
@@ -57,21 +78,13 @@ class EdgeMeans {
       if (!(x >= 0 && y >= 0 && x < gx_.cols - 1 && y < gx_.rows - 1)) continue;
       const double nx = cs * s.normal.x() - sn * s.normal.y(),
                    ny = sn * s.normal.x() + cs * s.normal.y();
-      sums[s.edge] += std::abs(Bilinear(gx_, x, y) * nx + Bilinear(gy_, x, y) * ny);
+      sums[s.edge] += std::abs(BilinearAt(gx_, x, y) * nx + BilinearAt(gy_, x, y) * ny);
     }
     for (size_t e = 0; e < sums.size(); ++e) sums[e] = counts_[e] ? sums[e] / counts_[e] : 0;
     return sums;
   }
 
  private:
-  static double Bilinear(const cv::Mat& m, double x, double y) {
-    const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-    const double fx = x - x0, fy = y - y0;
-    const float* r0 = m.ptr<float>(y0);
-    const float* r1 = m.ptr<float>(y0 + 1);
-    return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) +
-           fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
-  }
   const cv::Mat &gx_, &gy_;
   const std::vector<Sample>& samples_;
   Eigen::Vector2d c_;
@@ -241,6 +254,13 @@ EdgeRegistration RegisterToBoundaryEdges(const cv::Mat& gray, const cv::Mat& ins
                                          const cv::Mat& visible,
                                          const std::vector<BoundaryEdge>& boundary,
                                          const EdgeRegistrationOptions& o) {
+  return RegisterToBoundaryEdges(ComputeEdgeGradient(gray, inside), inside, visible, boundary, o);
+}
+
+EdgeRegistration RegisterToBoundaryEdges(const EdgeGradient& gradient, const cv::Mat& inside,
+                                         const cv::Mat& visible,
+                                         const std::vector<BoundaryEdge>& boundary,
+                                         const EdgeRegistrationOptions& o) {
   const int r = static_cast<int>(std::ceil(o.max_shift));
   // Samples whose whole search window lies inside the photo (the frame's own edge is strong),
   // next to texels where the plane itself is visible.
@@ -272,14 +292,8 @@ EdgeRegistration RegisterToBoundaryEdges(const cv::Mat& gray, const cv::Mat& ins
   Eigen::Vector2d c = Eigen::Vector2d::Zero();
   for (const Sample& s : samples) c += s.q;
   c /= samples.size();
-  cv::Mat smooth, gx, gy, magnitude;
-  gray.convertTo(smooth, CV_32F);
-  cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), 1.0);
-  cv::Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8);
-  cv::Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8);
-  // s0: the typical gradient of the photo, the scale below which an edge is noise.
-  cv::magnitude(gx, gy, magnitude);
-  const double s0 = std::max(1e-3, cv::mean(magnitude, inside)[0]);
+  const cv::Mat &gx = gradient.gx, &gy = gradient.gy;
+  const double s0 = gradient.mean;
   const EdgeMeans means(gx, gy, samples, edges, c);
   const CoarseTable table = BuildCoarseTable(gx, gy, samples, edges, c, o);
   std::vector<bool> active(edges, true);

@@ -48,10 +48,27 @@ struct EdgeRegistration {
   double score_identity = 0, score = 0;  // mean |gradient . normal| along B_i
 };
 
+// The gradient the registration scores: Gaussian (sigma 1 px), then Sobel / 8, of an 8-bit
+// image; `mean`: its mean magnitude over `inside` (empty: the whole image), the scale below
+// which an edge is noise.
+struct EdgeGradient {
+  cv::Mat gx, gy;  // CV_32F
+  double mean = 0;
+};
+EdgeGradient ComputeEdgeGradient(const cv::Mat& gray, const cv::Mat& inside = {});
+// Bilinear lookup in a CV_32F image at OpenCV index coordinates, x in [0, cols - 1), y in
+// [0, rows - 1).
+double BilinearAt(const cv::Mat& image, double x, double y);
+
 // `gray`: the projection (8-bit); `inside`: where it holds photo pixels (non-zero); `visible`:
 // where the photo sees the plane itself (samples of B_i need it within a few pixels: elsewhere
 // the projection shows an occluder).
 EdgeRegistration RegisterToBoundaryEdges(const cv::Mat& gray, const cv::Mat& inside,
+                                         const cv::Mat& visible,
+                                         const std::vector<BoundaryEdge>& boundary,
+                                         const EdgeRegistrationOptions& options);
+// The same on a gradient already computed (ComputeEdgeGradient(gray, inside)).
+EdgeRegistration RegisterToBoundaryEdges(const EdgeGradient& gradient, const cv::Mat& inside,
                                          const cv::Mat& visible,
                                          const std::vector<BoundaryEdge>& boundary,
                                          const EdgeRegistrationOptions& options);

@@ -129,15 +129,6 @@ std::vector<Run> VisibleRuns(const std::vector<Edge3>& edges, const Camera& came
   return runs;
 }
 
-double Bilinear(const cv::Mat& m, double x, double y) {
-  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-  const double fx = x - x0, fy = y - y0;
-  const float* r0 = m.ptr<float>(y0);
-  const float* r1 = m.ptr<float>(y0 + 1);
-  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) +
-         fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
-}
-
 // Per projected edge (a -> b, px): the offset along its normal, within +-radius px, where the
 // mean gradient across it peaks; NaN where that peak is below `min_gradient` (no clear edge).
 std::vector<double> EdgePeaks(const cv::Mat& gx, const cv::Mat& gy,
@@ -160,13 +151,13 @@ std::vector<double> EdgePeaks(const cv::Mat& gx, const cv::Mat& gy,
         const Eigen::Vector2d p = a + (b - a) * ((k + 0.5) / m) + normal * (o * kStep);
         const double x = p.x() - 0.5, y = p.y() - 0.5;
         if (!(x >= 0 && y >= 0 && x < gx.cols - 1 && y < gx.rows - 1)) continue;
-        sum += std::abs(Bilinear(gx, x, y) * normal.x() + Bilinear(gy, x, y) * normal.y());
+        sum += std::abs(BilinearAt(gx, x, y) * normal.x() + BilinearAt(gy, x, y) * normal.y());
         ++count;
       }
       profile[o + n] = count >= m / 2 ? sum / count : 0;
     }
-    const int best = static_cast<int>(std::max_element(profile.begin(), profile.end()) -
-                                      profile.begin());
+    const int best =
+        static_cast<int>(std::max_element(profile.begin(), profile.end()) - profile.begin());
     if (profile[best] < min_gradient) continue;
     double offset = best - n;
     if (best > 0 && best < 2 * n) {
@@ -181,8 +172,7 @@ std::vector<double> EdgePeaks(const cv::Mat& gx, const cv::Mat& gy,
 
 Eigen::Matrix3d Rotation(const Eigen::Vector3d& w) {
   const double a = w.norm();
-  return a < 1e-15 ? Eigen::Matrix3d::Identity()
-                   : Eigen::AngleAxisd(a, w / a).toRotationMatrix();
+  return a < 1e-15 ? Eigen::Matrix3d::Identity() : Eigen::AngleAxisd(a, w / a).toRotationMatrix();
 }
 
 // The camera-frame rotation dR that moves the projections of `x` (camera coordinates) onto
@@ -279,6 +269,9 @@ PoseRefinement RefineView(View* view, const Camera& full, const std::vector<Edge
   cv::Mat gray;
   cv::cvtColor(photo->image, gray, cv::COLOR_BGR2GRAY);
   const cv::Mat all(gray.size(), CV_8UC1, cv::Scalar(255));
+  const EdgeGradient gradient = ComputeEdgeGradient(gray);
+  const cv::Mat &gx = gradient.gx, &gy = gradient.gy;
+  const double s0 = gradient.mean;
   Eigen::Matrix3d R = view->R;
   Eigen::Vector3d t = view->t;
   auto project = [&](const Eigen::Vector3d& X) {
@@ -297,7 +290,7 @@ PoseRefinement RefineView(View* view, const Camera& full, const std::vector<Edge
     eo.single_edge_max_shift = registration.single_edge_max_shift / out.reduction;
     eo.shift_prior = o.shift_prior;
     if (pass > 0) eo.max_rotation_deg = eo.rotation_step_deg, eo.rotation_step_deg /= 4;
-    const EdgeRegistration reg = RegisterToBoundaryEdges(gray, all, all, projected, eo);
+    const EdgeRegistration reg = RegisterToBoundaryEdges(gradient, all, all, projected, eo);
     if (pass == 0) {
       out.samples = reg.samples, out.dof = reg.dof, out.score_before = reg.score_identity;
       out.single_edge_held = reg.single_edge_held;
@@ -318,21 +311,13 @@ PoseRefinement RefineView(View* view, const Camera& full, const std::vector<Edge
     t = dR * t;
   }
   if (!out.determined) return out;
-  cv::Mat smooth, gx, gy, magnitude;
-  gray.convertTo(smooth, CV_32F);
-  cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), 1.0);
-  cv::Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8);
-  cv::Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8);
-  cv::magnitude(gx, gy, magnitude);
-  const double s0 = std::max(1e-3, cv::mean(magnitude)[0]);
   // Position as well (6 degrees of freedom): each edge's own gradient peak within a few px of
   // where the pose puts it, the pose fitted to them (point to line, robust). A rotation cannot
   // undo a position error, whose parallax differs between near and far edges.
   for (int it = 0; it < o.position_iterations; ++it) {
     std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> current;
     for (const Run& run : runs) current.emplace_back(project(run.front()), project(run.back()));
-    const std::vector<double> peaks =
-        EdgePeaks(gx, gy, current, 3, registration.min_contrast * s0);
+    const std::vector<double> peaks = EdgePeaks(gx, gy, current, 3, registration.min_contrast * s0);
     std::vector<Eigen::Vector3d> x;
     std::vector<Eigen::Vector2d> p, n;
     std::vector<double> offset;
@@ -368,8 +353,8 @@ PoseRefinement RefineView(View* view, const Camera& full, const std::vector<Edge
       predicted.push_back(moved / run.size());
     }
   }
-  const std::vector<double> peaks = EdgePeaks(gx, gy, original, o.max_shift / out.reduction,
-                                              registration.min_contrast * s0);
+  const std::vector<double> peaks =
+      EdgePeaks(gx, gy, original, o.max_shift / out.reduction, registration.min_contrast * s0);
   double total = 0, informative = 0, agree_before = 0, agree_after = 0;
   int informative_edges = 0;
   const double tolerance = std::max(1.0, 1.0 / out.reduction);

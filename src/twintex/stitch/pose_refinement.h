@@ -50,9 +50,9 @@ struct PoseRefinement {
   std::string view;
   bool determined = false;  // false: too few proxy edges seen; the pose is unchanged
   int reduction = 1;
-  int edges = 0;          // visible runs of proxy edges searched
-  size_t samples = 0;     // of the first pass
-  int dof = 0;            // of the first pass (EdgeRegistration::dof)
+  int edges = 0;       // visible runs of proxy edges searched
+  size_t samples = 0;  // of the first pass
+  int dof = 0;         // of the first pass (EdgeRegistration::dof)
   bool single_edge_held = false;
   double rotation_deg = 0;  // of the correction
   double shift_px = 0;      // mean displacement of the edge samples, full-resolution px
@@ -62,7 +62,7 @@ struct PoseRefinement {
   // pose puts the edge.
   int informative_edges = 0;
   double informative_fraction = 0, agreement_before = 0, agreement_after = 0;
-  bool accepted = false;  // the refined pose was taken
+  bool accepted = false;                            // the refined pose was taken
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  // the refined pose, world to camera
   Eigen::Vector3d t = Eigen::Vector3d::Zero();
 };
