@@ -140,7 +140,7 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
     }
     for (int k = 1; k < n; ++k) {
       const Eigen::Vector2d c = ab(k);
-      if (!(c(0) > 0.2 && c(0) < 5) || !std::isfinite(c(1)))
+      if (!(c(0) > 0.5 && c(0) < 2) || !std::isfinite(c(1)))
         continue;  // implausible: leave the image
       rep.gain[k] = c(0), rep.bias[k] = c(1);
       images[k].convertTo(images[k], CV_8UC3, c(0), 255 * c(1));
