@@ -62,5 +62,24 @@ TEST(IlluminationTest, DisabledOrAloneLeavesTheImages) {
   EXPECT_EQ(cv::norm(copy, one[0], cv::NORM_INF), 0);
 }
 
+// Where two photos show mostly different things in their overlap (what stands off the plane,
+// seen from two sides), the fitted gain shrinks towards 0 and the image would lose its
+// contrast: such a gain is not taken (seed 3's ground: four photos mapped to 0.2-0.26 V + 0.36).
+TEST(IlluminationTest, AGainThatWouldFlattenAnImageIsNotTaken) {
+  cv::Mat a(120, 200, CV_8UC3), noise(120, 200, CV_8UC3);
+  cv::randu(a, cv::Scalar::all(20), cv::Scalar::all(235));
+  cv::randu(noise, cv::Scalar::all(20), cv::Scalar::all(235));
+  cv::Mat b;
+  cv::addWeighted(a, 0.2, noise, 0.8, 0, b);  // 20 % shared content
+  std::vector<cv::Mat> images = {a, b.clone()};
+  const std::vector<cv::Mat> masks(2, cv::Mat(a.size(), CV_8UC1, cv::Scalar(255)));
+  IlluminationOptions o;
+  o.histogram = o.local = false;
+  IlluminationReport r;
+  AdjustIllumination(&images, masks, o, &r);
+  EXPECT_EQ(r.gain[1], 1.0);
+  EXPECT_EQ(cv::norm(images[1], b, cv::NORM_INF), 0);
+}
+
 }  // namespace
 }  // namespace twintex
