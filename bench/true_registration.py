@@ -91,9 +91,9 @@ def main(scene, out):
             dx, dy = dx / n, dy / n
             how = im["registration"]
             e = im.get("edges", {})
-            if how == "edges":
-                t = e["translation_px"]
-            elif im["icp"].get("used"):
+            if how in ("edges", "reference"):
+                t = im[how]["translation_px"]
+            elif how == "icp" and im["icp"].get("used"):
                 t = im["icp"]["translation_px"]
             else:
                 t = [0.0, 0.0]

@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "twintex/optimize/illumination.h"
+#include "twintex/stitch/reference_registration.h"
 #include "twintex/stitch/seams.h"
 
 namespace twintex {
@@ -173,6 +174,7 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
 
   std::vector<Stitched> done;
   cv::Mat observed(size, CV_8UC1, cv::Scalar(0));
+  cv::Mat reference, reference_mask;  // grey of the refined photos stitched so far
   for (size_t n = 0; n < s.steps.size(); ++n) {
     const ProjectedImage& p = c.images[s.steps[n].candidate];
     nlohmann::json ir = {{"view", p.name}};
@@ -205,9 +207,19 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
                  {"translation_px", {align.transform.t.x(), align.transform.t.y()}},
                  {"used", align.converged}};
     EdgeRegistration by_edges;
-    // A photo whose pose was refined to the proxy's edges (refined_max_shift 0) is not moved.
+    // A photo whose pose was refined to the proxy's edges (refined_max_shift 0) is not moved;
+    // another is registered to the refined ones stitched before it where it overlaps them.
     const bool trusted = p.pose_refined && o.refined_max_shift == 0;
-    if (o.registration == "edges" && !trusted) {
+    ReferenceRegistration by_reference;
+    if (!trusted && o.registration == "edges" && !reference.empty()) {
+      by_reference = RegisterToReference(gray, p.mask, reference, reference_mask,
+                                         static_cast<int>(std::ceil(o.edges.max_shift)));
+      ir["reference"] = {{"determined", by_reference.determined},
+                         {"overlap_texels", by_reference.overlap},
+                         {"score", by_reference.score},
+                         {"translation_px", {by_reference.shift.x(), by_reference.shift.y()}}};
+    }
+    if (o.registration == "edges" && !trusted && !by_reference.determined) {
       // The first image is registered to B_i alone, so one edge may not move it far
       // (single_edge_max_shift); the later ones are also matched to the lines stitched before
       // them, and holding them at identity measured worse (bench/RESULTS.md).
@@ -227,15 +239,23 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
                      {"rotation_deg", by_edges.transform.AngleDeg()},
                      {"translation_px", {by_edges.transform.t.x(), by_edges.transform.t.y()}}};
     }
-    ir["registration"] = trusted ? "pose" : by_edges.determined ? "edges" : "icp";
-    if (!trusted && !by_edges.determined) {
+    const bool fixed = trusted || by_reference.determined;  // not by B_i
+    ir["registration"] = trusted                   ? "pose"
+                         : by_reference.determined ? "reference"
+                         : by_edges.determined     ? "edges"
+                                                   : "icp";
+    if (!fixed && !by_edges.determined) {
       if (align.converged && align.rms_after > o.max_icp_rms_fraction * th.icp_distance)
         return fail(fmt::format("{}: ICP residual {:.1f} px too high", p.name, align.rms_after));
       if (std::abs(align.transform.AngleDeg()) > o.max_rotation_deg)
         return fail(fmt::format("{}: ICP rotation {:.1f} deg too large", p.name,
                                 align.transform.AngleDeg()));
     }
-    const Rigid2 T = trusted ? Rigid2() : by_edges.determined ? by_edges.transform : align.transform;
+    const Rigid2 T = trusted ? Rigid2()
+                     : by_reference.determined
+                         ? Rigid2{Eigen::Matrix2d::Identity(), by_reference.shift}
+                     : by_edges.determined ? by_edges.transform
+                                           : align.transform;
     // LoL1: registered lines matched to B_i and refined (i-iv); LoL2 clusters.
     const LineSet lines = Transformed(MergeLines(segments, o.lines.merge_cos, th.merge_distance,
                                                  th.merge_gap, th.cluster_min_length),
@@ -243,7 +263,7 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
     // D_l: the paper's 10 px allows for ICP's residual; after the edge registration a line more
     // than a few px from B_i or from a stitched line is another line (measured: #5 note).
     const double match_distance =
-        trusted || by_edges.determined ? o.registered_match_distance : th.match_distance;
+        fixed || by_edges.determined ? o.registered_match_distance : th.match_distance;
     const LoL1 lol1 = MatchBoundary(lines, boundary, o.lines.match_angle_deg, match_distance,
                                     th.match_nonoverlap);
     const auto lol2 = ClusterLines(lol1.lines, size, th.cluster_min_length,
@@ -350,6 +370,16 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
       cv::imwrite((debug_dir / (stem + "_mesh_after.png")).string(), after);
     }
     observed |= st.mask;
+    if (trusted) {
+      if (reference.empty())
+        reference = cv::Mat(size, CV_8UC1, cv::Scalar(0)),
+        reference_mask = cv::Mat(size, CV_8UC1, cv::Scalar(0));
+      cv::Mat g;
+      cv::cvtColor(st.image, g, cv::COLOR_BGR2GRAY);
+      const cv::Mat fresh = st.mask & ~reference_mask;
+      g.copyTo(reference, fresh);
+      reference_mask |= fresh;
+    }
     done.push_back(std::move(st));
   }
   // §5.3 illumination adjustment before the seams are cut (the cut then sees consistent images);

@@ -1,0 +1,67 @@
+#include "twintex/stitch/reference_registration.h"
+
+#include <algorithm>
+#include <opencv2/imgproc.hpp>
+
+#include "twintex/stitch/edge_registration.h"
+
+namespace twintex {
+namespace {
+constexpr int kReferenceMinOverlap = 2500;  // texels
+constexpr double kReferenceMinScore = 0.5;
+
+}  // namespace
+
+ReferenceRegistration RegisterToReference(const cv::Mat& gray, const cv::Mat& mask,
+                                          const cv::Mat& reference, const cv::Mat& reference_mask,
+                                          int radius) {
+  ReferenceRegistration out;
+  cv::Mat inner, overlap;
+  cv::erode(reference_mask, inner,
+            cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * radius + 1, 2 * radius + 1)));
+  overlap = inner & mask;
+  // The whole search window inside the images (the erosion does not see the image's border).
+  const cv::Rect interior(radius, radius, overlap.cols - 2 * radius, overlap.rows - 2 * radius);
+  if (interior.width <= 0 || interior.height <= 0) return out;
+  cv::Mat kept(overlap.size(), CV_8UC1, cv::Scalar(0));
+  overlap(interior).copyTo(kept(interior));
+  overlap = kept;
+  out.overlap = cv::countNonZero(overlap);
+  if (out.overlap < kReferenceMinOverlap) return out;
+  auto magnitude = [](const cv::Mat& g) {
+    const EdgeGradient e = ComputeEdgeGradient(g);
+    cv::Mat m;
+    cv::magnitude(e.gx, e.gy, m);
+    return m;
+  };
+  const cv::Mat a = magnitude(gray), b = magnitude(reference);
+  const cv::Rect box = cv::boundingRect(overlap);
+  const cv::Rect search(box.x - radius, box.y - radius, box.width + 2 * radius,
+                        box.height + 2 * radius);
+  cv::Mat templ_mask;
+  overlap(box).convertTo(templ_mask, CV_32F, 1.0 / 255);
+  cv::Mat result;
+  cv::matchTemplate(b(search), a(box), result, cv::TM_CCOEFF_NORMED, templ_mask);
+  cv::Point best;
+  double value = 0;
+  cv::minMaxLoc(result, nullptr, &value, nullptr, &best);
+  out.score = value;
+  if (!(value >= kReferenceMinScore) || best.x == 0 || best.y == 0 || best.x == result.cols - 1 ||
+      best.y == result.rows - 1)
+    return out;  // weak, or on the search's edge
+  auto peak = [](float m, float c, float p) {
+    const double den = m - 2.0 * c + p;
+    return den < 0 ? std::clamp(0.5 * (m - p) / den, -0.5, 0.5) : 0.0;
+  };
+  const double dx = peak(result.at<float>(best.y, best.x - 1), result.at<float>(best.y, best.x),
+                         result.at<float>(best.y, best.x + 1));
+  const double dy = peak(result.at<float>(best.y - 1, best.x), result.at<float>(best.y, best.x),
+                         result.at<float>(best.y + 1, best.x));
+  // The template at `box` matches the reference at search.tl + best: content at q belongs at
+  // q + shift.
+  out.shift = Eigen::Vector2d(search.x + best.x + dx - box.x, search.y + best.y + dy - box.y);
+  out.determined = true;
+  return out;
+}
+
+}  // namespace twintex
