@@ -40,7 +40,7 @@ struct PoseRefinementOptions {
   // that departs from the building, a close photo whose error is its position) the photo keeps
   // its pose and per-plane registration does what it can.
   double min_agreement = 0.5;
-  int min_edges = 8;  // registration.pose_min_edges: edges with a clear peak, at least
+  int min_edges = 6;  // registration.pose_min_edges: edges with a clear peak, at least
   double min_agreement_gain = 0.1;
   std::string Check() const;
 };
