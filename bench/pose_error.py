@@ -11,12 +11,7 @@ in front of the camera and inside the photo). Prints the medians over the photos
 import json
 import sys
 
-
-def rotation(q):
-    w, x, y, z = q
-    return [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
+from true_registration import rotation, written_poses
 
 
 def median(v):
@@ -52,12 +47,7 @@ def main(scene, out, verbose):
         return out
 
     truth = json.load(open(f"{scene}/gt/photometric.json"))["views"]
-    noisy = {}
-    img = [l for l in open(f"{scene}/sparse/images.txt") if not l.startswith("#")]
-    for k in range(0, len(img), 2):
-        t = img[k].split()
-        if len(t) >= 10:
-            noisy[t[9]] = (rotation([float(v) for v in t[1:5]]), [float(v) for v in t[5:8]])
+    noisy = written_poses(scene)
     before, after = [], []
     for q in json.load(open(f"{out}/report.json")).get("poses", []):
         tp = truth[q["view"]]["true_pose"]

@@ -35,13 +35,19 @@ def inverse(A):
             [(d * h - e * g) / det, (b * g - a * h) / det, (a * e - b * d) / det]]
 
 
-def main(scene, out):
-    noisy = {}
+def written_poses(scene):
+    """The calibration as written (SCENE/sparse/images.txt): name -> (R, t), world to camera."""
+    poses = {}
     lines = [l for l in open(f"{scene}/sparse/images.txt") if not l.startswith("#")]
     for k in range(0, len(lines), 2):
         t = lines[k].split()
         if len(t) >= 10:
-            noisy[t[9]] = (rotation([float(v) for v in t[1:5]]), [float(v) for v in t[5:8]])
+            poses[t[9]] = (rotation([float(v) for v in t[1:5]]), [float(v) for v in t[5:8]])
+    return poses
+
+
+def main(scene, out):
+    noisy = written_poses(scene)
     cam = [l for l in open(f"{scene}/sparse/cameras.txt") if not l.startswith("#")][0].split()
     f, cx, cy = float(cam[4]), float(cam[-2]), float(cam[-1])
     K = [[f, 0, cx], [0, f, cy], [0, 0, 1]]
