@@ -5,6 +5,7 @@
 #include <limits>
 #include <opencv2/imgproc.hpp>
 
+#include "twintex/core/subpixel.h"
 #include "twintex/lines/levels_of_lines.h"
 #include "twintex/lines/line_detector.h"
 
@@ -89,8 +90,7 @@ std::vector<EdgePoint> EdgePointsNear(const EdgeField& f, const LineSegment& l, 
           across_x ? f.magnitude.at<float>(y, x - 1) : f.magnitude.at<float>(y - 1, x);
       const float m_plus =
           across_x ? f.magnitude.at<float>(y, x + 1) : f.magnitude.at<float>(y + 1, x);
-      const double den = m_minus - 2.0 * m0 + m_plus;
-      const double shift = std::clamp(den < 0 ? 0.5 * (m_minus - m_plus) / den : 0.0, -0.5, 0.5);
+      const double shift = ParabolaPeakOffset(m_minus, m0, m_plus);
       const Eigen::Vector2d q =
           p + (across_x ? Eigen::Vector2d(shift, 0) : Eigen::Vector2d(0, shift));
       const double offset = (q - l.a).dot(normal);

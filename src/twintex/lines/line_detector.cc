@@ -5,6 +5,8 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "twintex/core/subpixel.h"
+
 namespace twintex {
 
 std::string ElsedOptions::Check() const {
@@ -181,8 +183,7 @@ class Elsed {
     const bool hz = horizontal_[Idx(p.x, p.y)];
     const int ax = hz ? 0 : 1, ay = hz ? 1 : 0;
     const double g0 = raw_[Idx(p.x - ax, p.y - ay)], g1 = raw_[Idx(p.x, p.y)], g2 = raw_[Idx(p.x + ax, p.y + ay)];
-    const double den = g0 - 2 * g1 + g2;
-    const double off = den < 0 ? std::clamp(0.5 * (g0 - g2) / den, -0.5, 0.5) : 0.0;
+    const double off = ParabolaPeakOffset(g0, g1, g2);
     return {p.x + off * ax, p.y + off * ay};
   }
 

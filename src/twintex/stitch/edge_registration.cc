@@ -7,6 +7,8 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "twintex/core/subpixel.h"
+
 namespace twintex {
 
 std::string EdgeRegistrationOptions::Check() const {
@@ -231,8 +233,7 @@ EdgeRegistration Search(const std::vector<Sample>& samples, const std::vector<bo
   Eigen::Vector2d refined = best.u;
   for (const Eigen::Vector2d& e : axes) {
     const double sm = score({best.phi, best.u - e}), sp = score({best.phi, best.u + e});
-    const double den = sm - 2 * best_value + sp;
-    if (den < 0) refined += e * std::clamp(0.5 * (sm - sp) / den, -0.5, 0.5);
+    refined += e * ParabolaPeakOffset(sm, best_value, sp);
   }
   best.u = refined;
   // S: B_i frame -> projection, q -> R(q - c) + c + u; the registration is its inverse.

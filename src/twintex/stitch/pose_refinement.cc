@@ -5,10 +5,11 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 #include "twintex/core/progress.h"
+#include "twintex/core/subpixel.h"
 
 namespace twintex {
 
@@ -53,10 +54,15 @@ struct Edge3 {
   Eigen::Vector3d a, b;
 };
 
+// The pixel of camera coordinates x (in front of the camera) in a pinhole photo of matrix K.
+Eigen::Vector2d Pixel(const Eigen::Matrix3d& K, const Eigen::Vector3d& x) {
+  return (K * (x / x.z())).head<2>();
+}
+
 // Every plane's boundary edges in the world, an edge two planes share once.
 std::vector<Edge3> ProxyEdges(const std::vector<Plane>& planes, double tolerance) {
   std::vector<Edge3> out;
-  std::map<std::array<int64_t, 6>, bool> seen;
+  std::set<std::array<int64_t, 6>> seen;
   auto key = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& q) {
     std::array<int64_t, 6> k;
     for (int i = 0; i < 3; ++i) {
@@ -72,7 +78,7 @@ std::vector<Edge3> ProxyEdges(const std::vector<Plane>& planes, double tolerance
         if ((a - b).norm() < tolerance) continue;
         if (std::lexicographical_compare(b.data(), b.data() + 3, a.data(), a.data() + 3))
           std::swap(a, b);
-        if (seen.emplace(key(a, b), true).second) out.push_back({a, b});
+        if (seen.insert(key(a, b)).second) out.push_back({a, b});
       }
   return out;
 }
@@ -93,7 +99,7 @@ std::vector<Run> VisibleRuns(const std::vector<Edge3>& edges, const Camera& came
   auto pixel = [&](const Eigen::Vector3d& X, Eigen::Vector2d* p) {
     const Eigen::Vector3d x = R * X + t;
     if (!(x.z() > 1e-6)) return false;
-    *p = (K * (x / x.z())).head<2>();
+    *p = Pixel(K, x);
     return p->x() >= 0 && p->y() >= 0 && p->x() < camera.width && p->y() < camera.height;
   };
   std::vector<Run> runs;
@@ -104,8 +110,7 @@ std::vector<Run> VisibleRuns(const std::vector<Edge3>& edges, const Camera& came
     Eigen::Vector3d a = e.a, b = e.b;
     if (za <= 1e-6) a = e.a + (e.b - e.a) * ((1e-3 - za) / (zb - za));
     if (zb <= 1e-6) b = e.b + (e.a - e.b) * ((1e-3 - zb) / (za - zb));
-    const Eigen::Vector3d xa = R * a + t, xb = R * b + t;
-    const Eigen::Vector2d pa = (K * (xa / xa.z())).head<2>(), pb = (K * (xb / xb.z())).head<2>();
+    const Eigen::Vector2d pa = Pixel(K, R * a + t), pb = Pixel(K, R * b + t);
     const double length = std::min((pa - pb).norm(), 4.0 * (camera.width + camera.height));
     const int n = std::max(2, static_cast<int>(std::ceil(length / step)) + 1);
     Run run;
@@ -160,11 +165,8 @@ std::vector<double> EdgePeaks(const cv::Mat& gx, const cv::Mat& gy,
         static_cast<int>(std::max_element(profile.begin(), profile.end()) - profile.begin());
     if (profile[best] < min_gradient) continue;
     double offset = best - n;
-    if (best > 0 && best < 2 * n) {
-      const double sm = profile[best - 1], s0 = profile[best], sp = profile[best + 1];
-      const double den = sm - 2 * s0 + sp;
-      if (den < 0) offset += std::clamp(0.5 * (sm - sp) / den, -0.5, 0.5);
-    }
+    if (best > 0 && best < 2 * n)
+      offset += ParabolaPeakOffset(profile[best - 1], profile[best], profile[best + 1]);
     peaks[e] = offset * kStep;
   }
   return peaks;
@@ -180,8 +182,7 @@ Eigen::Matrix3d Rotation(const Eigen::Vector3d& w) {
 Eigen::Matrix3d FitRotation(const std::vector<Eigen::Vector3d>& x,
                             const std::vector<Eigen::Vector2d>& target, const Eigen::Matrix3d& K) {
   auto project = [&](const Eigen::Matrix3d& dR, const Eigen::Vector3d& p) {
-    const Eigen::Vector3d q = dR * p;
-    return Eigen::Vector2d((K * (q / q.z())).head<2>());
+    return Pixel(K, dR * p);
   };
   Eigen::Vector3d w = Eigen::Vector3d::Zero();
   for (int it = 0; it < 6; ++it) {
@@ -215,7 +216,7 @@ void FitPose(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vec
   using Vector6d = Eigen::Matrix<double, 6, 1>;
   auto residual = [&](const Vector6d& q, size_t k) {
     const Eigen::Vector3d y = Rotation(q.head<3>()) * x[k] + q.tail<3>();
-    return ((K * (y / y.z())).head<2>() - p[k]).dot(n[k]) - offset[k];
+    return (Pixel(K, y) - p[k]).dot(n[k]) - offset[k];
   };
   double depth = 0;
   for (const Eigen::Vector3d& v : x) depth += v.z();
@@ -274,10 +275,7 @@ PoseRefinement RefineView(View* view, const Camera& full, const std::vector<Edge
   const double s0 = gradient.mean;
   Eigen::Matrix3d R = view->R;
   Eigen::Vector3d t = view->t;
-  auto project = [&](const Eigen::Vector3d& X) {
-    const Eigen::Vector3d x = R * X + t;
-    return Eigen::Vector2d((K * (x / x.z())).head<2>());
-  };
+  auto project = [&](const Eigen::Vector3d& X) { return Pixel(K, R * X + t); };
   std::vector<Eigen::Vector2d> before;
   for (const Run& run : runs)
     for (const Eigen::Vector3d& X : run) before.push_back(project(X));

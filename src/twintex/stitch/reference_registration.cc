@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <opencv2/imgproc.hpp>
 
+#include "twintex/core/subpixel.h"
 #include "twintex/stitch/edge_registration.h"
 
 namespace twintex {
@@ -49,14 +50,9 @@ ReferenceRegistration RegisterToReference(const cv::Mat& gray, const cv::Mat& ma
   if (!(value >= kReferenceMinScore) || best.x == 0 || best.y == 0 || best.x == result.cols - 1 ||
       best.y == result.rows - 1)
     return out;  // weak, or on the search's edge
-  auto peak = [](float m, float c, float p) {
-    const double den = m - 2.0 * c + p;
-    return den < 0 ? std::clamp(0.5 * (m - p) / den, -0.5, 0.5) : 0.0;
-  };
-  const double dx = peak(result.at<float>(best.y, best.x - 1), result.at<float>(best.y, best.x),
-                         result.at<float>(best.y, best.x + 1));
-  const double dy = peak(result.at<float>(best.y - 1, best.x), result.at<float>(best.y, best.x),
-                         result.at<float>(best.y + 1, best.x));
+  auto at = [&](int dx, int dy) { return result.at<float>(best.y + dy, best.x + dx); };
+  const double dx = ParabolaPeakOffset(at(-1, 0), at(0, 0), at(1, 0));
+  const double dy = ParabolaPeakOffset(at(0, -1), at(0, 0), at(0, 1));
   // The template at `box` matches the reference at search.tl + best: content at q belongs at
   // q + shift.
   out.shift = Eigen::Vector2d(search.x + best.x + dx - box.x, search.y + best.y + dy - box.y);
