@@ -6,6 +6,7 @@
 #include <memory>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "twintex/scene/scene_loader.h"
 
@@ -17,6 +18,8 @@ struct SceneArgs {
   std::filesystem::path scene_dir, images, cameras, mesh;
   void Add(CLI::App* app, bool mesh_option = true);
   SceneInput Resolve() const;
+  // Every input location (scene folder, images, calibration, meshes): outputs may not touch them.
+  std::vector<std::filesystem::path> InputPaths(const SceneInput& resolved) const;
 };
 
 // View names listed one per line (first word; '#' comments), e.g. holdout.txt.

@@ -33,7 +33,8 @@ void WriteCams(const Scene& scene, const fs::path& dir, int jpeg_quality) {
     const View& v = scene.views[i];
     const Camera& cam = scene.CameraOf(v);
     const fs::path file = dir / (fs::path(v.name).stem().string() + ".cam");
-    if (fs::exists(file)) throw InputError(file, "two images share this stem; .cam names would clash");
+    if (fs::exists(file))
+      throw InputError(file, "two images share this stem; .cam names would clash");
     if (RepresentableAsCam(cam)) {
       WriteCamFile(file, cam, v.R, scene.WorldTranslation(v));
     } else {
@@ -69,11 +70,16 @@ void RegisterConvert(CLI::App* app) {
   cmd->add_option("--jpeg-quality", a->jpeg_quality, "Quality of undistorted images (cam target)")
       ->check(CLI::Range(50, 100));
   cmd->callback([a] {
-    const Scene scene = LoadScene(a->scene.Resolve());
+    const SceneInput input = a->scene.Resolve();
+    CheckOutputLocation(a->out, a->scene.InputPaths(input));
+    const Scene scene = LoadScene(input);
     StagedOutputDir out(a->out, a->overwrite);
-    if (a->to == "colmap-text") WriteColmapText(scene, out.path());
-    else if (a->to == "colmap-bin") WriteColmapBinary(scene, out.path());
-    else WriteCams(scene, out.path(), a->jpeg_quality);
+    if (a->to == "colmap-text")
+      WriteColmapText(scene, out.path());
+    else if (a->to == "colmap-bin")
+      WriteColmapBinary(scene, out.path());
+    else
+      WriteCams(scene, out.path(), a->jpeg_quality);
     out.Commit();
     spdlog::info("wrote {} cameras as {} to {}", scene.views.size(), a->to, a->out.string());
   });

@@ -44,17 +44,23 @@ void RegisterEval(CLI::App* app) {
       cmd->add_option("--holdout", a->holdout, "File with one held-out view name per line");
   views->excludes(holdout);
   cmd->add_option("--gt", a->gt, "Ground-truth folder of a synthetic scene (per-plane metrics)");
-  cmd->add_option("--out", a->out, "Write the metrics as JSON");
+  auto* out_option = cmd->add_option("--out", a->out, "Write the metrics as JSON");
   cmd->add_option("--renders", a->renders,
                   "Write photo | render | difference pictures here (and, with --gt, truth | output "
                   "| difference per plane)");
   cmd->add_option("--lpips", a->lpips, "TorchScript LPIPS network");
-  cmd->callback([a] {
+  cmd->callback([a, out_option] {
     if (!a->lpips.empty())
       throw InputError(a->lpips,
                        "LPIPS needs the libtorch backend, which this build does not "
                        "include; run without --lpips (LPIPS is reported as n/a)");
     SceneInput input = a->scene.Resolve();
+    std::vector<fs::path> inputs = a->scene.InputPaths(input);
+    inputs.insert(inputs.end(), {a->model, a->holdout, a->gt});
+    if (out_option->count()) CheckOutputLocation(a->out, inputs);
+    if (!a->renders.empty()) CheckOutputLocation(a->renders, inputs, "--renders");
+    if (fs::is_directory(a->out))
+      throw InputError(a->out, "is a folder; --out names the metrics file");
     const Scene scene = LoadScene(input);
     std::set<std::string> wanted(a->views.begin(), a->views.end());
     if (!a->holdout.empty()) wanted = ReadViewList(a->holdout);
@@ -97,6 +103,11 @@ void RegisterEval(CLI::App* app) {
                                      : a->renders / (fs::path(v->name).stem().string() + ".jpg");
         view_metrics.push_back(
             EvaluateView(model_renderer, proxy_renderer.get(), scene, *v, picture));
+        if (view_metrics.back().mask_pixels == 0)
+          throw InputError(v->image_path,
+                           fmt::format("held-out view '{}' does not see the {} (check that the "
+                                       "calibration and the mesh are in the same frame)",
+                                       v->name, proxy_renderer ? "proxy" : "model"));
         progress.Step();
       }
     }
@@ -135,9 +146,8 @@ void RegisterEval(CLI::App* app) {
     };
     auto plane_means = [&](const std::vector<PlaneMetrics>& items) {
       auto shift_out = [](bool seen) {
-        return [seen](const PlaneMetrics& m) {
-          return m.OutputTexels(seen ? m.seen_edges : m.edges);
-        };
+        return
+            [seen](const PlaneMetrics& m) { return m.OutputTexels(seen ? m.seen_edges : m.edges); };
       };
       return PlaneMeans{mean(items, &PlaneMetrics::psnr),
                         mean(items, &PlaneMetrics::ssim),
@@ -160,19 +170,19 @@ void RegisterEval(CLI::App* app) {
     };
     auto means_json = [](const PlaneMeans& m) {
       const auto num = MetricJson;
-      return nlohmann::json{
-          {"psnr", num(m.psnr)},
-          {"ssim", num(m.ssim)},
-          {"textured_fraction", num(m.textured)},
-          {"line_error_texels", num(m.line_error)},
-          {"edge_shift_texels", num(m.edge_shift)},
-          {"edge_shift_output_texels", num(m.shift_out)},
-          // over the edge texels found, pooled (not one vote per plane)
-          {"edge_shift_output_texels_per_edge", num(m.shift_out_pooled)},
-          {"edges_found", num(m.found)},
-          {"seen", {{"edge_shift_output_texels", num(m.seen_shift_out)},
-                    {"edge_shift_output_texels_per_edge", num(m.seen_shift_out_pooled)},
-                    {"edges_found", num(m.seen_found)}}}};
+      return nlohmann::json{{"psnr", num(m.psnr)},
+                            {"ssim", num(m.ssim)},
+                            {"textured_fraction", num(m.textured)},
+                            {"line_error_texels", num(m.line_error)},
+                            {"edge_shift_texels", num(m.edge_shift)},
+                            {"edge_shift_output_texels", num(m.shift_out)},
+                            // over the edge texels found, pooled (not one vote per plane)
+                            {"edge_shift_output_texels_per_edge", num(m.shift_out_pooled)},
+                            {"edges_found", num(m.found)},
+                            {"seen",
+                             {{"edge_shift_output_texels", num(m.seen_shift_out)},
+                              {"edge_shift_output_texels_per_edge", num(m.seen_shift_out_pooled)},
+                              {"edges_found", num(m.seen_found)}}}};
     };
     fmt::print("{:<16} {:>8} {:>7} {:>9} {:>6}\n", "view", "PSNR", "SSIM", "textured", "LPIPS");
     for (const auto& m : view_metrics)
@@ -183,9 +193,9 @@ void RegisterEval(CLI::App* app) {
                Fmt(mean(view_metrics, &ViewMetrics::ssim), 4),
                Fmt(100 * mean(view_metrics, &ViewMetrics::textured_fraction), 1), "n/a");
     if (!plane_metrics.empty()) {
-      fmt::print("\n{:<22} {:>8} {:>7} {:>9} {:>11} {:>10} {:>8} {:>10} {:>10}\n",
-                 "plane (vs gt/)", "PSNR", "SSIM", "textured", "line err px", "edge shift",
-                 "found", "shift out", "seen shift");
+      fmt::print("\n{:<22} {:>8} {:>7} {:>9} {:>11} {:>10} {:>8} {:>10} {:>10}\n", "plane (vs gt/)",
+                 "PSNR", "SSIM", "textured", "line err px", "edge shift", "found", "shift out",
+                 "seen shift");
       for (const auto& m : plane_metrics)
         fmt::print("{:<22} {:>8} {:>7} {:>8}% {:>11} {:>10} {:>7}% {:>10} {:>10}\n", m.name,
                    Fmt(m.psnr, 2), Fmt(m.ssim, 4), Fmt(100 * m.textured_fraction, 1),
@@ -230,12 +240,7 @@ void RegisterEval(CLI::App* app) {
         j["facades_mean"]["planes"] = facades.size();
       }
       // Written next to the destination and renamed, so a failed run leaves no partial file.
-      const fs::path tmp = a->out.string() + ".tmp";
-      {
-        auto out = fmt::output_file(tmp.string());
-        out.print("{}\n", j.dump(2));
-      }
-      fs::rename(tmp, a->out);
+      WriteFileAtomically(a->out, j.dump(2) + "\n");
     }
   });
 }

@@ -41,17 +41,18 @@ nlohmann::json SceneSummary(const Scene& s) {
     const BoundingBox b = s.mesh->Bounds();
     std::map<size_t, size_t> sizes;
     for (size_t f = 0; f < s.mesh->NumFaces(); ++f) ++sizes[s.mesh->FaceSize(f)];
-    nlohmann::json mj = {{"path", s.mesh_path.string()},
-                         {"vertices", s.mesh->vertices.size()},
-                         {"faces", s.mesh->NumFaces()},
-                         {"triangles", sizes[3]},
-                         {"quads", sizes[4]},
-                         {"polygons", s.mesh->NumFaces() - sizes[3] - sizes[4]},
-                         {"degenerate_faces_skipped", s.mesh_cleanup.degenerate_faces},
-                         {"bbox_min", {b.min.x() + s.origin.x(), b.min.y() + s.origin.y(),
-                                       b.min.z() + s.origin.z()}},
-                         {"bbox_max", {b.max.x() + s.origin.x(), b.max.y() + s.origin.y(),
-                                       b.max.z() + s.origin.z()}}};
+    nlohmann::json mj = {
+        {"path", s.mesh_path.string()},
+        {"vertices", s.mesh->vertices.size()},
+        {"faces", s.mesh->NumFaces()},
+        {"triangles", sizes[3]},
+        {"quads", sizes[4]},
+        {"polygons", s.mesh->NumFaces() - sizes[3] - sizes[4]},
+        {"degenerate_faces_skipped", s.mesh_cleanup.degenerate_faces},
+        {"bbox_min",
+         {b.min.x() + s.origin.x(), b.min.y() + s.origin.y(), b.min.z() + s.origin.z()}},
+        {"bbox_max",
+         {b.max.x() + s.origin.x(), b.max.y() + s.origin.y(), b.max.z() + s.origin.z()}}};
     j["mesh"] = mj;
   }
   return j;
@@ -81,8 +82,8 @@ void PrintSummary(const Scene& s, const nlohmann::json& j) {
     const auto& lo = m["bbox_min"];
     const auto& hi = m["bbox_max"];
     fmt::print("Bounding box  [{:.3f} {:.3f} {:.3f}] .. [{:.3f} {:.3f} {:.3f}]\n",
-               lo[0].get<double>(), lo[1].get<double>(), lo[2].get<double>(),
-               hi[0].get<double>(), hi[1].get<double>(), hi[2].get<double>());
+               lo[0].get<double>(), lo[1].get<double>(), lo[2].get<double>(), hi[0].get<double>(),
+               hi[1].get<double>(), hi[2].get<double>());
   } else {
     fmt::print("Mesh          none\n");
   }
@@ -111,8 +112,10 @@ void RegisterInfo(CLI::App* app) {
   cmd->callback([args, json] {
     const Scene scene = LoadScene(args->Resolve());
     const nlohmann::json j = SceneSummary(scene);
-    if (*json) std::cout << j.dump(2) << "\n";
-    else PrintSummary(scene, j);
+    if (*json)
+      std::cout << j.dump(2) << "\n";
+    else
+      PrintSummary(scene, j);
   });
 }
 

@@ -1,4 +1,6 @@
 // twintex inpaint: inpainting alone (§5.3), on one image and its mask.
+#include "twintex/inpaint/inpaint.h"
+
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -7,7 +9,7 @@
 
 #include "commands.h"
 #include "twintex/core/error.h"
-#include "twintex/inpaint/inpaint.h"
+#include "twintex/io/file_util.h"
 #include "twintex/io/image_io.h"
 
 namespace twintex::cli {
@@ -26,7 +28,8 @@ void RegisterInpaint(CLI::App* app) {
   auto* cmd = app->add_subcommand("inpaint", "Fill the masked part of an image (paper §5.3)");
   auto a = std::make_shared<InpaintArgs>();
   cmd->add_option("--image", a->image, "Image to complete")->required();
-  cmd->add_option("--mask", a->mask, "Mask: white = keep, black = fill (as the authors' release)")->required();
+  cmd->add_option("--mask", a->mask, "Mask: white = keep, black = fill (as the authors' release)")
+      ->required();
   cmd->add_option("--out", a->out, "Output image (PNG/JPEG/TIFF; written atomically)")->required();
   cmd->add_option("--backend", a->backend, "structure (default) | telea | shiftmap")
       ->check(CLI::IsMember({"structure", "telea", "shiftmap"}));
@@ -34,12 +37,14 @@ void RegisterInpaint(CLI::App* app) {
                   "Principal line directions for structure: auto (detected), none, or a file of "
                   "segments 'x1 y1 x2 y2' per line");
   cmd->callback([a] {
+    const fs::path line_file =
+        a->lines == "auto" || a->lines == "none" ? fs::path() : fs::path(a->lines);
+    CheckOutputLocation(a->out, std::vector<fs::path>{a->image, a->mask, line_file});
     const cv::Mat image = ReadImage(a->image);
-    const cv::Mat mask_image = cv::imread(a->mask.string(), cv::IMREAD_GRAYSCALE);
-    if (mask_image.empty()) throw InputError(a->mask, "cannot read mask image");
+    const cv::Mat mask_image = ReadGrayImage(a->mask);
     if (mask_image.size() != image.size())
-      throw InputError(a->mask, fmt::format("mask is {}x{}, image {}x{}", mask_image.cols, mask_image.rows,
-                                            image.cols, image.rows));
+      throw InputError(a->mask, fmt::format("mask is {}x{}, image {}x{}", mask_image.cols,
+                                            mask_image.rows, image.cols, image.rows));
     const cv::Mat known = mask_image >= 128;
     if (cv::countNonZero(known) == 0) throw InputError(a->mask, "mask keeps nothing (all black)");
     const std::string ext = a->out.extension().string();
@@ -49,21 +54,24 @@ void RegisterInpaint(CLI::App* app) {
     options.backend = a->backend;
     std::vector<double> directions;
     if (a->backend == "structure") {
-      if (a->lines == "auto") directions = DetectLineDirections(image, known);
-      else if (a->lines != "none") directions = LineDirections(ReadLineFile(a->lines), image.size());
+      if (a->lines == "auto")
+        directions = DetectLineDirections(image, known);
+      else if (a->lines != "none")
+        directions = LineDirections(ReadLineFile(a->lines), image.size());
     }
     const InpaintResult r = Inpaint(image, known, options, directions);
     // Written beside the destination and renamed: no half-written output on failure.
-    const fs::path tmp = a->out.parent_path() / ("." + a->out.stem().string() + ".tmp" + ext);
-    if (!cv::imwrite(tmp.string(), r.image)) throw InputError(a->out, "cannot write image");
-    fs::rename(tmp, a->out);
+    std::vector<uchar> encoded;
+    if (!cv::imencode(ext, r.image, encoded)) throw InputError(a->out, "cannot encode image");
+    WriteFileAtomically(
+        a->out, std::string_view(reinterpret_cast<const char*>(encoded.data()), encoded.size()));
     const size_t hole = known.total() - static_cast<size_t>(cv::countNonZero(known));
     spdlog::info("{}: filled {} px ({:.1f} %) with {} in {:.2f} s{}", a->out.string(), hole,
                  100.0 * hole / known.total(), a->backend, r.seconds,
-                 a->backend == "structure" ? fmt::format(" ({} candidate shifts, {} parts, directions {})",
-                                                         r.structure.offsets.size(), r.structure.parts,
-                                                         directions.size())
-                                           : "");
+                 a->backend == "structure"
+                     ? fmt::format(" ({} candidate shifts, {} parts, directions {})",
+                                   r.structure.offsets.size(), r.structure.parts, directions.size())
+                     : "");
   });
 }
 

@@ -6,10 +6,13 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
+#include <new>
 
 #include "commands.h"
 #include "twintex/core/error.h"
 #include "twintex/core/progress.h"
+#include "twintex/io/file_util.h"
 
 // glibc hands every image-sized buffer (over 128 KB) back to the kernel when it is freed, so
 // each new cv::Mat page-faults afresh: on castle-P19 that was a third of the run time (perf:
@@ -21,6 +24,9 @@ void KeepFreedMemory() {
 }
 
 int main(int argc, char** argv) {
+  // Before any thread starts, so that every thread leaves the termination signals to the
+  // watcher, which removes temporary output.
+  twintex::InstallInterruptHandler();
   KeepFreedMemory();
   CLI::App app{"twintex: textures for abstracted building models from calibrated photos"};
   app.require_subcommand(1);
@@ -48,6 +54,16 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   } catch (const twintex::InputError& e) {
     std::fprintf(stderr, "twintex: error: %s\n", e.what());
+    return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // Output locations the system refuses (permissions, a file where a folder is needed, ...).
+    std::fprintf(stderr, "twintex: error: %s: %s\n", e.path1().string().c_str(),
+                 e.code().message().c_str());
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr,
+                 "twintex: error: out of memory (the input asks for more than this "
+                 "machine has; see views.max_texture_size)\n");
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "twintex: internal error: %s\n", e.what());

@@ -28,6 +28,10 @@ SceneInput SceneArgs::Resolve() const {
   return in;
 }
 
+std::vector<std::filesystem::path> SceneArgs::InputPaths(const SceneInput& resolved) const {
+  return {scene_dir, resolved.images, resolved.cameras, resolved.mesh, resolved.occluder_mesh};
+}
+
 std::set<std::string> ReadViewList(const std::filesystem::path& file) {
   std::set<std::string> names;
   const std::string text = ReadFileBytes(file, /*allow_empty=*/true);

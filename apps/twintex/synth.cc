@@ -51,7 +51,8 @@ void RegisterSynth(CLI::App* app) {
   cmd->add_option("--texel", a->texel, "Metres per texel of the true facades and gt/ planes");
   cmd->add_option("--supersampling", a->supersampling, "NxN samples per pixel (default 2)");
   cmd->add_option("--camera-model", a->model, "box preset: COLMAP camera model of the photos");
-  cmd->add_option("--distortion", a->distortion, "box preset: distortion parameters")->delimiter(',');
+  cmd->add_option("--distortion", a->distortion, "box preset: distortion parameters")
+      ->delimiter(',');
   cmd->add_option("--world-offset", a->offset, "box preset: x,y,z added to all coordinates")
       ->delimiter(',')
       ->expected(3);

@@ -4,10 +4,10 @@
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
 #include <tbb/parallel_for.h>
-#include <yaml-cpp/yaml.h>
 
 #include <atomic>
 #include <chrono>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <opencv2/imgcodecs.hpp>
@@ -23,6 +23,7 @@
 #include "twintex/io/file_util.h"
 #include "twintex/io/mesh_io.h"
 #include "twintex/io/model_io.h"
+#include "twintex/pipeline/texture_config.h"
 #include "twintex/planes/plane.h"
 #include "twintex/scene/photo_cache.h"
 #include "twintex/scene/ray_caster.h"
@@ -34,118 +35,6 @@
 namespace twintex::cli {
 namespace fs = std::filesystem;
 namespace {
-
-struct TextureConfig {
-  PlaneOptions planes;
-  ViewOptions views;
-  OccluderOptions occluders;
-  SelectOptions select;
-  StitchOptions stitch;
-  PoseRefinementOptions poses;  // with stitching only: the overlay (#4) keeps the input poses
-  AtlasOptions atlas;
-  bool inpaint_enabled = true;  // inpaint.enabled
-  InpaintOptions inpaint;
-  size_t cache_mb = 2048;
-};
-
-// YAML keys map one to one onto the options structs (docs/config.md).
-TextureConfig ReadConfig(const fs::path& path) {
-  TextureConfig c;
-  if (path.empty()) return c;
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path.string());
-  } catch (const std::exception& e) {
-    throw InputError(path, std::string("cannot read YAML: ") + e.what());
-  }
-  auto get = [&](const char* section, const char* key, auto* value) {
-    if (root[section] && root[section][key]) {
-      try {
-        *value = root[section][key].as<std::decay_t<decltype(*value)>>();
-      } catch (const std::exception&) {
-        throw InputError(path, fmt::format("{}.{}: bad value", section, key));
-      }
-    }
-  };
-  get("planes", "normal_cos", &c.planes.normal_cos);
-  get("planes", "distance_factor", &c.planes.distance_factor);
-  get("planes", "collinear_deg", &c.planes.collinear_deg);
-  get("views", "max_view_angle_deg", &c.views.max_view_angle_deg);
-  get("views", "max_texel_angle_deg", &c.views.max_texel_angle_deg);
-  get("views", "max_distance_factor", &c.views.max_distance_factor);
-  get("views", "max_texel_distance_factor", &c.views.max_texel_distance_factor);
-  get("views", "min_visible_fraction", &c.views.min_visible_fraction);
-  get("views", "texel_size", &c.views.texel_size);
-  get("views", "max_texture_size", &c.views.max_texture_size);
-  get("views", "visibility_cell", &c.views.visibility_cell);
-  get("views", "occluders", &c.occluders.enabled);
-  get("views", "occluder_cell", &c.occluders.cell);
-  get("views", "occluder_threshold", &c.occluders.threshold);
-  get("views", "occluder_min_agreeing", &c.occluders.min_agreeing);
-  get("views", "occluder_min_cells", &c.occluders.min_cells);
-  get("select", "lambda_gradient", &c.select.lambda_gradient);
-  get("select", "lambda_consistency", &c.select.lambda_consistency);
-  get("select", "lambda_persp", &c.select.lambda_persp);
-  get("select", "lambda_smooth", &c.select.lambda_smooth);
-  get("select", "tau", &c.select.tau);
-  get("stitch", "enabled", &c.stitch.enabled);
-  get("stitch", "margin_fraction", &c.stitch.margin_fraction);
-  get("stitch", "max_icp_rms_fraction", &c.stitch.max_icp_rms_fraction);
-  get("stitch", "max_rotation_deg", &c.stitch.max_rotation_deg);
-  get("stitch", "registration", &c.stitch.registration);
-  get("registration", "max_shift", &c.stitch.edges.max_shift);
-  get("registration", "max_rotation_deg", &c.stitch.edges.max_rotation_deg);
-  get("registration", "shift_prior", &c.stitch.edges.shift_prior);
-  get("registration", "min_contrast", &c.stitch.edges.min_contrast);
-  get("registration", "single_edge_max_shift", &c.stitch.edges.single_edge_max_shift);
-  get("registration", "refine_poses", &c.poses.enabled);
-  get("registration", "refined_max_shift", &c.stitch.refined_max_shift);
-  get("registration", "pose_max_shift", &c.poses.max_shift);
-  get("registration", "pose_max_side", &c.poses.max_side);
-  get("registration", "pose_shift_prior", &c.poses.shift_prior);
-  get("registration", "pose_min_agreement", &c.poses.min_agreement);
-  get("registration", "pose_min_edges", &c.poses.min_edges);
-  get("registration", "pose_min_agreement_gain", &c.poses.min_agreement_gain);
-  get("registration", "pose_sample_step", &c.poses.sample_step);
-  get("registration", "pose_passes", &c.poses.passes);
-  get("registration", "pose_position_iterations", &c.poses.position_iterations);
-  get("lines", "match_distance_registered", &c.stitch.registered_match_distance);
-  get("blend", "strip_width", &c.stitch.blend_strip);
-  get("illumination", "enabled", &c.stitch.illumination.enabled);
-  get("illumination", "gain_bias", &c.stitch.illumination.gain_bias);
-  get("illumination", "histogram", &c.stitch.illumination.histogram);
-  get("illumination", "local", &c.stitch.illumination.local);
-  get("illumination", "local_sigma", &c.stitch.illumination.local_sigma);
-  get("inpaint", "enabled", &c.inpaint_enabled);
-  get("inpaint", "backend", &c.inpaint.backend);
-  LineOptions& l = c.stitch.lines;
-  get("lines", "detector", &l.detector);
-  get("lines", "reference_size", &l.reference_size);
-  get("lines", "merge_cos", &l.merge_cos);
-  get("lines", "merge_distance", &l.merge_distance);
-  get("lines", "merge_gap", &l.merge_gap);
-  get("lines", "min_length", &l.min_length);
-  get("lines", "match_distance", &l.match_distance);
-  get("lines", "match_angle_deg", &l.match_angle_deg);
-  get("lines", "match_nonoverlap", &l.match_nonoverlap);
-  get("cluster", "min_length", &l.cluster_min_length);
-  get("cluster", "max_center_distance", &l.max_center_distance);
-  get("cluster", "max_radius", &l.max_radius);
-  get("icp", "max_distance", &c.stitch.icp.max_distance);
-  get("icp", "merge_point_distance", &c.stitch.icp.merge_point_distance);
-  get("icp", "trim", &c.stitch.icp.trim);
-  get("warp", "lambda_align", &c.stitch.warp.lambda_align);
-  get("warp", "lambda_preserve", &c.stitch.warp.lambda_preserve);
-  get("warp", "lambda_regular", &c.stitch.warp.lambda_regular);
-  get("warp", "lambda_smooth", &c.stitch.warp.lambda_smooth);
-  get("atlas", "max_texture_size", &c.atlas.max_texture_size);
-  get("atlas", "padding", &c.atlas.padding);
-  for (const std::string& p :
-       {c.planes.Check(), c.views.Check(), c.occluders.Check(), c.select.Check(), c.stitch.Check(),
-        c.poses.Check(), c.atlas.Check(), c.inpaint.Check()})
-    if (!p.empty()) throw InputError(path, p);
-  return c;
-}
 
 std::vector<bool> ExcludedViews(const Scene& scene, const fs::path& file) {
   std::vector<bool> excluded(scene.views.size(), false);
@@ -223,6 +112,80 @@ void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCand
   cv::imwrite((dir / fmt::format("plane_{:03d}_texture.png", plane.id)).string(), t.image);
 }
 
+constexpr char kWorkMarker[] = ".twintex-work";
+
+// An output folder is new, empty, an earlier result (kOutputMarker: replaced only with
+// --overwrite, or read by --stages atlas), or an interrupted run's work/ (resumed). Anything else
+// is the user's and is never written into.
+void CheckTextureOutput(const fs::path& out, const std::vector<fs::path>& inputs, bool overwrite,
+                        const std::string& stages) {
+  CheckOutputLocation(out, inputs);
+  std::error_code ec;
+  const bool resumable = fs::is_regular_file(out / "work" / kWorkMarker, ec);
+  if (stages == "atlas" && !resumable)
+    throw InputError(out / "work",
+                     "no per-plane results to make the atlas from (run --stages "
+                     "views first, with the same inputs and configuration)");
+  if (!fs::exists(out, ec)) return;
+  if (!fs::is_directory(out, ec))
+    throw InputError(out, "output exists and is a file, not a folder");
+  if (HasOutputMarker(out)) {
+    if (!overwrite && stages != "atlas")
+      throw InputError(out, "output already exists (pass --overwrite to replace it)");
+    return;
+  }
+  if (resumable || fs::is_empty(out, ec)) return;
+  throw InputError(out, fmt::format("folder is not empty and holds no twintex result (no {}); "
+                                    "choose a new or empty folder",
+                                    kOutputMarker));
+}
+
+void CreateWorkFolder(const fs::path& work) {
+  std::error_code ec;
+  fs::create_directories(work, ec);
+  if (ec) throw InputError(work, "cannot create folder: " + ec.message());
+  if (!fs::exists(work / kWorkMarker)) {
+    std::ofstream f(work / kWorkMarker);
+    f << "twintex per-plane results (resumable)\n";
+    if (!f) throw InputError(work / kWorkMarker, "cannot write file");
+  }
+}
+
+// Removes the output folder on failure when this run created it and no plane result is in it.
+class OutputFolderGuard {
+ public:
+  explicit OutputFolderGuard(fs::path out) : out_(std::move(out)) {
+    std::error_code ec;
+    created_ = !fs::exists(out_, ec);
+  }
+  // An interrupted run keeps work/ for resuming (InstallInterruptHandler's note says so).
+  ~OutputFolderGuard() {
+    if (!created_ || std::uncaught_exceptions() == 0) return;
+    std::error_code ec;
+    size_t results = 0;
+    for (const auto& e : fs::directory_iterator(out_ / "work", ec))
+      if (e.path().filename() != kWorkMarker) ++results;
+    if (results == 0) fs::remove_all(out_, ec);
+  }
+
+ private:
+  fs::path out_;
+  bool created_ = false;
+};
+
+// The input to blame when no photo gave a texel: the exclusion list, or the calibration.
+[[noreturn]] void ThrowNoTexture(const Scene& scene, const std::vector<bool>& excluded,
+                                 const fs::path& exclude_file, size_t planes) {
+  if (std::all_of(excluded.begin(), excluded.end(), [](bool e) { return e; }))
+    throw InputError(exclude_file, fmt::format("every one of the {} views is excluded: no photo "
+                                               "is left to texture the proxy",
+                                               scene.views.size()));
+  throw InputError(scene.cameras_path,
+                   fmt::format("none of the {} photos sees any of the {} planes of the proxy "
+                               "(are the calibration and the mesh in the same frame and units?)",
+                               scene.views.size(), planes));
+}
+
 }  // namespace
 
 void RegisterTexture(CLI::App* app) {
@@ -258,9 +221,12 @@ void RegisterTexture(CLI::App* app) {
       timings[stage] = std::chrono::duration<double>(clock::now() - t0).count();
       t0 = clock::now();
     };
-    const TextureConfig config = ReadConfig(a->config);
+    const TextureConfig config = ReadTextureConfig(a->config);
     SceneInput input = a->scene.Resolve();
     if (!a->occluder_mesh.empty()) input.occluder_mesh = a->occluder_mesh;
+    std::vector<fs::path> inputs = a->scene.InputPaths(input);
+    inputs.insert(inputs.end(), {a->config, a->exclude});
+    CheckTextureOutput(a->out, inputs, a->overwrite, a->stages);
     Scene scene = LoadScene(input);  // poses may be refined below, in memory only
     if (!scene.mesh) throw InputError("--mesh", "texture needs a proxy mesh");
     const std::vector<bool> excluded = ExcludedViews(scene, a->exclude);
@@ -309,14 +275,13 @@ void RegisterTexture(CLI::App* app) {
                        fmt::format("no plane {} (the proxy has {})", a->plane, planes.size()));
     // The output folder: OUT/work/ holds per-plane results (kept for resuming); the model files
     // appear in OUT only when complete.
-    const bool has_products =
-        fs::exists(a->out / "report.json") || fs::exists(a->out / "model.glb");
-    if (fs::exists(a->out) && !fs::is_directory(a->out))
-      throw InputError(a->out, "output exists and is not a folder");
-    if (has_products && !a->overwrite && a->stages != "atlas")
-      throw InputError(a->out, "output already exists (pass --overwrite to replace it)");
     const fs::path work = a->out / "work";
-    fs::create_directories(work);
+    const OutputFolderGuard out_guard(a->out);
+    CreateWorkFolder(work);
+    SetInterruptNote(
+        fmt::format("per-plane results so far are kept in {}: the same command "
+                    "resumes from them",
+                    work.string()));
     const std::string key = CacheKey(config, scene, excluded, a->config);
     std::vector<PlaneTexture> textures(todo.size());
     std::vector<nlohmann::json> reports(todo.size());
@@ -428,6 +393,9 @@ void RegisterTexture(CLI::App* app) {
             "inpaint.synthesized_from)",
             unseen.size());
     }
+    if (std::none_of(reports.begin(), reports.end(),
+                     [](const nlohmann::json& r) { return r.contains("selected"); }))
+      ThrowNoTexture(scene, excluded, a->exclude, todo.size());
     lap("views");
     if (reused)
       spdlog::info("{} of {} planes reused from {}", reused.load(), todo.size(), work.string());
@@ -441,7 +409,7 @@ void RegisterTexture(CLI::App* app) {
       if (textured[k]) kept.push_back(std::move(textures[k]));
     const TexturedModel model = PackAtlases(*scene.mesh, planes, kept, scene.origin, config.atlas);
     lap("atlas");
-    StagedOutputDir out(a->out / ".model", /*overwrite=*/true);
+    StagedOutputDir out(a->out / ".model", /*overwrite=*/true, /*marker=*/false);
     WriteTexturedObj(out.path(), "model", model);
     WriteGlb(out.path() / "model.glb", model);
     lap("write");
@@ -478,6 +446,7 @@ void RegisterTexture(CLI::App* app) {
     for (const auto& entry : fs::directory_iterator(a->out / ".model"))
       fs::rename(entry.path(), a->out / entry.path().filename());
     fs::remove(a->out / ".model");
+    WriteOutputMarker(a->out);  // last: the folder now holds a complete result
     spdlog::info("textured {} of {} planes ({} photo decodes); model in {}", kept.size(),
                  todo.size(), photos.decodes(), (a->out / "model.glb").string());
   });

@@ -41,13 +41,17 @@ class EvalCliTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new test::TempDir();
+    out_dir_ = new test::TempDir();
     synth::SynthOptions o = test::SmallPreset("facade", 240, 180, 8);
     o.holdout_fraction = 0.25;
     WriteSynthScene(o, dir_->path());
   }
-  static void TearDownTestSuite() { delete dir_; }
+  static void TearDownTestSuite() {
+    delete dir_;
+    delete out_dir_;
+  }
   static nlohmann::json Eval(const fs::path& model) {
-    const fs::path out = *dir_ / "metrics.json";
+    const fs::path out = *out_dir_ / "metrics.json";  // outside the scene, which is an input
     const auto r = test::RunCli("eval " + dir_->path().string() + " --model " + model.string() +
                                 " --holdout " + (*dir_ / "holdout.txt").string() + " --gt " +
                                 (*dir_ / "gt").string() + " --out " + out.string());
@@ -56,8 +60,10 @@ class EvalCliTest : public ::testing::Test {
     return nlohmann::json::parse(test::ReadText(out));
   }
   static test::TempDir* dir_;
+  static test::TempDir* out_dir_;
 };
 test::TempDir* EvalCliTest::dir_ = nullptr;
+test::TempDir* EvalCliTest::out_dir_ = nullptr;
 
 TEST_F(EvalCliTest, OracleBeatsShiftedBeatsUntextured) {
   const fs::path oracle = *dir_ / "gt" / "oracle.glb";

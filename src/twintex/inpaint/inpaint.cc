@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "twintex/core/error.h"
+#include "twintex/io/file_util.h"
 #include "twintex/lines/levels_of_lines.h"
 #include "twintex/lines/line_detector.h"
 
@@ -79,21 +80,26 @@ std::vector<double> DetectLineDirections(const cv::Mat& image, const cv::Mat& kn
 }
 
 LineSet ReadLineFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "cannot open line file");
+  const std::string text = ReadFileBytes(path, /*allow_empty=*/true);
   LineSet lines;
-  std::string row;
-  int n = 0;
-  while (std::getline(in, row)) {
-    ++n;
-    const auto hash = row.find('#');
-    if (hash != std::string::npos) row.resize(hash);
-    std::istringstream s(row);
-    double x1, y1, x2, y2;
-    if (!(s >> x1)) continue;
-    if (!(s >> y1 >> x2 >> y2) || !std::isfinite(x1 + y1 + x2 + y2))
-      throw InputError(path, "line " + std::to_string(n) + ": expected four numbers x1 y1 x2 y2");
-    lines.push_back({{x1, y1}, {x2, y2}});
+  size_t pos = 0;
+  for (int n = 1; pos < text.size(); ++n) {
+    size_t eol = text.find('\n', pos);
+    if (eol == std::string::npos) eol = text.size();
+    std::string_view row = std::string_view(text).substr(pos, eol - pos);
+    pos = eol + 1;
+    if (const size_t hash = row.find('#'); hash != std::string_view::npos)
+      row = row.substr(0, hash);
+    const auto tok = SplitWhitespace(row);
+    if (tok.empty()) continue;
+    double v[4];
+    bool ok = tok.size() == 4;
+    for (size_t i = 0; ok && i < 4; ++i) ok = ParseDouble(tok[i], &v[i]) && std::isfinite(v[i]);
+    if (!ok)
+      throw InputError(path, "line " + std::to_string(n) +
+                                 ": expected four finite numbers x1 y1 x2 y2, got '" +
+                                 std::string(row) + "'");
+    lines.push_back({{v[0], v[1]}, {v[2], v[3]}});
   }
   return lines;
 }

@@ -42,8 +42,10 @@ std::vector<std::vector<double>> NumberLines(const fs::path& path) {
 void CheckRotation(const Eigen::Matrix3d& R, const fs::path& path) {
   const double err = (R * R.transpose() - Eigen::Matrix3d::Identity()).norm();
   if (err > 1e-3 || R.determinant() < 0)
-    throw InputError(path, fmt::format("rotation is not orthonormal with det +1 (|RR^T-I| = {:.3g}, "
-                                       "det = {:.3g})", err, R.determinant()));
+    throw InputError(path,
+                     fmt::format("rotation is not orthonormal with det +1 (|RR^T-I| = {:.3g}, "
+                                 "det = {:.3g})",
+                                 err, R.determinant()));
 }
 
 }  // namespace
@@ -51,11 +53,12 @@ void CheckRotation(const Eigen::Matrix3d& R, const fs::path& path) {
 CamFile ReadCamFile(const fs::path& path) {
   const auto lines = NumberLines(path);
   if (lines.size() != 2)
-    throw InputError(path, fmt::format(".cam needs 2 lines (extrinsics, intrinsics), found {}",
-                                       lines.size()));
+    throw InputError(
+        path, fmt::format(".cam needs 2 lines (extrinsics, intrinsics), found {}", lines.size()));
   if (lines[0].size() != 12)
     throw InputError(path, fmt::format("line 1 needs 12 numbers (tx ty tz and 9 rotation values), "
-                                       "found {}", lines[0].size()));
+                                       "found {}",
+                                       lines[0].size()));
   if (lines[1].size() != 6)
     throw InputError(path, fmt::format("line 2 needs 6 numbers (f d0 d1 paspect ppx ppy), found {}",
                                        lines[1].size()));
@@ -69,7 +72,8 @@ CamFile ReadCamFile(const fs::path& path) {
   cam.pixel_aspect = lines[1][3];
   cam.ppx = lines[1][4];
   cam.ppy = lines[1][5];
-  if (!(cam.focal > 0)) throw InputError(path, fmt::format("focal length {} must be positive", cam.focal));
+  if (!(cam.focal > 0))
+    throw InputError(path, fmt::format("focal length {} must be positive", cam.focal));
   if (!(cam.pixel_aspect > 0))
     throw InputError(path, fmt::format("pixel aspect {} must be positive", cam.pixel_aspect));
   return cam;
@@ -79,10 +83,15 @@ Camera CameraFromCamFile(const CamFile& cam, int width, int height, const fs::pa
   const double fx = cam.focal * std::max(width, height);
   const double fy = fx * cam.pixel_aspect;
   const double cx = cam.ppx * width, cy = cam.ppy * height;
+  if (!std::isfinite(fx) || !std::isfinite(fy) || !std::isfinite(cx) || !std::isfinite(cy))
+    throw InputError(path, fmt::format("focal length {} and principal point ({}, {}) give a "
+                                       "camera that is not finite for a {}x{} image",
+                                       cam.focal, cam.ppx, cam.ppy, width, height));
   if (cam.d0 == 0.0 && cam.d1 == 0.0) return Camera::Pinhole(width, height, fx, fy, cx, cy);
   if (cam.d1 == 0.0)
-    throw InputError(path, "single-coefficient (VisualSfM) distortion in .cam is not supported; "
-                           "undistort the images first");
+    throw InputError(path,
+                     "single-coefficient (VisualSfM) distortion in .cam is not supported; "
+                     "undistort the images first");
   if (cam.pixel_aspect == 1.0)
     return Camera{CameraModelId::kRadial, width, height, {fx, cx, cy, cam.d0, cam.d1}};
   return Camera{CameraModelId::kOpenCV, width, height, {fx, fy, cx, cy, cam.d0, cam.d1, 0, 0}};
@@ -99,8 +108,8 @@ bool RepresentableAsCam(const Camera& c) {
 void WriteCamFile(const fs::path& path, const Camera& camera, const Eigen::Matrix3d& R,
                   const Eigen::Vector3d& t) {
   if (!RepresentableAsCam(camera))
-    throw std::invalid_argument(fmt::format("camera model {} cannot be written as .cam",
-                                            CameraModelName(camera.model)));
+    throw std::invalid_argument(
+        fmt::format("camera model {} cannot be written as .cam", CameraModelName(camera.model)));
   double d0 = 0, d1 = 0;
   if (!camera.IsPinhole()) {
     const bool radial = camera.model == CameraModelId::kRadial;
@@ -134,8 +143,9 @@ StrechaCamera ReadStrechaCamera(const fs::path& path) {
     }
   for (double d : lines[3])
     if (d != 0.0)
-      throw InputError(path, "non-zero lens distortion in .camera is not supported; the Strecha "
-                             "benchmark images are distortion-free");
+      throw InputError(path,
+                       "non-zero lens distortion in .camera is not supported; the Strecha "
+                       "benchmark images are distortion-free");
   if (K(0, 1) != 0.0 || K(1, 0) != 0.0 || K(2, 0) != 0.0 || K(2, 1) != 0.0 || K(2, 2) != 1.0)
     throw InputError(path, "K must be [fx 0 cx; 0 fy cy; 0 0 1] (skew is not supported)");
   CheckRotation(Rcw, path);
@@ -144,8 +154,8 @@ StrechaCamera ReadStrechaCamera(const fs::path& path) {
   if (!(w > 0 && h > 0 && w == std::floor(w) && h == std::floor(h)))
     throw InputError(path, fmt::format("bad image size {} {}", w, h));
   StrechaCamera s;
-  s.camera = Camera::Pinhole(static_cast<int>(w), static_cast<int>(h), K(0, 0), K(1, 1), K(0, 2),
-                             K(1, 2));
+  s.camera =
+      Camera::Pinhole(static_cast<int>(w), static_cast<int>(h), K(0, 0), K(1, 1), K(0, 2), K(1, 2));
   const std::string problem = s.camera.Check();
   if (!problem.empty()) throw InputError(path, problem);
   s.R = Rcw.transpose();

@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <set>
 
 #include "twintex/io/file_util.h"
@@ -51,8 +52,8 @@ double Number(std::string_view token, const fs::path& path, size_t line, const c
 uint64_t Unsigned(std::string_view token, const fs::path& path, size_t line, const char* what) {
   uint64_t v;
   if (!ParseUint64(token, &v))
-    throw InputError(path, fmt::format("line {}: {} '{}' is not a non-negative integer", line,
-                                       what, token));
+    throw InputError(
+        path, fmt::format("line {}: {} '{}' is not a non-negative integer", line, what, token));
   return v;
 }
 
@@ -66,15 +67,38 @@ Eigen::Matrix3d RotationFromQuaternion(double qw, double qx, double qy, double q
   const Eigen::Quaterniond q(qw, qx, qy, qz);
   const double n = q.norm();
   if (!(std::abs(n - 1.0) < 1e-2))
-    throw InputError(path, fmt::format("image {}: quaternion has norm {} (expected 1)", image_id, n));
+    throw InputError(path,
+                     fmt::format("image {}: quaternion has norm {} (expected 1)", image_id, n));
   return q.normalized().toRotationMatrix();
 }
 
 void CheckViewsAndCameras(const Scene& scene, const fs::path& images_path) {
-  for (const View& v : scene.views)
+  std::map<std::string, uint32_t> names;
+  std::set<uint32_t> ids;
+  for (const View& v : scene.views) {
     if (!scene.cameras.count(v.camera_id))
       throw InputError(images_path, fmt::format("image {} ({}) refers to camera {} which is not "
-                                                "in the cameras file", v.id, v.name, v.camera_id));
+                                                "in the cameras file",
+                                                v.id, v.name, v.camera_id));
+    if (v.name.empty()) throw InputError(images_path, fmt::format("image {} has no name", v.id));
+    if (!ids.insert(v.id).second)
+      throw InputError(images_path, fmt::format("image id {} appears twice", v.id));
+    if (const auto [it, fresh] = names.emplace(v.name, v.id); !fresh)
+      throw InputError(images_path, fmt::format("images {} and {} are both named '{}'", it->second,
+                                                v.id, v.name));
+  }
+}
+
+// Every track element names an image of the model.
+void CheckTracks(const Scene& scene, const fs::path& points_path) {
+  std::set<uint32_t> ids;
+  for (const View& v : scene.views) ids.insert(v.id);
+  for (const Point3D& p : scene.points3d)
+    for (const auto& e : p.track)
+      if (!ids.count(e.image_id))
+        throw InputError(points_path, fmt::format("point {} is seen by image {}, which is not in "
+                                                  "the images file",
+                                                  p.id, e.image_id));
 }
 
 void SortViews(Scene* scene) {
@@ -99,11 +123,14 @@ void ReadColmapText(const fs::path& dir, Scene* scene) {
     const auto tok = SplitWhitespace(l.text);
     if (tok.size() < 4)
       throw InputError(cameras_path, fmt::format("line {}: expected CAMERA_ID MODEL WIDTH HEIGHT "
-                                                 "PARAMS[]", l.number));
-    const uint32_t id = static_cast<uint32_t>(Unsigned(tok[0], cameras_path, l.number, "camera id"));
+                                                 "PARAMS[]",
+                                                 l.number));
+    const uint32_t id =
+        static_cast<uint32_t>(Unsigned(tok[0], cameras_path, l.number, "camera id"));
     const auto model = CameraModelFromName(tok[1]);
     if (!model)
-      throw InputError(cameras_path, fmt::format("line {}: unknown camera model '{}'", l.number, tok[1]));
+      throw InputError(cameras_path,
+                       fmt::format("line {}: unknown camera model '{}'", l.number, tok[1]));
     Camera camera;
     camera.model = *model;
     camera.width = static_cast<int>(Unsigned(tok[2], cameras_path, l.number, "width"));
@@ -127,7 +154,8 @@ void ReadColmapText(const fs::path& dir, Scene* scene) {
     if (tok.empty()) continue;  // stray blank line between records
     if (tok.size() < 10)
       throw InputError(images_path, fmt::format("line {}: expected IMAGE_ID QW QX QY QZ TX TY TZ "
-                                                "CAMERA_ID NAME", l.number));
+                                                "CAMERA_ID NAME",
+                                                l.number));
     View v;
     v.id = static_cast<uint32_t>(Unsigned(tok[0], images_path, l.number, "image id"));
     double q[4], t[3];
@@ -147,14 +175,16 @@ void ReadColmapText(const fs::path& dir, Scene* scene) {
       const auto pt = SplitWhitespace(pl.text);
       if (pt.size() % 3 != 0)
         throw InputError(images_path, fmt::format("line {}: POINTS2D must be triples (X Y "
-                                                  "POINT3D_ID), got {} values", pl.number, pt.size()));
+                                                  "POINT3D_ID), got {} values",
+                                                  pl.number, pt.size()));
       v.points2d.reserve(pt.size() / 3);
       for (size_t k = 0; k < pt.size(); k += 3) {
         View::Point2D p;
         p.xy = {Number(pt[k], images_path, pl.number, "point x"),
                 Number(pt[k + 1], images_path, pl.number, "point y")};
         if (!ParseInt64(pt[k + 2], &p.point3d_id))
-          throw InputError(images_path, fmt::format("line {}: bad POINT3D_ID '{}'", pl.number, pt[k + 2]));
+          throw InputError(images_path,
+                           fmt::format("line {}: bad POINT3D_ID '{}'", pl.number, pt[k + 2]));
         v.points2d.push_back(p);
       }
     }
@@ -171,21 +201,26 @@ void ReadColmapText(const fs::path& dir, Scene* scene) {
       const auto tok = SplitWhitespace(l.text);
       if (tok.size() < 8 || (tok.size() - 8) % 2 != 0)
         throw InputError(points_path, fmt::format("line {}: expected POINT3D_ID X Y Z R G B ERROR "
-                                                  "TRACK[]", l.number));
+                                                  "TRACK[]",
+                                                  l.number));
       Point3D p;
       p.id = Unsigned(tok[0], points_path, l.number, "point id");
-      for (int k = 0; k < 3; ++k) p.xyz[k] = Number(tok[1 + k], points_path, l.number, "coordinate");
+      for (int k = 0; k < 3; ++k)
+        p.xyz[k] = Number(tok[1 + k], points_path, l.number, "coordinate");
       for (int k = 0; k < 3; ++k) {
         const uint64_t c = Unsigned(tok[4 + k], points_path, l.number, "colour");
-        if (c > 255) throw InputError(points_path, fmt::format("line {}: colour {} > 255", l.number, c));
+        if (c > 255)
+          throw InputError(points_path, fmt::format("line {}: colour {} > 255", l.number, c));
         p.rgb[k] = static_cast<uint8_t>(c);
       }
       p.error = Number(tok[7], points_path, l.number, "error");
       for (size_t k = 8; k < tok.size(); k += 2)
-        p.track.push_back({static_cast<uint32_t>(Unsigned(tok[k], points_path, l.number, "image id")),
-                           static_cast<uint32_t>(Unsigned(tok[k + 1], points_path, l.number, "index"))});
+        p.track.push_back(
+            {static_cast<uint32_t>(Unsigned(tok[k], points_path, l.number, "image id")),
+             static_cast<uint32_t>(Unsigned(tok[k + 1], points_path, l.number, "index"))});
       scene->points3d.push_back(std::move(p));
     }
+    CheckTracks(*scene, points_path);
   }
   SortViews(scene);
 }
@@ -196,15 +231,18 @@ void ReadColmapBinary(const fs::path& dir, Scene* scene) {
     if ((*data)[0] == '#')
       throw InputError(path, "looks like a COLMAP text file, expected binary (rename to .txt?)");
   };
-  auto check_count = [](const BinaryCursor& c, uint64_t count, size_t min_record, const char* what) {
+  auto check_count = [](const BinaryCursor& c, uint64_t count, size_t min_record,
+                        const char* what) {
     if (count > c.Remaining() / min_record)
       throw InputError(c.path(), fmt::format("truncated or not a COLMAP binary file: declares {} "
-                                             "{} but only {} bytes follow", count, what, c.Remaining()));
+                                             "{} but only {} bytes follow",
+                                             count, what, c.Remaining()));
   };
   auto check_end = [](const BinaryCursor& c) {
     if (c.Remaining() != 0)
       throw InputError(c.path(), fmt::format("{} unexpected bytes after the last record (not a "
-                                             "COLMAP binary file?)", c.Remaining()));
+                                             "COLMAP binary file?)",
+                                             c.Remaining()));
   };
 
   const fs::path cameras_path = dir / "cameras.bin";
@@ -219,12 +257,14 @@ void ReadColmapBinary(const fs::path& dir, Scene* scene) {
       const int32_t model_id = c.Read<int32_t>();
       const auto model = CameraModelFromInt(model_id);
       if (!model)
-        throw InputError(cameras_path, fmt::format("camera {}: unknown camera model id {}", id, model_id));
+        throw InputError(cameras_path,
+                         fmt::format("camera {}: unknown camera model id {}", id, model_id));
       Camera camera;
       camera.model = *model;
       const uint64_t w = c.Read<uint64_t>(), h = c.Read<uint64_t>();
       if (w > (1u << 20) || h > (1u << 20))
-        throw InputError(cameras_path, fmt::format("camera {}: implausible image size {}x{}", id, w, h));
+        throw InputError(cameras_path,
+                         fmt::format("camera {}: implausible image size {}x{}", id, w, h));
       camera.width = static_cast<int>(w);
       camera.height = static_cast<int>(h);
       camera.params.resize(CameraModelNumParams(*model));
@@ -251,9 +291,11 @@ void ReadColmapBinary(const fs::path& dir, Scene* scene) {
       for (double& x : q) x = c.Read<double>();
       for (double& x : t) x = c.Read<double>();
       for (double x : q)
-        if (!std::isfinite(x)) throw InputError(images_path, fmt::format("image {}: quaternion is not finite", v.id));
+        if (!std::isfinite(x))
+          throw InputError(images_path, fmt::format("image {}: quaternion is not finite", v.id));
       for (double x : t)
-        if (!std::isfinite(x)) throw InputError(images_path, fmt::format("image {}: translation is not finite", v.id));
+        if (!std::isfinite(x))
+          throw InputError(images_path, fmt::format("image {}: translation is not finite", v.id));
       v.R = RotationFromQuaternion(q[0], q[1], q[2], q[3], images_path, v.id);
       v.t = Eigen::Vector3d(t[0], t[1], t[2]);
       v.camera_id = c.Read<uint32_t>();
@@ -303,6 +345,7 @@ void ReadColmapBinary(const fs::path& dir, Scene* scene) {
         }
       }
       check_end(c);
+      CheckTracks(*scene, points_path);
     }
   }
   SortViews(scene);
@@ -311,8 +354,10 @@ void ReadColmapBinary(const fs::path& dir, Scene* scene) {
 void WriteColmapText(const Scene& scene, const fs::path& dir) {
   {
     auto out = fmt::output_file((dir / "cameras.txt").string());
-    out.print("# Camera list with one line of data per camera:\n#   CAMERA_ID, MODEL, WIDTH, "
-              "HEIGHT, PARAMS[]\n# Number of cameras: {}\n", scene.cameras.size());
+    out.print(
+        "# Camera list with one line of data per camera:\n#   CAMERA_ID, MODEL, WIDTH, "
+        "HEIGHT, PARAMS[]\n# Number of cameras: {}\n",
+        scene.cameras.size());
     for (const auto& [id, cam] : scene.cameras) {
       out.print("{} {} {} {}", id, CameraModelName(cam.model), cam.width, cam.height);
       for (double p : cam.params) out.print(" {:.17g}", p);
@@ -321,9 +366,11 @@ void WriteColmapText(const Scene& scene, const fs::path& dir) {
   }
   {
     auto out = fmt::output_file((dir / "images.txt").string());
-    out.print("# Image list with two lines of data per image:\n#   IMAGE_ID, QW, QX, QY, QZ, TX, "
-              "TY, TZ, CAMERA_ID, NAME\n#   POINTS2D[] as (X, Y, POINT3D_ID)\n# Number of images: "
-              "{}\n", scene.views.size());
+    out.print(
+        "# Image list with two lines of data per image:\n#   IMAGE_ID, QW, QX, QY, QZ, TX, "
+        "TY, TZ, CAMERA_ID, NAME\n#   POINTS2D[] as (X, Y, POINT3D_ID)\n# Number of images: "
+        "{}\n",
+        scene.views.size());
     for (const View& v : scene.views) {
       const Eigen::Quaterniond q = QuaternionOf(v.R);
       const Eigen::Vector3d t = scene.WorldTranslation(v);
@@ -338,9 +385,10 @@ void WriteColmapText(const Scene& scene, const fs::path& dir) {
   }
   {
     auto out = fmt::output_file((dir / "points3D.txt").string());
-    out.print("# 3D point list with one line of data per point:\n#   POINT3D_ID, X, Y, Z, R, G, B, "
-              "ERROR, TRACK[] as (IMAGE_ID, POINT2D_IDX)\n# Number of points: {}\n",
-              scene.points3d.size());
+    out.print(
+        "# 3D point list with one line of data per point:\n#   POINT3D_ID, X, Y, Z, R, G, B, "
+        "ERROR, TRACK[] as (IMAGE_ID, POINT2D_IDX)\n# Number of points: {}\n",
+        scene.points3d.size());
     for (const Point3D& p : scene.points3d) {
       const Eigen::Vector3d X = p.xyz + scene.origin;
       out.print("{} {:.17g} {:.17g} {:.17g} {} {} {} {:.17g}", p.id, X.x(), X.y(), X.z(), p.rgb[0],

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -69,12 +70,41 @@ std::string ToLower(std::string_view s);
 // Finds `name` in `dir` ignoring case (exact match preferred). Empty path if absent.
 std::filesystem::path FindCaseInsensitive(const std::filesystem::path& dir, std::string_view name);
 
+// The file twintex writes last into every output folder it completes. `--overwrite` replaces a
+// folder only where it holds this marker, so a mistyped --out never deletes a user's data.
+inline constexpr char kOutputMarker[] = ".twintex-output";
+void WriteOutputMarker(const std::filesystem::path& dir);
+bool HasOutputMarker(const std::filesystem::path& dir);
+
+// InputError (naming `option`) unless `out` is a usable output location: not empty, not inside
+// /proc or /sys, and not equal to, inside, or above any of `inputs` (the scene folder, images,
+// calibration, mesh, ...; empty entries are ignored). Symbolic links are resolved first.
+void CheckOutputLocation(const std::filesystem::path& out,
+                         std::span<const std::filesystem::path> inputs,
+                         const std::string& option = "--out");
+
+// Writes a file under a temporary name beside `path` and renames it into place: a failed or
+// interrupted run leaves no partial file. InputError if `path` is a folder or its folder cannot be
+// created or written.
+void WriteFileAtomically(const std::filesystem::path& path, std::string_view data);
+
+// Temporary paths removed if the process is interrupted (SIGINT, SIGTERM, SIGHUP), and notes
+// printed then (e.g. where resumable work was kept).
+void RegisterTemporaryPath(const std::filesystem::path& path);
+void UnregisterTemporaryPath(const std::filesystem::path& path);
+void SetInterruptNote(const std::string& note);
+// Blocks the termination signals in this thread (and the threads it starts later) and handles
+// them on a watcher thread: registered temporary paths are removed, the note is printed, and the
+// process exits with 128 + the signal number. Call first in main().
+void InstallInterruptHandler();
+
 // An output folder written under a temporary name and renamed into place by Commit(), so that a
 // failed run leaves nothing at the destination. Without Commit() the temporary folder is removed.
 class StagedOutputDir {
  public:
-  // InputError if `destination` exists and is not an empty folder, unless `overwrite`.
-  StagedOutputDir(std::filesystem::path destination, bool overwrite);
+  // InputError if `destination` exists and is not an empty folder, unless `overwrite` and it
+  // holds an earlier twintex result (kOutputMarker). With `marker`, Commit() writes the marker.
+  StagedOutputDir(std::filesystem::path destination, bool overwrite, bool marker = true);
   ~StagedOutputDir();
   StagedOutputDir(const StagedOutputDir&) = delete;
   StagedOutputDir& operator=(const StagedOutputDir&) = delete;
@@ -84,6 +114,7 @@ class StagedOutputDir {
  private:
   std::filesystem::path destination_;
   std::filesystem::path staging_;
+  bool marker_ = true;
   bool committed_ = false;
 };
 

@@ -2,18 +2,22 @@
 
 #include <fmt/format.h>
 #include <fmt/os.h>
+#include <tiny_gltf.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <span>
 
 #include "twintex/core/error.h"
 #include "twintex/core/triangulate.h"
 #include "twintex/io/file_util.h"
+#include "twintex/io/image_io.h"
 #include "twintex/io/mesh_io.h"
-
-#include <tiny_gltf.h>
 
 namespace twintex {
 namespace fs = std::filesystem;
@@ -44,8 +48,10 @@ void WriteTexturedObj(const fs::path& dir, const std::string& name, const Textur
     obj.print("f");
     const auto face = m.Face(f);
     for (size_t i = 0; i < face.size(); ++i) {
-      if (m.HasTexcoords()) obj.print(" {}/{}", face[i] + 1, m.FaceTexcoords(f)[i] + 1);
-      else obj.print(" {}", face[i] + 1);
+      if (m.HasTexcoords())
+        obj.print(" {}/{}", face[i] + 1, m.FaceTexcoords(f)[i] + 1);
+      else
+        obj.print(" {}", face[i] + 1);
     }
     obj.print("\n");
   }
@@ -77,15 +83,14 @@ TexturedModel ReadTexturedObj(const fs::path& path) {
       const auto t = SplitWhitespace(std::string_view(mtl).substr(p, e - p));
       p = e + 1;
       if (t.size() >= 2 && t[0] == "newmtl") current = std::string(t[1]);
-      if (t.size() >= 2 && t[0] == "map_Kd") maps[current] = mtl_path.parent_path() / std::string(t.back());
+      if (t.size() >= 2 && t[0] == "map_Kd")
+        maps[current] = mtl_path.parent_path() / std::string(t.back());
     }
   }
   for (const std::string& name : model.mesh.material_names) {
     const auto it = maps.find(name);
     if (it == maps.end()) throw InputError(path, "material '" + name + "' has no map_Kd texture");
-    cv::Mat img = cv::imread(it->second.string(), cv::IMREAD_COLOR);
-    if (img.empty()) throw InputError(it->second, "cannot read texture");
-    model.atlases.push_back(img);
+    model.atlases.push_back(ReadImage(it->second));
   }
   return model;
 }
@@ -148,7 +153,8 @@ void WriteGlb(const fs::path& path, const TexturedModel& model) {
   // Textures and materials.
   for (size_t k = 0; k < model.atlases.size(); ++k) {
     std::vector<unsigned char> png;
-    if (!cv::imencode(".png", model.atlases[k], png)) throw InputError(path, "cannot encode texture");
+    if (!cv::imencode(".png", model.atlases[k], png))
+      throw InputError(path, "cannot encode texture");
     tinygltf::Image image;
     image.mimeType = "image/png";
     image.bufferView = AddBufferView(&g, png.data(), png.size(), 0);
@@ -209,19 +215,19 @@ void WriteGlb(const fs::path& path, const TexturedModel& model) {
     if (idx.empty()) continue;
     tinygltf::Primitive prim;
     prim.mode = TINYGLTF_MODE_TRIANGLES;
-    prim.attributes["POSITION"] = AddAccessor(&g, pos, 3, TINYGLTF_TYPE_VEC3,
-                                              TINYGLTF_COMPONENT_TYPE_FLOAT,
-                                              TINYGLTF_TARGET_ARRAY_BUFFER, true);
-    prim.attributes["NORMAL"] = AddAccessor(&g, nrm, 3, TINYGLTF_TYPE_VEC3,
-                                            TINYGLTF_COMPONENT_TYPE_FLOAT,
-                                            TINYGLTF_TARGET_ARRAY_BUFFER, false);
+    prim.attributes["POSITION"] =
+        AddAccessor(&g, pos, 3, TINYGLTF_TYPE_VEC3, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                    TINYGLTF_TARGET_ARRAY_BUFFER, true);
+    prim.attributes["NORMAL"] =
+        AddAccessor(&g, nrm, 3, TINYGLTF_TYPE_VEC3, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                    TINYGLTF_TARGET_ARRAY_BUFFER, false);
     if (textured)
-      prim.attributes["TEXCOORD_0"] = AddAccessor(&g, uv, 2, TINYGLTF_TYPE_VEC2,
-                                                  TINYGLTF_COMPONENT_TYPE_FLOAT,
-                                                  TINYGLTF_TARGET_ARRAY_BUFFER, false);
-    prim.indices = AddAccessor(&g, idx, 1, TINYGLTF_TYPE_SCALAR,
-                               TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT,
-                               TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER, false);
+      prim.attributes["TEXCOORD_0"] =
+          AddAccessor(&g, uv, 2, TINYGLTF_TYPE_VEC2, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                      TINYGLTF_TARGET_ARRAY_BUFFER, false);
+    prim.indices =
+        AddAccessor(&g, idx, 1, TINYGLTF_TYPE_SCALAR, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT,
+                    TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER, false);
     if (material >= 0 && material < static_cast<int32_t>(g.materials.size()))
       prim.material = material;
     mesh.primitives.push_back(prim);
@@ -230,7 +236,8 @@ void WriteGlb(const fs::path& path, const TexturedModel& model) {
   tinygltf::Node node;
   node.mesh = 0;
   node.name = "proxy";
-  if (!model.origin.isZero()) node.translation = {model.origin.x(), model.origin.y(), model.origin.z()};
+  if (!model.origin.isZero())
+    node.translation = {model.origin.x(), model.origin.y(), model.origin.z()};
   g.nodes.push_back(node);
   tinygltf::Scene scene;
   scene.nodes.push_back(0);
@@ -244,63 +251,191 @@ void WriteGlb(const fs::path& path, const TexturedModel& model) {
     throw InputError(path, "cannot write GLB");
 }
 
-TexturedModel ReadGlb(const fs::path& path) {
+namespace {
+
+// Decodes a glTF image through twintex's own reader (size limits before allocation, truncation
+// checks) instead of tinygltf's stb_image.
+bool LoadGltfImage(tinygltf::Image* image, const int index, std::string* err, std::string*, int,
+                   int, const unsigned char* bytes, int size, void* user) {
+  const fs::path& path = *static_cast<const fs::path*>(user);
+  try {
+    const cv::Mat bgr = DecodeImage(
+        std::string_view(reinterpret_cast<const char*>(bytes), size_t(std::max(size, 0))),
+        fmt::format("{} (image {})", path.string(), index));
+    cv::Mat rgb;
+    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+    image->width = rgb.cols;
+    image->height = rgb.rows;
+    image->component = 3;
+    image->bits = 8;
+    image->pixel_type = TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE;
+    image->image.assign(rgb.data, rgb.data + rgb.total() * 3);
+    return true;
+  } catch (const InputError& e) {
+    if (err) *err += e.message();
+    return false;
+  }
+}
+
+// The bytes of an accessor, every element checked to lie inside its buffer.
+struct AccessorView {
+  const unsigned char* data = nullptr;
+  size_t count = 0, stride = 0;
+};
+
+AccessorView ViewAccessor(const tinygltf::Model& g, int index, int type, std::span<const int> kinds,
+                          const fs::path& path, const char* what) {
+  if (index < 0 || size_t(index) >= g.accessors.size())
+    throw InputError(path, fmt::format("{}: accessor {} does not exist", what, index));
+  const tinygltf::Accessor& a = g.accessors[size_t(index)];
+  if (a.sparse.isSparse)
+    throw InputError(path, fmt::format("{}: sparse accessors are not supported", what));
+  if (a.type != type || std::find(kinds.begin(), kinds.end(), a.componentType) == kinds.end())
+    throw InputError(path, fmt::format("{}: accessor {} has an unexpected type", what, index));
+  if (a.bufferView < 0 || size_t(a.bufferView) >= g.bufferViews.size())
+    throw InputError(path, fmt::format("{}: accessor {} has no valid bufferView", what, index));
+  const tinygltf::BufferView& v = g.bufferViews[size_t(a.bufferView)];
+  if (v.buffer < 0 || size_t(v.buffer) >= g.buffers.size())
+    throw InputError(path,
+                     fmt::format("{}: bufferView {} has no valid buffer", what, a.bufferView));
+  const std::vector<unsigned char>& b = g.buffers[size_t(v.buffer)].data;
+  const size_t element = size_t(tinygltf::GetComponentSizeInBytes(a.componentType)) *
+                         size_t(tinygltf::GetNumComponentsInType(a.type));
+  const size_t stride = v.byteStride ? v.byteStride : element;
+  // Unsigned 128-bit sums: offsets and counts from the file cannot overflow the check.
+  using u128 = unsigned __int128;
+  const u128 view_end = u128(v.byteOffset) + v.byteLength;
+  const u128 used = a.count == 0 ? 0 : u128(a.count - 1) * stride + element;
+  if (stride < element || view_end > b.size() || u128(a.byteOffset) + used > v.byteLength)
+    throw InputError(path, fmt::format("{}: accessor {} ({} elements) runs past the end of its "
+                                       "buffer",
+                                       what, index, a.count));
+  return {b.data() + v.byteOffset + a.byteOffset, a.count, stride};
+}
+
+std::vector<float> ReadFloats(const tinygltf::Model& g, int index, int type, const fs::path& path,
+                              const char* what) {
+  const int kinds[] = {TINYGLTF_COMPONENT_TYPE_FLOAT};
+  const AccessorView view = ViewAccessor(g, index, type, kinds, path, what);
+  const int components = tinygltf::GetNumComponentsInType(type);
+  std::vector<float> out(view.count * components);
+  for (size_t i = 0; i < view.count; ++i)
+    std::memcpy(&out[i * components], view.data + i * view.stride, components * sizeof(float));
+  for (float x : out)
+    if (!std::isfinite(x))
+      throw InputError(path, fmt::format("{}: value {} is not finite", what, x));
+  return out;
+}
+
+// The atlas (glTF image) a material's base colour texture shows, or -1.
+int MaterialImage(const tinygltf::Model& g, int material) {
+  if (material < 0 || size_t(material) >= g.materials.size()) return -1;
+  const int texture = g.materials[size_t(material)].pbrMetallicRoughness.baseColorTexture.index;
+  if (texture < 0 || size_t(texture) >= g.textures.size()) return -1;
+  const int source = g.textures[size_t(texture)].source;
+  return source >= 0 && size_t(source) < g.images.size() ? source : -1;
+}
+
+}  // namespace
+
+TexturedModel ReadGlb(const fs::path& path) { return ReadGlbFromMemory(ReadFileBytes(path), path); }
+
+TexturedModel ReadGlbFromMemory(std::string_view data, const fs::path& path) {
   tinygltf::Model g;
   tinygltf::TinyGLTF loader;
+  fs::path image_path = path;
+  loader.SetImageLoader(LoadGltfImage, &image_path);
   std::string err, warn;
-  if (!loader.LoadBinaryFromFile(&g, &err, &warn, path.string()))
+  const auto* bytes = reinterpret_cast<const unsigned char*>(data.data());
+  if (data.size() > UINT32_MAX) throw InputError(path, "GLB larger than 4 GB");
+  bool loaded = false;
+  try {
+    loaded = loader.LoadBinaryFromMemory(&g, &err, &warn, bytes, static_cast<unsigned>(data.size()),
+                                         path.parent_path().string());
+  } catch (const std::exception& e) {  // nlohmann::json inside tinygltf
+    throw InputError(path, std::string("cannot read GLB: ") + e.what());
+  }
+  if (!loaded) {
+    while (!err.empty() && err.back() == '\n') err.pop_back();
+    std::replace(err.begin(), err.end(), '\n', ' ');
     throw InputError(path, "cannot read GLB: " + err);
+  }
   TexturedModel model;
-  if (!g.nodes.empty() && g.nodes[0].translation.size() == 3)
-    model.origin = {g.nodes[0].translation[0], g.nodes[0].translation[1], g.nodes[0].translation[2]};
+  if (!g.nodes.empty() && g.nodes[0].translation.size() == 3) {
+    model.origin = {g.nodes[0].translation[0], g.nodes[0].translation[1],
+                    g.nodes[0].translation[2]};
+    if (!model.origin.allFinite()) throw InputError(path, "root node translation is not finite");
+  }
   for (const auto& image : g.images) {
+    if (image.width <= 0 || image.height <= 0 || image.bits != 8 ||
+        (image.component != 3 && image.component != 4) ||
+        image.image.size() != size_t(image.width) * image.height * image.component)
+      throw InputError(path, "an image is missing or not 8-bit RGB(A)");
     cv::Mat rgba(image.height, image.width, image.component == 4 ? CV_8UC4 : CV_8UC3,
                  const_cast<unsigned char*>(image.image.data()));
     cv::Mat bgr;
     cv::cvtColor(rgba, bgr, image.component == 4 ? cv::COLOR_RGBA2BGR : cv::COLOR_RGB2BGR);
     model.atlases.push_back(bgr);
   }
-  auto read_floats = [&](int accessor, int components) {
-    const auto& a = g.accessors.at(accessor);
-    const auto& v = g.bufferViews.at(a.bufferView);
-    const auto& b = g.buffers.at(v.buffer);
-    const size_t stride = v.byteStride ? v.byteStride : components * sizeof(float);
-    std::vector<float> out(a.count * components);
-    for (size_t i = 0; i < a.count; ++i)
-      std::memcpy(&out[i * components], b.data.data() + v.byteOffset + a.byteOffset + i * stride,
-                  components * sizeof(float));
-    return out;
-  };
+  const int index_kinds[] = {TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
+                             TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,
+                             TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT};
   for (const auto& mesh : g.meshes)
     for (const auto& prim : mesh.primitives) {
-      const auto pos = read_floats(prim.attributes.at("POSITION"), 3);
+      if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1)
+        throw InputError(path, "only triangle primitives are supported");
+      const auto position = prim.attributes.find("POSITION");
+      if (position == prim.attributes.end()) throw InputError(path, "a primitive has no POSITION");
+      const auto pos = ReadFloats(g, position->second, TINYGLTF_TYPE_VEC3, path, "POSITION");
       std::vector<float> uv;
-      if (prim.attributes.count("TEXCOORD_0")) uv = read_floats(prim.attributes.at("TEXCOORD_0"), 2);
+      if (const auto t = prim.attributes.find("TEXCOORD_0"); t != prim.attributes.end())
+        uv = ReadFloats(g, t->second, TINYGLTF_TYPE_VEC2, path, "TEXCOORD_0");
+      const size_t num_vertices = pos.size() / 3;
+      if (!uv.empty() && uv.size() / 2 != num_vertices)
+        throw InputError(path, "TEXCOORD_0 and POSITION have different counts");
+      if (model.mesh.vertices.size() + num_vertices > UINT32_MAX)
+        throw InputError(path, "too many vertices");
       const uint32_t base = static_cast<uint32_t>(model.mesh.vertices.size());
       const uint32_t uv_base = static_cast<uint32_t>(model.mesh.texcoords.size());
-      for (size_t i = 0; i < pos.size() / 3; ++i)
+      for (size_t i = 0; i < num_vertices; ++i)
         model.mesh.vertices.emplace_back(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]);
       for (size_t i = 0; i < uv.size() / 2; ++i)
         model.mesh.texcoords.emplace_back(uv[2 * i], 1.0 - uv[2 * i + 1]);
-      const auto& a = g.accessors.at(prim.indices);
-      const auto& v = g.bufferViews.at(a.bufferView);
-      const unsigned char* p = g.buffers.at(v.buffer).data.data() + v.byteOffset + a.byteOffset;
-      for (size_t i = 0; i + 2 < a.count; i += 3) {
+      const int material = MaterialImage(g, prim.material);
+      if (prim.indices < 0) throw InputError(path, "a primitive has no indices");
+      const AccessorView idx =
+          ViewAccessor(g, prim.indices, TINYGLTF_TYPE_SCALAR, index_kinds, path, "indices");
+      const int type = g.accessors[size_t(prim.indices)].componentType;
+      auto index_at = [&](size_t k) -> uint32_t {
+        const unsigned char* p = idx.data + k * idx.stride;
+        if (type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT) {
+          uint32_t v;
+          std::memcpy(&v, p, 4);
+          return v;
+        }
+        if (type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT) {
+          uint16_t v;
+          std::memcpy(&v, p, 2);
+          return v;
+        }
+        return *p;
+      };
+      for (size_t i = 0; i + 2 < idx.count; i += 3) {
         uint32_t tri[3];
         for (int c = 0; c < 3; ++c) {
-          const size_t k = i + c;
-          switch (a.componentType) {
-            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: tri[c] = reinterpret_cast<const uint32_t*>(p)[k]; break;
-            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: tri[c] = reinterpret_cast<const uint16_t*>(p)[k]; break;
-            default: tri[c] = p[k];
-          }
+          tri[c] = index_at(i + c);
+          if (tri[c] >= num_vertices)
+            throw InputError(path, fmt::format("index {} refers to vertex {} of {}", i + c, tri[c],
+                                               num_vertices));
         }
         const uint32_t ids[3] = {base + tri[0], base + tri[1], base + tri[2]};
         const uint32_t uvs[3] = {uv_base + tri[0], uv_base + tri[1], uv_base + tri[2]};
-        model.mesh.AddFace(ids, uv.empty() ? std::span<const uint32_t>() : std::span<const uint32_t>(uvs),
-                           -1, prim.material);
+        model.mesh.AddFace(
+            ids, uv.empty() ? std::span<const uint32_t>() : std::span<const uint32_t>(uvs), -1,
+            material);
       }
     }
+  if (model.mesh.NumFaces() == 0) throw InputError(path, "the model has no triangles");
   return model;
 }
 

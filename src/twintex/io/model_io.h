@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "twintex/core/textured_model.h"
 
@@ -28,6 +29,9 @@ void WriteGlb(const std::filesystem::path& path, const TexturedModel& model);
 
 // Reads a GLB written by WriteGlb (or any triangle glTF with TEXCOORD_0): triangles, UVs back in
 // OBJ convention, decoded textures, origin from the root node translation. InputError on failure.
+// Every index, offset and count is checked against the buffers, and positions and UVs must be
+// finite: a malformed file is an InputError, never a crash.
 TexturedModel ReadGlb(const std::filesystem::path& path);
+TexturedModel ReadGlbFromMemory(std::string_view data, const std::filesystem::path& path);
 
 }  // namespace twintex

@@ -53,9 +53,57 @@ PlaneRaster MakePlaneRaster(const Plane& plane, double texel, int margin) {
 
 cv::Mat PlaneRegion(const Plane& plane, const PlaneRaster& R) {
   cv::Mat region(R.height, R.width, CV_8UC1, cv::Scalar(0));
+  if (plane.loops.empty() || R.width <= 0 || R.height <= 0) return region;
+  // The even-odd test of Plane::Contains, with each row testing only the boundary edges whose
+  // y-range meets the row's: a polygon of n corners costs O(n + texels) instead of O(n texels),
+  // and every edge that can count is evaluated with the same expression (same bits).
+  std::vector<double> row_lo(R.height), row_hi(R.height);
+  double slack = 0;
+  for (const auto& loop : plane.loops)
+    for (const auto& p : loop) slack = std::max(slack, std::abs(p.y()));
+  slack = 1e-9 * (slack + R.texel * (R.width + R.height));
+  for (int r = 0; r < R.height; ++r) {
+    const double a = plane.ToPlane(R.TexelCenter(0, r)).y();
+    const double b = plane.ToPlane(R.TexelCenter(R.width - 1, r)).y();
+    row_lo[r] = std::min(a, b) - slack;
+    row_hi[r] = std::max(a, b) + slack;
+  }
+  struct Edge {
+    const Eigen::Vector2d *i, *j;
+  };
+  std::vector<std::vector<std::vector<Edge>>> rows(plane.loops.size(),
+                                                   std::vector<std::vector<Edge>>(R.height));
+  for (size_t l = 0; l < plane.loops.size(); ++l) {
+    const auto& poly = plane.loops[l];
+    for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+      const double lo = std::min(poly[i].y(), poly[j].y()), hi = std::max(poly[i].y(), poly[j].y());
+      if (!(lo < hi)) continue;  // a horizontal edge never changes the parity
+      // Rows run from high y (row 0) to low y: those whose range meets [lo, hi].
+      const int first = static_cast<int>(
+          std::partition_point(row_lo.begin(), row_lo.end(), [&](double y) { return y > hi; }) -
+          row_lo.begin());
+      for (int r = first; r < R.height && row_hi[r] >= lo; ++r)
+        rows[l][r].push_back({&poly[i], &poly[j]});
+    }
+  }
   tbb::parallel_for(0, R.height, [&](int r) {
-    for (int c = 0; c < R.width; ++c)
-      if (plane.Contains(plane.ToPlane(R.TexelCenter(c, r)))) region.at<uchar>(r, c) = 255;
+    for (int c = 0; c < R.width; ++c) {
+      const Eigen::Vector2d q = plane.ToPlane(R.TexelCenter(c, r));
+      bool in = false;
+      for (size_t l = 0; l < plane.loops.size(); ++l) {
+        bool inside = false;
+        for (const Edge& e : rows[l][r])
+          if ((e.i->y() > q.y()) != (e.j->y() > q.y()) &&
+              q.x() < (e.j->x() - e.i->x()) * (q.y() - e.i->y()) / (e.j->y() - e.i->y()) + e.i->x())
+            inside = !inside;
+        if (l == 0)
+          in = inside;
+        else if (inside)
+          in = false;
+        if (!in) break;
+      }
+      if (in) region.at<uchar>(r, c) = 255;
+    }
   });
   return region;
 }
@@ -196,7 +244,8 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     const double remaining = pixels_per_texel / reduction;
     if (remaining > 1.2) {
       cv::Mat blurred;
-      cv::GaussianBlur(photo->image, blurred, cv::Size(), 0.5 * std::sqrt(remaining * remaining - 1));
+      cv::GaussianBlur(photo->image, blurred, cv::Size(),
+                       0.5 * std::sqrt(remaining * remaining - 1));
       source = blurred;
     }
     ProjectedImage& p = images[k];

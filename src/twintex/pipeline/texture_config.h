@@ -1,0 +1,40 @@
+// The configuration of `twintex texture`: every stage's options, read from YAML (docs/config.md).
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <string_view>
+
+#include "twintex/atlas/atlas.h"
+#include "twintex/inpaint/inpaint.h"
+#include "twintex/planes/plane.h"
+#include "twintex/stitch/pose_refinement.h"
+#include "twintex/stitch/stitch_plane.h"
+#include "twintex/views/occluders.h"
+#include "twintex/views/view_selection.h"
+
+namespace twintex {
+
+struct TextureConfig {
+  PlaneOptions planes;
+  ViewOptions views;
+  OccluderOptions occluders;
+  SelectOptions select;
+  StitchOptions stitch;
+  PoseRefinementOptions poses;  // with stitching only: the overlay keeps the input poses
+  AtlasOptions atlas;
+  bool inpaint_enabled = true;  // inpaint.enabled
+  InpaintOptions inpaint;
+  size_t cache_mb = 2048;
+};
+
+// Parses YAML text whose sections and keys map one to one onto the options structs. InputError
+// naming `path` for YAML that does not parse, a top level or section that is not a mapping, an
+// unknown section or key (with the nearest valid one), a value of the wrong type or not finite,
+// and a value the options' Check() refuses.
+TextureConfig ParseTextureConfig(std::string_view yaml, const std::filesystem::path& path);
+
+// Reads and parses `path`; the defaults when `path` is empty.
+TextureConfig ReadTextureConfig(const std::filesystem::path& path);
+
+}  // namespace twintex
