@@ -24,6 +24,8 @@ find_package(fmt REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
+# zlib: PNG chunk CRCs, checked before decoding (io/image_io).
+find_package(ZLIB REQUIRED)
 # libmaxflow-dev (graph-cut seams, §5.2) ships no CMake package.
 find_library(MAXFLOW_LIBRARY maxflow REQUIRED)
 find_path(MAXFLOW_INCLUDE_DIR maxflow/graph.h PATHS /usr/include/maxflow-3.0 REQUIRED)

@@ -10,7 +10,7 @@ PACKAGES=(
   libembree-dev libtbb-dev libmaxflow-dev
   libtinygltf-dev libstb-dev
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
-  libspdlog-dev libfmt-dev
+  libspdlog-dev libfmt-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   nodejs npm
 )

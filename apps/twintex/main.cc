@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   KeepFreedMemory();
   CLI::App app{"twintex: textures for abstracted building models from calibrated photos"};
   app.require_subcommand(1);
+  app.fallthrough();  // -q/-v after the subcommand too, as users type them
   bool quiet = false, verbose = false;
   app.add_flag("-q,--quiet", quiet, "Only errors and warnings on stderr");
   app.add_flag("-v,--verbose", verbose, "More detail on stderr");

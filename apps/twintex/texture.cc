@@ -158,6 +158,11 @@ class OutputFolderGuard {
     std::error_code ec;
     created_ = !fs::exists(out_, ec);
   }
+  // Before an error after which nothing is worth keeping.
+  void Discard() {
+    std::error_code ec;
+    if (created_) fs::remove_all(out_, ec);
+  }
   // An interrupted run keeps work/ for resuming (InstallInterruptHandler's note says so).
   ~OutputFolderGuard() {
     if (!created_ || std::uncaught_exceptions() == 0) return;
@@ -276,7 +281,7 @@ void RegisterTexture(CLI::App* app) {
     // The output folder: OUT/work/ holds per-plane results (kept for resuming); the model files
     // appear in OUT only when complete.
     const fs::path work = a->out / "work";
-    const OutputFolderGuard out_guard(a->out);
+    OutputFolderGuard out_guard(a->out);
     CreateWorkFolder(work);
     SetInterruptNote(
         fmt::format("per-plane results so far are kept in {}: the same command "
@@ -331,6 +336,7 @@ void RegisterTexture(CLI::App* app) {
                                   {"flagged_cells", hidden.flagged_cells},
                                   {"removed_fraction", hidden.removed_fraction}}},
                                 {"texel_size", candidates.raster.texel},
+                                {"texel_limited_by", candidates.texel_limit},
                                 {"texture_size",
                                  {candidates.raster.width - 2 * candidates.margin,
                                   candidates.raster.height - 2 * candidates.margin}}};
@@ -394,8 +400,10 @@ void RegisterTexture(CLI::App* app) {
             unseen.size());
     }
     if (std::none_of(reports.begin(), reports.end(),
-                     [](const nlohmann::json& r) { return r.contains("selected"); }))
+                     [](const nlohmann::json& r) { return r.contains("selected"); })) {
+      out_guard.Discard();
       ThrowNoTexture(scene, excluded, a->exclude, todo.size());
+    }
     lap("views");
     if (reused)
       spdlog::info("{} of {} planes reused from {}", reused.load(), todo.size(), work.string());

@@ -19,5 +19,5 @@ target_include_directories(twintex PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(twintex PRIVATE /usr/include/stb)
 target_link_libraries(twintex
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS} TBB::tbb nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt
-  PRIVATE CGAL::CGAL TinyGLTF::TinyGLTF embree yaml-cpp ${MAXFLOW_LIBRARY})
+  PRIVATE CGAL::CGAL TinyGLTF::TinyGLTF embree yaml-cpp ZLIB::ZLIB ${MAXFLOW_LIBRARY})
 target_include_directories(twintex PRIVATE ${MAXFLOW_INCLUDE_DIR})

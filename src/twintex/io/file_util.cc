@@ -249,7 +249,7 @@ void InstallInterruptHandler() {
 StagedOutputDir::StagedOutputDir(fs::path destination, bool overwrite, bool marker)
     : destination_(std::move(destination)), marker_(marker) {
   std::error_code ec;
-  if (destination_.empty()) throw InputError("--out", "empty path");
+  CheckOutputLocation(destination_, {});
   if (fs::exists(destination_, ec)) {
     if (!fs::is_directory(destination_, ec))
       throw InputError(destination_, "output exists and is a file, not a folder");

@@ -1,6 +1,7 @@
 #include "twintex/io/image_io.h"
 
 #include <fmt/format.h>
+#include <zlib.h>
 
 #include <cstring>
 #include <fstream>
@@ -29,6 +30,24 @@ void CheckSize(int64_t width, int64_t height, const fs::path& path) {
 bool IsPng(std::string_view d) { return d.size() >= 4 && std::memcmp(d.data(), "\x89PNG", 4) == 0; }
 bool IsJpeg(std::string_view d) {
   return d.size() >= 2 && uint8_t(d[0]) == 0xFF && uint8_t(d[1]) == 0xD8;
+}
+
+// Every chunk of a PNG lies inside the file and matches its CRC, up to IEND: libpng would print
+// its own error for a damaged chunk before OpenCV gives up, a second line on stderr.
+void CheckPngChunks(std::string_view d, const fs::path& path) {
+  size_t pos = 8;
+  while (true) {
+    if (pos + 12 > d.size()) throw InputError(path, "truncated PNG (no IEND chunk)");
+    const uint32_t length = Be32(reinterpret_cast<const unsigned char*>(d.data() + pos));
+    if (length > d.size() - pos - 12)
+      throw InputError(path, "truncated PNG (a chunk runs past the end)");
+    const auto* type = reinterpret_cast<const Bytef*>(d.data() + pos + 4);
+    const uLong crc = crc32(crc32(0, nullptr, 0), type, length + 4);
+    if (crc != Be32(reinterpret_cast<const unsigned char*>(d.data() + pos + 8 + length)))
+      throw InputError(path, fmt::format("corrupt PNG (CRC error in chunk at byte {})", pos));
+    if (std::memcmp(type, "IEND", 4) == 0) return;
+    pos += 12 + length;
+  }
 }
 
 // A JPEG marker with no length field (SOI, EOI, RSTn, TEM).
@@ -170,8 +189,7 @@ cv::Mat DecodeImage(std::string_view data, const fs::path& path, int reduction, 
     throw InputError(path, "truncated image (the header runs past the end of the file)");
   if (IsJpeg(data) && !JpegIsComplete(data))
     throw InputError(path, "truncated or corrupt JPEG (no end-of-image marker after the scan)");
-  if (IsPng(data) && data.find("IEND") == std::string_view::npos)
-    throw InputError(path, "truncated PNG (no IEND chunk)");
+  if (IsPng(data)) CheckPngChunks(data, path);
   cv::Mat img;
   try {
     const cv::Mat buffer(1, static_cast<int>(std::min<size_t>(data.size(), INT32_MAX)), CV_8UC1,

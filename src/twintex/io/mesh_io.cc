@@ -17,12 +17,12 @@ enum class PlyType { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kFloat32, 
 
 bool ParsePlyType(std::string_view s, PlyType* t) {
   static const std::pair<std::string_view, PlyType> kTypes[] = {
-      {"char", PlyType::kInt8},     {"int8", PlyType::kInt8},     {"uchar", PlyType::kUint8},
-      {"uint8", PlyType::kUint8},   {"short", PlyType::kInt16},   {"int16", PlyType::kInt16},
-      {"ushort", PlyType::kUint16}, {"uint16", PlyType::kUint16}, {"int", PlyType::kInt32},
-      {"int32", PlyType::kInt32},   {"uint", PlyType::kUint32},   {"uint32", PlyType::kUint32},
-      {"float", PlyType::kFloat32}, {"float32", PlyType::kFloat32},
-      {"double", PlyType::kFloat64}, {"float64", PlyType::kFloat64}};
+      {"char", PlyType::kInt8},      {"int8", PlyType::kInt8},       {"uchar", PlyType::kUint8},
+      {"uint8", PlyType::kUint8},    {"short", PlyType::kInt16},     {"int16", PlyType::kInt16},
+      {"ushort", PlyType::kUint16},  {"uint16", PlyType::kUint16},   {"int", PlyType::kInt32},
+      {"int32", PlyType::kInt32},    {"uint", PlyType::kUint32},     {"uint32", PlyType::kUint32},
+      {"float", PlyType::kFloat32},  {"float32", PlyType::kFloat32}, {"double", PlyType::kFloat64},
+      {"float64", PlyType::kFloat64}};
   for (const auto& [name, type] : kTypes)
     if (s == name) {
       *t = type;
@@ -34,27 +34,39 @@ bool ParsePlyType(std::string_view s, PlyType* t) {
 size_t PlyTypeSize(PlyType t) {
   switch (t) {
     case PlyType::kInt8:
-    case PlyType::kUint8: return 1;
+    case PlyType::kUint8:
+      return 1;
     case PlyType::kInt16:
-    case PlyType::kUint16: return 2;
+    case PlyType::kUint16:
+      return 2;
     case PlyType::kInt32:
     case PlyType::kUint32:
-    case PlyType::kFloat32: return 4;
-    case PlyType::kFloat64: return 8;
+    case PlyType::kFloat32:
+      return 4;
+    case PlyType::kFloat64:
+      return 8;
   }
   return 0;
 }
 
 double ReadPlyBinary(BinaryCursor& c, PlyType t) {
   switch (t) {
-    case PlyType::kInt8: return c.Read<int8_t>();
-    case PlyType::kUint8: return c.Read<uint8_t>();
-    case PlyType::kInt16: return c.Read<int16_t>();
-    case PlyType::kUint16: return c.Read<uint16_t>();
-    case PlyType::kInt32: return c.Read<int32_t>();
-    case PlyType::kUint32: return c.Read<uint32_t>();
-    case PlyType::kFloat32: return c.Read<float>();
-    case PlyType::kFloat64: return c.Read<double>();
+    case PlyType::kInt8:
+      return c.Read<int8_t>();
+    case PlyType::kUint8:
+      return c.Read<uint8_t>();
+    case PlyType::kInt16:
+      return c.Read<int16_t>();
+    case PlyType::kUint16:
+      return c.Read<uint16_t>();
+    case PlyType::kInt32:
+      return c.Read<int32_t>();
+    case PlyType::kUint32:
+      return c.Read<uint32_t>();
+    case PlyType::kFloat32:
+      return c.Read<float>();
+    case PlyType::kFloat64:
+      return c.Read<double>();
   }
   return 0;
 }
@@ -180,7 +192,8 @@ PolygonMesh ReadPly(const fs::path& path) {
     const size_t remaining = ascii ? data.size() - pos : bin.Remaining();
     if (e.count > remaining / std::max<size_t>(min_record, 1) + 1)
       throw InputError(path, fmt::format("truncated: element '{}' declares {} records but the file "
-                                         "is too short", e.name, e.count));
+                                         "is too short",
+                                         e.name, e.count));
     if (is_vertex) {
       num_vertices = e.count;
       mesh.vertices.resize(e.count);
@@ -280,8 +293,8 @@ PolygonMesh ReadObj(const fs::path& path) {
         }
       }
       if (!uvs.empty() && uvs.size() != ids.size())
-        throw InputError(path, fmt::format("line {}: texture coordinates on only some corners",
-                                           line_no));
+        throw InputError(path,
+                         fmt::format("line {}: texture coordinates on only some corners", line_no));
       mesh.AddFace(ids, uvs, group, material);
     } else if (tok[0] == "g" || tok[0] == "o") {
       const std::string name = tok.size() > 1 ? std::string(line.substr(line.find(tok[1]))) : "";
@@ -314,10 +327,10 @@ PolygonMesh ReadMesh(const fs::path& path, MeshCleanupReport* cleanup) {
   const MeshCleanupReport report = RemoveDegenerateFaces(&mesh);
   if (cleanup) *cleanup = report;
   if (mesh.NumFaces() == 0)
-    throw InputError(path, report.degenerate_faces
-                               ? fmt::format("mesh has no valid faces ({} degenerate)",
-                                             report.degenerate_faces)
-                               : "mesh has zero faces");
+    throw InputError(
+        path, report.degenerate_faces
+                  ? fmt::format("mesh has no valid faces ({} degenerate)", report.degenerate_faces)
+                  : "mesh has zero faces");
   return mesh;
 }
 
@@ -346,8 +359,10 @@ void WritePly(const fs::path& path, const PolygonMesh& mesh, PlyFormat format,
                               : fmt::format("{} {} {}\n", float(v.x()), float(v.y()), float(v.z()));
     } else {
       for (int a = 0; a < 3; ++a) {
-        if (double_precision) put(v[a]);
-        else put(static_cast<float>(v[a]));
+        if (double_precision)
+          put(v[a]);
+        else
+          put(static_cast<float>(v[a]));
       }
     }
   }

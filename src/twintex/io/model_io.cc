@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <span>
@@ -336,6 +337,75 @@ int MaterialImage(const tinygltf::Model& g, int material) {
   return source >= 0 && size_t(source) < g.images.size() ? source : -1;
 }
 
+// The GLB container and the JSON's buffer layout, checked before tinygltf sees them: tinygltf
+// hands an image's bufferView to the decoder without checking that it lies in the buffer.
+void CheckGlbLayout(std::string_view data, const fs::path& path) {
+  auto u32 = [&](size_t at) {
+    uint32_t v;
+    std::memcpy(&v, data.data() + at, 4);
+    return v;
+  };
+  if (data.size() < 20 || data.substr(0, 4) != "glTF") throw InputError(path, "not a GLB file");
+  if (u32(4) != 2) throw InputError(path, fmt::format("GLB version {} (expected 2)", u32(4)));
+  if (u32(8) > data.size()) throw InputError(path, "truncated GLB (shorter than its header says)");
+  const size_t json_length = u32(12);
+  if (data.substr(16, 4) != "JSON" || json_length > data.size() - 20)
+    throw InputError(path, "corrupt GLB (bad JSON chunk)");
+  size_t bin_length = 0;
+  const size_t bin_at = 20 + json_length;
+  if (data.size() >= bin_at + 8 && data.substr(bin_at + 4, 4) == std::string_view("BIN\0", 4)) {
+    bin_length = u32(bin_at);
+    if (bin_length > data.size() - bin_at - 8) throw InputError(path, "truncated GLB (BIN chunk)");
+  }
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(data.substr(20, json_length));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path, std::string("corrupt GLB JSON: ") + e.what());
+  }
+  if (!j.is_object()) throw InputError(path, "corrupt GLB JSON (not an object)");
+  auto list = [&](const char* name) {
+    const auto it = j.find(name);
+    if (it == j.end()) return nlohmann::json::array();
+    if (!it->is_array()) throw InputError(path, fmt::format("GLB: '{}' is not a list", name));
+    return *it;
+  };
+  auto count = [&](const nlohmann::json& o, const char* key, const char* what) -> uint64_t {
+    if (!o.is_object()) throw InputError(path, fmt::format("GLB: a {} is not an object", what));
+    const auto it = o.find(key);
+    if (it == o.end()) return 0;
+    if (!it->is_number_unsigned())
+      throw InputError(path, fmt::format("GLB: {} {} is not a count", what, key));
+    return it->get<uint64_t>();
+  };
+  const nlohmann::json buffers = list("buffers"), views = list("bufferViews");
+  std::vector<uint64_t> buffer_length;
+  for (const auto& b : buffers) {
+    buffer_length.push_back(count(b, "byteLength", "buffer"));
+    if (b.contains("uri"))
+      throw InputError(path, "GLB refers to an external buffer (only self-contained GLB is read)");
+    if (buffer_length.size() == 1 && buffer_length[0] > bin_length)
+      throw InputError(path, "GLB buffer is longer than its BIN chunk");
+    if (buffer_length.size() > 1) throw InputError(path, "GLB has more than one buffer");
+  }
+  for (const auto& v : views) {
+    const uint64_t buffer = count(v, "buffer", "bufferView");
+    const uint64_t offset = count(v, "byteOffset", "bufferView");
+    const uint64_t length = count(v, "byteLength", "bufferView");
+    if (buffer >= buffer_length.size() || offset > buffer_length[buffer] ||
+        length > buffer_length[buffer] - offset)
+      throw InputError(path, "GLB bufferView lies outside its buffer");
+  }
+  for (const char* name : {"images", "accessors"})
+    for (const auto& x : list(name)) {
+      if (name == std::string("images") && x.is_object() && x.contains("uri"))
+        throw InputError(path, "GLB refers to an external image (only self-contained GLB is read)");
+      if (x.is_object() && x.contains("bufferView") && count(x, "bufferView", name) >= views.size())
+        throw InputError(path,
+                         fmt::format("GLB: one of the {} refers to a missing bufferView", name));
+    }
+}
+
 }  // namespace
 
 TexturedModel ReadGlb(const fs::path& path) { return ReadGlbFromMemory(ReadFileBytes(path), path); }
@@ -348,6 +418,7 @@ TexturedModel ReadGlbFromMemory(std::string_view data, const fs::path& path) {
   std::string err, warn;
   const auto* bytes = reinterpret_cast<const unsigned char*>(data.data());
   if (data.size() > UINT32_MAX) throw InputError(path, "GLB larger than 4 GB");
+  CheckGlbLayout(data, path);
   bool loaded = false;
   try {
     loaded = loader.LoadBinaryFromMemory(&g, &err, &warn, bytes, static_cast<unsigned>(data.size()),

@@ -96,8 +96,11 @@ int Trace(const PolygonMesh& mesh, const Eigen::Vector3d& o, const Eigen::Vector
 }  // namespace
 
 std::string DemoSceneOptions::Check() const {
-  if (width < 16 || height < 16) return "image size must be at least 16x16";
-  if (num_views < 2) return "need at least 2 views";
+  if (width < 16 || height < 16 || width > 16384 || height > 16384 ||
+      int64_t(width) * height > (int64_t(64) << 20))
+    return fmt::format("image size {}x{}: each side must be 16..16384 and the photo at most 64 "
+                       "megapixels", width, height);
+  if (num_views < 2 || num_views > 2000) return fmt::format("views {}: must be 2..2000", num_views);
   const int extra = CameraModelNumParams(camera_model) -
                     (camera_model == CameraModelId::kSimplePinhole ||
                              camera_model == CameraModelId::kSimpleRadial ||

@@ -273,8 +273,14 @@ SynthOptions SynthOptions::ForPreset(const std::string& preset) {
 std::string SynthOptions::Check() const {
   if (preset != "facade" && preset != "building" && preset != "block")
     return fmt::format("unknown preset '{}' (facade, building, block)", preset);
-  if (width < 32 || height < 32 || width > 20000 || height > 20000) return "image size must be 32..20000";
-  if (views < 2) return "need at least 2 views";
+  // Limits that keep a typo from asking for days of rendering or more memory than a machine has.
+  if (width < 32 || height < 32 || width > 16384 || height > 16384 ||
+      int64_t(width) * height > (int64_t(64) << 20))
+    return fmt::format("image size {}x{}: each side must be 32..16384 and the photo at most 64 "
+                       "megapixels", width, height);
+  if (views < 2 || views > 2000) return fmt::format("views {}: must be 2..2000", views);
+  if (buildings > 64) return fmt::format("buildings {}: must be 1..64", buildings);
+  if (facade_texel < 0.002) return fmt::format("facade texel {} m: must be at least 0.002", facade_texel);
   if (pose_noise_deg < 0 || pose_noise_dist < 0 || focal_noise < 0) return "noise must be >= 0";
   if (buildings < 1) return "need at least one building";
   if (!(facade_texel > 0)) return "facade texel must be positive";

@@ -23,6 +23,7 @@ std::string ViewOptions::Check() const {
   if (max_texture_size < 16 || max_texture_size > 32768)
     return "views.max_texture_size must be 16..32768";
   if (visibility_cell < 1 || visibility_cell > 64) return "views.visibility_cell must be 1..64";
+  if (max_plane_memory_mb < 64) return "views.max_plane_memory_mb must be at least 64";
   if (!(margin_fraction >= 0 && margin_fraction <= 0.5))
     return "views.margin_fraction must be in [0, 0.5]";
   return {};
@@ -173,9 +174,23 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     texel = gsd[gsd.size() / 2];
   }
   const double extent = std::max(plane.max.x() - plane.min.x(), plane.max.y() - plane.min.y());
-  texel = std::max(texel, extent / o.max_texture_size);
-  out.margin =
-      static_cast<int>(std::ceil(o.margin_fraction * (plane.max - plane.min).norm() / texel));
+  if (texel < extent / o.max_texture_size)
+    texel = extent / o.max_texture_size, out.texel_limit = "max_texture_size";
+  // Bounded memory: raster (margin included) times candidates.
+  const double diagonal = (plane.max - plane.min).norm();
+  const double budget_texels = double(o.max_plane_memory_mb) * (1 << 20) / 6;
+  const double candidates = std::max<size_t>(1, views.size());
+  auto raster_texels = [&](double t) {
+    const double m = 2 * std::ceil(o.margin_fraction * diagonal / t);
+    return (std::ceil((plane.max.x() - plane.min.x()) / t) + m) *
+           (std::ceil((plane.max.y() - plane.min.y()) / t) + m);
+  };
+  for (int i = 0; i < 64 && raster_texels(texel) * candidates > budget_texels; ++i)
+    texel *= std::max(1.01, std::sqrt(raster_texels(texel) * candidates / budget_texels)),
+        out.texel_limit = "memory";
+  if (!out.texel_limit.empty())
+    spdlog::debug("plane {}: texel {} (limited by {})", plane.id, texel, out.texel_limit);
+  out.margin = static_cast<int>(std::ceil(o.margin_fraction * diagonal / texel));
   out.raster = MakePlaneRaster(plane, texel, out.margin);
   const PlaneRaster& R = out.raster;
   out.region = PlaneRegion(plane, R);

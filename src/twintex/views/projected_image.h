@@ -17,14 +17,17 @@
 namespace twintex {
 
 struct ViewOptions {
-  double max_view_angle_deg = 85;        // views.max_angle_deg (filtering)
-  double max_texel_angle_deg = 75;       // views.max_angle_deg (per texel)
-  double max_distance_factor = 2.0;      // views.max_distance_factor (filtering), x scene scale
+  double max_view_angle_deg = 85;          // views.max_angle_deg (filtering)
+  double max_texel_angle_deg = 75;         // views.max_angle_deg (per texel)
+  double max_distance_factor = 2.0;        // views.max_distance_factor (filtering), x scene scale
   double max_texel_distance_factor = 1.5;  // same, per texel
-  double min_visible_fraction = 0.001;   // views.min_visible_fraction
-  double texel_size = 0;                 // scene units; 0: median ground sampling distance
-  int max_texture_size = 8192;           // texels along the longer side of a plane texture
-  int visibility_cell = 4;               // visibility is ray cast once per cell x cell texels
+  double min_visible_fraction = 0.001;     // views.min_visible_fraction
+  double texel_size = 0;                   // scene units; 0: median ground sampling distance
+  int max_texture_size = 8192;             // texels along the longer side of a plane texture
+  int visibility_cell = 4;                 // visibility is ray cast once per cell x cell texels
+  // Bounded memory: a plane's raster times its candidates (about 6 bytes a texel each) stays
+  // under this; a finer texel is coarsened to fit.
+  int max_plane_memory_mb = 4096;
   // Stitching (§5.2) extends each projection by a margin of this fraction of the boundary's
   // bounding-box diagonal; the region and visibility masks stay inside the polygon.
   double margin_fraction = 0;
@@ -35,20 +38,23 @@ struct ViewOptions {
 struct ProjectedImage {
   size_t view_index = 0;
   std::string name;
-  cv::Mat image;  // CV_8UC3, the plane raster's size
-  cv::Mat mask;   // CV_8UC1, 255 where the texel is visible in this view
-  cv::Mat frame;  // CV_8UC1, 255 where the photo covers the texel (one-texel fringe excluded)
+  cv::Mat image;     // CV_8UC3, the plane raster's size
+  cv::Mat mask;      // CV_8UC1, 255 where the texel is visible in this view
+  cv::Mat frame;     // CV_8UC1, 255 where the photo covers the texel (one-texel fringe excluded)
   cv::Mat occluded;  // CV_8UC1, taken from `mask`: an occluder hides the plane (MaskOccluders)
-  double visible_fraction = 0;         // of the plane's area
-  Eigen::Vector3d direction;           // unit viewing direction, camera centre to plane centre
-  double gsd = 0;                      // scene units per pixel at the plane centre
-  bool pose_refined = false;  // the photo's pose was refined to the proxy's edges (stitch/)
+  double visible_fraction = 0;  // of the plane's area
+  Eigen::Vector3d direction;    // unit viewing direction, camera centre to plane centre
+  double gsd = 0;               // scene units per pixel at the plane centre
+  bool pose_refined = false;    // the photo's pose was refined to the proxy's edges (stitch/)
 };
 
 struct PlaneCandidates {
   PlaneRaster raster;  // local frame, margin included
   int margin = 0;      // texels of margin on every side of the polygon's bounding box
-  cv::Mat region;      // CV_8UC1, 255 inside the plane's polygon
+  // What set the texel where it is coarser than asked: "" (as asked, or the median GSD),
+  // "max_texture_size", or "memory" (ViewOptions::max_plane_memory_mb).
+  std::string texel_limit;
+  cv::Mat region;  // CV_8UC1, 255 inside the plane's polygon
   std::vector<ProjectedImage> images;
 };
 
