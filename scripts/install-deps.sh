@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs every Debian package twintex needs to build, test and run.
+# Installs every Debian package twintex needs to build, test and run (clang and its runtime
+# libraries: the sanitizer and libFuzzer build, CMakePresets.json "sanitize").
 # Idempotent: silent when everything is present; runs `apt-get update` only when something is missing.
 set -euo pipefail
 
@@ -12,6 +13,7 @@ PACKAGES=(
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
   libspdlog-dev libfmt-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  clang libclang-rt-14-dev
   nodejs npm
 )
 

@@ -21,7 +21,9 @@ void WriteAtomically(const fs::path& path, const std::function<void(const fs::pa
   fs::rename(tmp, path);
 }
 
-nlohmann::json ToJson(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+nlohmann::json ToJson(const Eigen::Vector3d& v) {
+  return nlohmann::json::array({v.x(), v.y(), v.z()});
+}
 Eigen::Vector3d FromJson(const nlohmann::json& j) {
   return Eigen::Vector3d(j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>());
 }
@@ -32,22 +34,35 @@ void WriteCachedPlane(const fs::path& work, int id, const std::string& key, cons
   fs::create_directories(work);
   const bool textured = !p.texture.image.empty();
   if (textured) {
-    for (const auto& [what, image] : {std::pair<const char*, const cv::Mat*>{"texture.png", &p.texture.image},
-                                      {"observed.png", &p.texture.observed},
-                                      {"region.png", &p.texture.region},
-                                      {"inpainted.png", &p.texture.inpainted}}) {
+    for (const auto& entry :
+         {std::pair<const char*, const cv::Mat*>{"texture.png", &p.texture.image},
+          {"observed.png", &p.texture.observed},
+          {"region.png", &p.texture.region},
+          {"inpainted.png", &p.texture.inpainted}}) {
+      // Not a structured binding: clang 14 (the sanitizer build) cannot capture those.
+      const char* what = entry.first;
+      const cv::Mat* image = entry.second;
       if (image->empty()) continue;
       WriteAtomically(File(work, id, what), [&](const fs::path& tmp) {
-        if (!cv::imwrite(tmp.string() + ".png", *image)) throw std::runtime_error("cannot write " + tmp.string());
+        if (!cv::imwrite(tmp.string() + ".png", *image))
+          throw std::runtime_error("cannot write " + tmp.string());
         fs::rename(tmp.string() + ".png", tmp);
       });
     }
   }
   const PlaneRaster& r = p.texture.raster;
-  const nlohmann::json meta = {{"key", key}, {"plane", id}, {"textured", textured}, {"report", p.report},
-                               {"raster", {{"corner", ToJson(r.corner)}, {"u", ToJson(r.u)}, {"v", ToJson(r.v)},
-                                           {"normal", ToJson(r.normal)}, {"texel", r.texel},
-                                           {"width", r.width}, {"height", r.height}}}};
+  const nlohmann::json meta = {{"key", key},
+                               {"plane", id},
+                               {"textured", textured},
+                               {"report", p.report},
+                               {"raster",
+                                {{"corner", ToJson(r.corner)},
+                                 {"u", ToJson(r.u)},
+                                 {"v", ToJson(r.v)},
+                                 {"normal", ToJson(r.normal)},
+                                 {"texel", r.texel},
+                                 {"width", r.width},
+                                 {"height", r.height}}}};
   // The JSON goes last: its presence marks the entry complete.
   WriteAtomically(File(work, id, "result.json"), [&](const fs::path& tmp) {
     std::ofstream out(tmp);
@@ -76,11 +91,14 @@ std::optional<CachedPlane> ReadCachedPlane(const fs::path& work, int id, const s
     p.texture.raster.height = r.at("height");
     if (meta.at("textured")) {
       p.texture.image = cv::imread(File(work, id, "texture.png").string(), cv::IMREAD_COLOR);
-      p.texture.observed = cv::imread(File(work, id, "observed.png").string(), cv::IMREAD_GRAYSCALE);
+      p.texture.observed =
+          cv::imread(File(work, id, "observed.png").string(), cv::IMREAD_GRAYSCALE);
       p.texture.region = cv::imread(File(work, id, "region.png").string(), cv::IMREAD_GRAYSCALE);
-      if (p.texture.image.empty() || p.texture.observed.empty() || p.texture.region.empty()) return std::nullopt;
+      if (p.texture.image.empty() || p.texture.observed.empty() || p.texture.region.empty())
+        return std::nullopt;
       if (fs::exists(File(work, id, "inpainted.png")))
-        p.texture.inpainted = cv::imread(File(work, id, "inpainted.png").string(), cv::IMREAD_GRAYSCALE);
+        p.texture.inpainted =
+            cv::imread(File(work, id, "inpainted.png").string(), cv::IMREAD_GRAYSCALE);
     }
     return p;
   } catch (const nlohmann::json::exception&) {

@@ -6,6 +6,8 @@
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 #include <queue>
 
 namespace twintex {
@@ -21,7 +23,8 @@ using Tds = CGAL::Triangulation_data_structure_2<Vb, Fb>;
 using CDT = CGAL::Constrained_Delaunay_triangulation_2<K, Tds, CGAL::Exact_predicates_tag>;
 }  // namespace
 
-std::vector<std::array<uint32_t, 3>> TriangulatePolygon(const std::vector<Eigen::Vector3d>& corners) {
+std::vector<std::array<uint32_t, 3>> TriangulatePolygon(
+    const std::vector<Eigen::Vector3d>& corners) {
   std::vector<std::array<uint32_t, 3>> tris;
   const size_t n = corners.size();
   if (n < 3) return tris;
@@ -33,10 +36,25 @@ std::vector<std::array<uint32_t, 3>> TriangulatePolygon(const std::vector<Eigen:
   const Eigen::Vector3d u = normal.unitOrthogonal(), v = normal.cross(u);
   CDT cdt;
   std::vector<CDT::Vertex_handle> handles(n);
-  for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d& p = corners[i];
-    handles[i] = cdt.insert(K::Point_2(p.dot(u), p.dot(v)));
-    handles[i]->info() = static_cast<uint32_t>(i);
+  if (n <= 64) {
+    for (size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d& p = corners[i];
+      handles[i] = cdt.insert(K::Point_2(p.dot(u), p.dot(v)));
+      handles[i]->info() = static_cast<uint32_t>(i);
+    }
+  } else {
+    // Many corners: inserted at once, in CGAL's spatial order. One by one along the boundary,
+    // each corner of a convex arc falls outside the hull so far and costs a walk around it
+    // (a million corners took minutes); small polygons keep the one-by-one order and so the
+    // same diagonals.
+    std::vector<std::pair<K::Point_2, uint32_t>> points(n);
+    for (size_t i = 0; i < n; ++i)
+      points[i] = {K::Point_2(corners[i].dot(u), corners[i].dot(v)), static_cast<uint32_t>(i)};
+    cdt.insert(points.begin(), points.end());
+    for (auto vh = cdt.finite_vertices_begin(); vh != cdt.finite_vertices_end(); ++vh)
+      handles[vh->info()] = vh;
+    for (size_t i = 0; i < n; ++i)  // duplicate corners share their first twin's vertex
+      if (handles[i] == CDT::Vertex_handle()) handles[i] = cdt.insert(points[i].first);
   }
   for (size_t i = 0; i < n; ++i)
     if (handles[i] != handles[(i + 1) % n]) cdt.insert_constraint(handles[i], handles[(i + 1) % n]);

@@ -1,7 +1,5 @@
 #include "twintex/planes/plane.h"
 
-#include "twintex/core/polygon2.h"
-
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -10,6 +8,8 @@
 #include <numeric>
 #include <queue>
 #include <unordered_map>
+
+#include "twintex/core/polygon2.h"
 
 namespace twintex {
 namespace {
@@ -24,26 +24,43 @@ double SignedArea(const std::vector<Eigen::Vector2d>& loop) {
   return 0.5 * a;
 }
 
-// Drops vertices where the boundary turns by less than `deg` (collinear runs).
+// Drops vertices where the boundary turns by less than `deg` (collinear runs): passes over the
+// loop until none is dropped. A circular linked list, so that a finely sampled arc of n corners
+// costs O(n) per pass, not O(n^2); the order of the tests is that of erasing from a vector while
+// walking it (the corner that moves into a dropped one's place waits for the next pass).
 std::vector<Eigen::Vector2d> MergeCollinear(const std::vector<Eigen::Vector2d>& loop, double deg) {
-  std::vector<Eigen::Vector2d> out = loop;
+  const size_t n = loop.size();
+  std::vector<size_t> next(n), prev(n);
+  for (size_t i = 0; i < n; ++i) next[i] = (i + 1) % n, prev[i] = (i + n - 1) % n;
+  size_t head = 0, size = n;
   bool changed = true;
   const double sin_tol = std::sin(deg * M_PI / 180);
-  while (changed && out.size() > 3) {
+  while (changed && size > 3) {
     changed = false;
-    for (size_t i = 0; i < out.size() && out.size() > 3; ++i) {
-      const auto& a = out[(i + out.size() - 1) % out.size()];
-      const auto& b = out[i];
-      const auto& c = out[(i + 1) % out.size()];
+    size_t at = head;
+    for (size_t pos = 0; pos < size && size > 3; ++pos) {
+      const auto& a = loop[prev[at]];
+      const auto& b = loop[at];
+      const auto& c = loop[next[at]];
       const Eigen::Vector2d e1 = b - a, e2 = c - b;
       const double l1 = e1.norm(), l2 = e2.norm();
       const double cross = e1.x() * e2.y() - e1.y() * e2.x();
       if (l1 < 1e-12 || l2 < 1e-12 || (std::abs(cross) <= sin_tol * l1 * l2 && e1.dot(e2) > 0)) {
-        out.erase(out.begin() + i);
+        const size_t after = next[at];
+        next[prev[at]] = after;
+        prev[after] = prev[at];
+        if (at == head) head = after;
+        --size;
         changed = true;
+        at = next[after];
+      } else {
+        at = next[at];
       }
     }
   }
+  std::vector<Eigen::Vector2d> out;
+  out.reserve(size);
+  for (size_t k = 0, at = head; k < size; ++k, at = next[at]) out.push_back(loop[at]);
   return out;
 }
 
@@ -76,12 +93,15 @@ std::vector<Plane> SegmentPlanes(const PolygonMesh& mesh, const Eigen::Vector3d&
   const double q = std::max(diag, 1e-9) * 1e-9;
   for (size_t i = 0; i < mesh.vertices.size(); ++i) {
     const auto& p = mesh.vertices[i];
-    const std::array<long long, 3> key = {std::llround(p.x() / q), std::llround(p.y() / q), std::llround(p.z() / q)};
+    const std::array<long long, 3> key = {std::llround(p.x() / q), std::llround(p.y() / q),
+                                          std::llround(p.z() / q)};
     id[i] = weld.emplace(key, static_cast<uint32_t>(weld.size())).first->second;
   }
   // Undirected edge -> faces (non-manifold edges have more than two).
   std::unordered_map<uint64_t, std::vector<uint32_t>> edge_faces;
-  auto key = [](uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 32) | std::max(a, b); };
+  auto key = [](uint32_t a, uint32_t b) {
+    return (uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+  };
   std::vector<Eigen::Vector3d> normal(nf);
   std::vector<double> area(nf);
   for (size_t f = 0; f < nf; ++f) {
@@ -90,11 +110,13 @@ std::vector<Plane> SegmentPlanes(const PolygonMesh& mesh, const Eigen::Vector3d&
     normal[f] = area[f] > 0 ? Eigen::Vector3d(an / area[f]) : Eigen::Vector3d::Zero();
     const auto face = mesh.Face(f);
     for (size_t i = 0; i < face.size(); ++i)
-      edge_faces[key(id[face[i]], id[face[(i + 1) % face.size()]])].push_back(static_cast<uint32_t>(f));
+      edge_faces[key(id[face[i]], id[face[(i + 1) % face.size()]])].push_back(
+          static_cast<uint32_t>(f));
   }
   std::vector<uint32_t> order(nf);
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return area[a] > area[b]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](uint32_t a, uint32_t b) { return area[a] > area[b]; });
   std::vector<int> region(nf, -1);
   std::vector<Plane> planes;
   const Eigen::Vector3d up = up_in.normalized();
@@ -158,7 +180,8 @@ std::vector<Plane> SegmentPlanes(const PolygonMesh& mesh, const Eigen::Vector3d&
       for (uint32_t f : plane.faces) {
         const auto face = mesh.Face(f);
         for (size_t i = 0; i < face.size(); ++i) {
-          const Eigen::Vector3d e = mesh.vertices[face[(i + 1) % face.size()]] - mesh.vertices[face[i]];
+          const Eigen::Vector3d e =
+              mesh.vertices[face[(i + 1) % face.size()]] - mesh.vertices[face[i]];
           const Eigen::Vector3d ep = e - n * n.dot(e);
           if (ep.norm() > best) best = ep.norm(), plane.u = ep.normalized();
         }
@@ -170,16 +193,19 @@ std::vector<Plane> SegmentPlanes(const PolygonMesh& mesh, const Eigen::Vector3d&
     std::map<uint64_t, int> count;
     for (uint32_t f : plane.faces) {
       const auto face = mesh.Face(f);
-      for (size_t i = 0; i < face.size(); ++i) ++count[key(id[face[i]], id[face[(i + 1) % face.size()]])];
+      for (size_t i = 0; i < face.size(); ++i)
+        ++count[key(id[face[i]], id[face[(i + 1) % face.size()]])];
     }
-    std::multimap<uint32_t, std::pair<uint32_t, Eigen::Vector3d>> next;  // from -> (to, position of to)
+    std::multimap<uint32_t, std::pair<uint32_t, Eigen::Vector3d>>
+        next;  // from -> (to, position of to)
     std::map<uint32_t, Eigen::Vector3d> position;
     for (uint32_t f : plane.faces) {
       const auto face = mesh.Face(f);
       for (size_t i = 0; i < face.size(); ++i) {
         const uint32_t a = id[face[i]], b = id[face[(i + 1) % face.size()]];
         position[a] = mesh.vertices[face[i]];
-        if (count[key(a, b)] == 1) next.emplace(a, std::make_pair(b, mesh.vertices[face[(i + 1) % face.size()]]));
+        if (count[key(a, b)] == 1)
+          next.emplace(a, std::make_pair(b, mesh.vertices[face[(i + 1) % face.size()]]));
       }
     }
     while (!next.empty()) {
@@ -195,11 +221,13 @@ std::vector<Plane> SegmentPlanes(const PolygonMesh& mesh, const Eigen::Vector3d&
         if (at == start) break;
       }
       if (loop.size() >= 3) loop = MergeCollinear(loop, options.collinear_deg);
-      if (loop.size() >= 3 && std::abs(SignedArea(loop)) > 0) plane.loops.push_back(std::move(loop));
+      if (loop.size() >= 3 && std::abs(SignedArea(loop)) > 0)
+        plane.loops.push_back(std::move(loop));
     }
     // Outer loop first (largest |area|), counter-clockwise; holes clockwise.
-    std::sort(plane.loops.begin(), plane.loops.end(),
-              [](const auto& a, const auto& b) { return std::abs(SignedArea(a)) > std::abs(SignedArea(b)); });
+    std::sort(plane.loops.begin(), plane.loops.end(), [](const auto& a, const auto& b) {
+      return std::abs(SignedArea(a)) > std::abs(SignedArea(b));
+    });
     for (size_t i = 0; i < plane.loops.size(); ++i) {
       const bool ccw = SignedArea(plane.loops[i]) > 0;
       if ((i == 0) != ccw) std::reverse(plane.loops[i].begin(), plane.loops[i].end());
