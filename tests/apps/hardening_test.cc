@@ -1,11 +1,13 @@
 // The CLI's promises on bad input, as a new user meets them: inputs are never written to,
 // nothing crashes, bad input is never a success (one line `twintex: error: FILE: problem`, exit 2,
 // no output left behind).
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -361,6 +363,30 @@ TEST_F(HardeningTest, TinyTexelIsBoundedNotAllocated) {
     limited += p["texel_limited_by"] != "";
   }
   EXPECT_GT(limited, 0u);
+}
+
+// A roof of 100,000 corners (an OBJ face): texture finishes and textures it. Triangulation and
+// the boundary merge were quadratic in the corners (a million did not finish).
+TEST_F(HardeningTest, FaceWithManyCornersIsTextured) {
+  std::string obj = "# the box with a round roof\n";
+  const double walls[8][3] = {{-6, -4, 0}, {6, -4, 0}, {6, 4, 0}, {-6, 4, 0},
+                              {-6, -4, 9}, {6, -4, 9}, {6, 4, 9}, {-6, 4, 9}};
+  for (const auto& v : walls) obj += fmt::format("v {} {} {}\n", v[0], v[1], v[2]);
+  const int n = 100000;
+  for (int i = 0; i < n; ++i)
+    obj += fmt::format("v {:.9f} {:.9f} 9\n", 5.9 * std::cos(2 * M_PI * i / n),
+                       3.9 * std::sin(2 * M_PI * i / n));
+  obj += "v -30 -30 0\nv 30 -30 0\nv 30 30 0\nv -30 30 0\n";
+  obj += "f 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\nf";
+  for (int i = 0; i < n; ++i) obj += " " + std::to_string(9 + i);
+  obj += fmt::format("\nf {} {} {} {}\n", 9 + n, 10 + n, 11 + n, 12 + n);
+  WriteText(tmp_ / "round.obj", obj);
+  const auto r = RunCli("texture --images " + (scene_ / "images").string() + " --cameras " +
+                        (scene_ / "sparse").string() + " --mesh " + (tmp_ / "round.obj").string() +
+                        " --out " + (tmp_ / "o").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto report = nlohmann::json::parse(test::ReadText(tmp_ / "o/report.json"));
+  EXPECT_EQ(report["planes"].size(), 6u);
 }
 
 // SIGINT or SIGTERM during a run: exit 128 + signal, a note on stderr, no temporary folders.

@@ -87,3 +87,33 @@ TEST(PlaneTest, SharedDatasetsHaveTheirPlanarParts) {
 
 }  // namespace
 }  // namespace twintex
+
+namespace twintex {
+namespace {
+
+// A wall whose every side is sampled by 50,000 collinear corners: the boundary merge keeps its 4
+// corners (it erased from a vector, quadratic in the corners).
+TEST(PlaneTest, FinelySampledBoundariesMergeToTheirCorners) {
+  PolygonMesh m;
+  std::vector<uint32_t> outer, window;
+  const int k = 50000;
+  auto side = [&](Eigen::Vector2d a, Eigen::Vector2d b) {
+    for (int i = 0; i < k; ++i) {
+      const Eigen::Vector2d q = a + (b - a) * double(i) / k;
+      m.vertices.emplace_back(q.x(), 0, q.y());
+      outer.push_back(static_cast<uint32_t>(m.vertices.size() - 1));
+    }
+  };
+  side({0, 0}, {10, 0});
+  side({10, 0}, {10, 6});
+  side({10, 6}, {0, 6});
+  side({0, 6}, {0, 0});
+  m.AddFace(outer);
+  const auto planes = SegmentPlanes(m, Eigen::Vector3d::UnitZ());
+  ASSERT_EQ(planes.size(), 1u);
+  EXPECT_EQ(planes[0].loops[0].size(), 4u);
+  EXPECT_NEAR(planes[0].area, 60, 1e-6);
+}
+
+}  // namespace
+}  // namespace twintex

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "twintex/io/file_util.h"
+#include "twintex/io/image_io.h"
 
 namespace twintex {
 namespace fs = std::filesystem;
@@ -151,7 +152,8 @@ StrechaCamera ReadStrechaCamera(const fs::path& path) {
   CheckRotation(Rcw, path);
   const Eigen::Vector3d C(lines[7][0], lines[7][1], lines[7][2]);
   const double w = lines[8][0], h = lines[8][1];
-  if (!(w > 0 && h > 0 && w == std::floor(w) && h == std::floor(h)))
+  if (!(w > 0 && h > 0 && w == std::floor(w) && h == std::floor(h) && w <= kMaxImageSide &&
+        h <= kMaxImageSide))
     throw InputError(path, fmt::format("bad image size {} {}", w, h));
   StrechaCamera s;
   s.camera =

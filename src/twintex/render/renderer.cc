@@ -26,6 +26,10 @@ cv::Vec3f SampleBilinear(const cv::Mat& img, float x, float y) {
   x -= 0.5f;
   y -= 0.5f;
   const int w = img.cols, h = img.rows;
+  // Beyond the edges every coordinate samples the edge texel: bounded first, so that the integer
+  // conversion below stays defined for any UV a model file holds.
+  x = std::isfinite(x) ? std::clamp(x, -2.0f, w + 2.0f) : 0.0f;
+  y = std::isfinite(y) ? std::clamp(y, -2.0f, h + 2.0f) : 0.0f;
   const float fx = std::floor(x), fy = std::floor(y);
   const float ax = x - fx, ay = y - fy;
   const int x0 = std::clamp(static_cast<int>(fx), 0, w - 1), x1 = std::clamp(static_cast<int>(fx) + 1, 0, w - 1);
@@ -71,6 +75,7 @@ struct Renderer::Impl {
     float lod = 0;
     if (footprint > 0 && tri.texel_size > 0) lod = std::log2(std::max(footprint / tri.texel_size, 1.0f));
     lod = std::min(lod, static_cast<float>(levels.size() - 1));
+    if (!(lod >= 0)) lod = 0;  // a degenerate triangle's footprint
     const int l0 = static_cast<int>(lod);
     const float a = lod - l0;
     auto at_level = [&](int l) {
