@@ -183,6 +183,12 @@ TEST_F(HardeningTest, ImageHeadersBeyondTheLimitAndTruncatedImages) {
     ExpectError(r, "0001.jpg");
     EXPECT_FALSE(fs::exists(tmp_ / ("t_" + name)));
   }
+  // Another format OpenCV could guess (a DICOM header: its reader crashed on this one).
+  WriteText(tmp_ / "dicom.png", test::ReadText(fs::path(TWINTEX_SOURCE_DIR) /
+                                               "tests/fixtures/fuzz/image/dicom_header_crash.bin"));
+  ExpectError(RunCli("inpaint --image " + (tmp_ / "dicom.png").string() + " --mask " +
+                     (tmp_ / "dicom.png").string() + " --out " + (tmp_ / "o.png").string()),
+              "not a JPEG, PNG, TIFF or BMP image");
   // As inpaint's image and mask.
   WriteText(tmp_ / "giant.png", giant);
   WriteText(tmp_ / "cut.jpg", truncated);

@@ -136,7 +136,8 @@ void ReadColmapText(const fs::path& dir, Scene* scene) {
     const uint64_t w = Unsigned(tok[2], cameras_path, l.number, "width");
     const uint64_t h = Unsigned(tok[3], cameras_path, l.number, "height");
     if (w > (1u << 20) || h > (1u << 20))
-      throw InputError(cameras_path, fmt::format("line {}: implausible image size {}x{}", l.number, w, h));
+      throw InputError(cameras_path,
+                       fmt::format("line {}: implausible image size {}x{}", l.number, w, h));
     camera.width = static_cast<int>(w);
     camera.height = static_cast<int>(h);
     for (size_t i = 4; i < tok.size(); ++i)

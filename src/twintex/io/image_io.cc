@@ -187,6 +187,13 @@ cv::Mat DecodeImage(std::string_view data, const fs::path& path, int reduction, 
   const ImageHeaderStatus status = ParseImageHeader(data, path, &size);
   if (status == ImageHeaderStatus::kNeedMoreData)
     throw InputError(path, "truncated image (the header runs past the end of the file)");
+  // Only the formats twintex reads as photos reach a decoder: OpenCV would otherwise guess among
+  // all it was built with (DICOM, JPEG 2000, ...), and a fuzzed DICOM header crashed its reader.
+  const bool tiff = data.size() >= 4 && (data.substr(0, 4) == std::string_view("II*\0", 4) ||
+                                         data.substr(0, 4) == std::string_view("MM\0*", 4));
+  const bool bmp = data.size() >= 2 && data.substr(0, 2) == "BM";
+  if (!IsJpeg(data) && !IsPng(data) && !tiff && !bmp)
+    throw InputError(path, "not a JPEG, PNG, TIFF or BMP image");
   if (IsJpeg(data) && !JpegIsComplete(data))
     throw InputError(path, "truncated or corrupt JPEG (no end-of-image marker after the scan)");
   if (IsPng(data)) CheckPngChunks(data, path);

@@ -30,9 +30,9 @@ bool JpegIsComplete(std::string_view data);
 // InputError if missing, empty, not an image, or beyond the size limits.
 cv::Size ReadImageSize(const std::filesystem::path& path);
 
-// Decodes an 8-bit image held in memory (`grayscale` or BGR); `reduction` 1, 2, 4 or 8 decodes
-// at reduced resolution (JPEG decodes directly at that size). InputError naming `path` when the
-// data is corrupt, truncated or beyond the size limits.
+// Decodes an 8-bit JPEG, PNG, TIFF or BMP image held in memory (`grayscale` or BGR); `reduction` 1,
+// 2, 4 or 8 decodes at reduced resolution (JPEG decodes directly at that size). InputError naming
+// `path` when the data is corrupt, truncated or beyond the size limits.
 cv::Mat DecodeImage(std::string_view data, const std::filesystem::path& path, int reduction = 1,
                     bool grayscale = false);
 

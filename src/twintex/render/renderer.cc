@@ -32,8 +32,10 @@ cv::Vec3f SampleBilinear(const cv::Mat& img, float x, float y) {
   y = std::isfinite(y) ? std::clamp(y, -2.0f, h + 2.0f) : 0.0f;
   const float fx = std::floor(x), fy = std::floor(y);
   const float ax = x - fx, ay = y - fy;
-  const int x0 = std::clamp(static_cast<int>(fx), 0, w - 1), x1 = std::clamp(static_cast<int>(fx) + 1, 0, w - 1);
-  const int y0 = std::clamp(static_cast<int>(fy), 0, h - 1), y1 = std::clamp(static_cast<int>(fy) + 1, 0, h - 1);
+  const int x0 = std::clamp(static_cast<int>(fx), 0, w - 1),
+            x1 = std::clamp(static_cast<int>(fx) + 1, 0, w - 1);
+  const int y0 = std::clamp(static_cast<int>(fy), 0, h - 1),
+            y1 = std::clamp(static_cast<int>(fy) + 1, 0, h - 1);
   const cv::Vec3b* r0 = img.ptr<cv::Vec3b>(y0);
   const cv::Vec3b* r1 = img.ptr<cv::Vec3b>(y1);
   cv::Vec3f out;
@@ -49,7 +51,7 @@ cv::Vec3f SampleBilinear(const cv::Mat& img, float x, float y) {
 
 struct Renderer::Impl {
   std::unique_ptr<RayCaster> caster;
-  std::vector<Triangle> triangles;  // shading data, parallel to caster->triangles()
+  std::vector<Triangle> triangles;             // shading data, parallel to caster->triangles()
   std::vector<std::vector<cv::Mat>> pyramids;  // per material: level 0, 1, ...
 
   RayHit Shade(unsigned prim, float b1, float b2, float distance, const Eigen::Vector3f& d,
@@ -73,7 +75,8 @@ struct Renderer::Impl {
     const std::vector<cv::Mat>& levels = pyramids[tri.material];
     const Eigen::Vector2f uv = (1 - b1 - b2) * tri.uv[0] + b1 * tri.uv[1] + b2 * tri.uv[2];
     float lod = 0;
-    if (footprint > 0 && tri.texel_size > 0) lod = std::log2(std::max(footprint / tri.texel_size, 1.0f));
+    if (footprint > 0 && tri.texel_size > 0)
+      lod = std::log2(std::max(footprint / tri.texel_size, 1.0f));
     lod = std::min(lod, static_cast<float>(levels.size() - 1));
     if (!(lod >= 0)) lod = 0;  // a degenerate triangle's footprint
     const int l0 = static_cast<int>(lod);
@@ -94,7 +97,8 @@ std::string RenderOptions::Check() const {
   return {};
 }
 
-Renderer::Renderer(const TexturedModel& model) : impl_(std::make_unique<Impl>()), origin_(model.origin) {
+Renderer::Renderer(const TexturedModel& model)
+    : impl_(std::make_unique<Impl>()), origin_(model.origin) {
   const PolygonMesh& m = model.mesh;
   for (const cv::Mat& atlas : model.atlases) {
     std::vector<cv::Mat> levels = {atlas};
@@ -114,11 +118,12 @@ Renderer::Renderer(const TexturedModel& model) : impl_(std::make_unique<Impl>())
     Triangle tri;
     tri.face = t.face;
     const int32_t material = m.face_material.empty() ? -1 : m.face_material[f];
-    const bool textured = material >= 0 && material < static_cast<int32_t>(model.atlases.size()) &&
-                          m.HasTexcoords();
+    const bool textured =
+        material >= 0 && material < static_cast<int32_t>(model.atlases.size()) && m.HasTexcoords();
     tri.material = textured ? material : -1;
     const Eigen::Vector3d p0 = m.vertices[face[t.corner[0]]];
-    const Eigen::Vector3d e1 = m.vertices[face[t.corner[1]]] - p0, e2 = m.vertices[face[t.corner[2]]] - p0;
+    const Eigen::Vector3d e1 = m.vertices[face[t.corner[1]]] - p0,
+                          e2 = m.vertices[face[t.corner[2]]] - p0;
     tri.normal = e1.cross(e2).normalized().cast<float>();
     if (textured) {
       const cv::Mat& atlas = model.atlases[material];
@@ -140,15 +145,16 @@ Renderer::~Renderer() = default;
 
 size_t Renderer::NumTriangles() const { return impl_->triangles.size(); }
 
-RayHit Renderer::Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float footprint_per_distance,
-                       float t_min, float t_max) const {
+RayHit Renderer::Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d,
+                       float footprint_per_distance, float t_min, float t_max) const {
   const RayCastHit h = impl_->caster->Intersect(o, d, t_min, t_max);
   if (!h.hit) return RayHit();
   return impl_->Shade(h.triangle, h.b1, h.b2, h.distance, d, footprint_per_distance);
 }
 
 RenderResult Renderer::Render(const Camera& camera, const View& view,
-                              const Eigen::Vector3d& view_origin, const RenderOptions& options) const {
+                              const Eigen::Vector3d& view_origin,
+                              const RenderOptions& options) const {
   return RenderLayers({this}, camera, view, view_origin, options);
 }
 
@@ -174,13 +180,15 @@ RenderResult RenderLayers(const std::vector<const Renderer*>& layers, const Came
   const bool pinhole = camera.IsPinhole();
   const double fx = camera.FocalX(), fy = camera.FocalY(), cx = camera.PrincipalX(),
                cy = camera.PrincipalY();
-  const float footprint = options.mipmaps ? static_cast<float>(1.0 / (std::sqrt(fx * fy) * n)) : 0.f;
+  const float footprint =
+      options.mipmaps ? static_cast<float>(1.0 / (std::sqrt(fx * fy) * n)) : 0.f;
   const Eigen::Vector3d axis = view.R.row(2).transpose();
   // One ray through a continuous pixel position over all layers (nearest hit).
   auto trace = [&](const Eigen::Vector2d& px, float fp, Eigen::Vector3f* dir_out) {
     Eigen::Vector2d nc((px.x() - cx) / fx, (px.y() - cy) / fy);
     if (!pinhole && !camera.CamFromImg(px, &nc)) return RayHit();
-    const Eigen::Vector3f dir = (Rt * Eigen::Vector3d(nc.x(), nc.y(), 1.0)).normalized().cast<float>();
+    const Eigen::Vector3f dir =
+        (Rt * Eigen::Vector3d(nc.x(), nc.y(), 1.0)).normalized().cast<float>();
     if (dir_out) *dir_out = dir;
     RayHit best;
     float t_max = std::numeric_limits<float>::infinity();
@@ -192,7 +200,8 @@ RenderResult RenderLayers(const std::vector<const Renderer*>& layers, const Came
   };
   // Bands of rows, each with its own pixel-centre rays (plus one halo row on each side), so
   // that memory stays small whatever the image size.
-  const float pixel_footprint = options.mipmaps ? static_cast<float>(1.0 / std::sqrt(fx * fy)) : 0.f;
+  const float pixel_footprint =
+      options.mipmaps ? static_cast<float>(1.0 / std::sqrt(fx * fy)) : 0.f;
   const bool adaptive = options.adaptive && n > 1;
   constexpr int kBand = 32;
   tbb::parallel_for(0, (h + kBand - 1) / kBand, [&](int band) {
@@ -206,14 +215,16 @@ RenderResult RenderLayers(const std::vector<const Renderer*>& layers, const Came
       centre_dir.resize(centre.size());
       for (int y = c0; y < c1; ++y)
         for (int x = 0; x < w; ++x)
-          centre[size_t(y - c0) * w + x] = trace({x + 0.5, y + 0.5}, pixel_footprint, &centre_dir[size_t(y - c0) * w + x]);
+          centre[size_t(y - c0) * w + x] =
+              trace({x + 0.5, y + 0.5}, pixel_footprint, &centre_dir[size_t(y - c0) * w + x]);
     }
     auto at = [&](int x, int y) -> const RayHit& { return centre[size_t(y - c0) * w + x]; };
     auto on_edge = [&](int x, int y) {
       const int32_t f = at(x, y).face;
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx)
-          if (at(std::clamp(x + dx, 0, w - 1), std::clamp(y + dy, c0, c1 - 1)).face != f) return true;
+          if (at(std::clamp(x + dx, 0, w - 1), std::clamp(y + dy, c0, c1 - 1)).face != f)
+            return true;
       return false;
     };
     // Pass 2: n x n stratified samples (adaptive: only on edges).
@@ -226,7 +237,8 @@ RenderResult RenderLayers(const std::vector<const Renderer*>& layers, const Came
           r.coverage.at<float>(y, x) = 1;
           r.textured.at<float>(y, x) = hit.textured ? 1 : 0;
           if (hit.textured) color[x] = hit.color;
-          r.depth.at<float>(y, x) = static_cast<float>(hit.distance * centre_dir[size_t(y - c0) * w + x].cast<double>().dot(axis));
+          r.depth.at<float>(y, x) = static_cast<float>(
+              hit.distance * centre_dir[size_t(y - c0) * w + x].cast<double>().dot(axis));
           r.face_id.at<int32_t>(y, x) = hit.face;
           continue;
         }
@@ -240,7 +252,8 @@ RenderResult RenderLayers(const std::vector<const Renderer*>& layers, const Came
           if (hit.textured) ++textured, sum += hit.color;
           // The centre sample gives depth and face id.
           if (s % n == n / 2 && s / n == n / 2) {
-            r.depth.at<float>(y, x) = static_cast<float>(hit.distance * dir.cast<double>().dot(axis));
+            r.depth.at<float>(y, x) =
+                static_cast<float>(hit.distance * dir.cast<double>().dot(axis));
             r.face_id.at<int32_t>(y, x) = hit.face;
           }
         }
