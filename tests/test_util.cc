@@ -74,6 +74,20 @@ void WriteSmallBoxScene(const fs::path& dir, int views) {
   WriteDemoScene(o, dir);
 }
 
+PolygonMesh WallWithWindow() {
+  PolygonMesh m;
+  auto V = [&](double x, double z) {
+    m.vertices.emplace_back(x, 0, z);
+    return static_cast<uint32_t>(m.vertices.size() - 1);
+  };
+  const uint32_t a = V(0, 0), b = V(10, 0), c = V(10, 6), d = V(0, 6);
+  const uint32_t e = V(4, 2), f = V(6, 2), g = V(6, 4), h = V(4, 4);
+  for (const auto& q :
+       std::vector<std::vector<uint32_t>>{{a, b, f, e}, {b, c, g, f}, {c, d, h, g}, {d, a, e, h}})
+    m.AddFace(q);
+  return m;
+}
+
 cv::Mat LatticeFacade(int w, int h) {
   cv::Mat img(h, w, CV_8UC3, cv::Scalar(150, 170, 190));
   for (int y = 12; y + 34 < h; y += 56)

@@ -5,6 +5,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+#include "twintex/core/mesh.h"
 #include "twintex/synth/synth_scene.h"
 
 namespace twintex::test {
@@ -36,6 +37,9 @@ CommandResult RunCli(const std::string& args);
 
 // ../shared/datasets/NAME, or empty when absent (tests then GTEST_SKIP with a message).
 std::filesystem::path Dataset(const std::string& name);
+
+// A 10 x 6 wall in the plane y = 0 (normal -y) with a window hole [4,6] x [2,4], as four quads.
+PolygonMesh WallWithWindow();
 
 // A facade with a known lattice: windows every 40 px across and 56 px down, plus noise (sigma 3).
 cv::Mat LatticeFacade(int width, int height);

@@ -7,7 +7,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <opencv2/imgcodecs.hpp>
@@ -121,7 +120,7 @@ void CheckTextureOutput(const fs::path& out, const std::vector<fs::path>& inputs
                         const std::string& stages) {
   CheckOutputLocation(out, inputs);
   std::error_code ec;
-  const bool resumable = fs::is_regular_file(out / "work" / kWorkMarker, ec);
+  const bool resumable = HasOutputMarker(out / "work", kWorkMarker);
   if (stages == "atlas" && !resumable)
     throw InputError(out / "work",
                      "no per-plane results to make the atlas from (run --stages "
@@ -144,11 +143,7 @@ void CreateWorkFolder(const fs::path& work) {
   std::error_code ec;
   fs::create_directories(work, ec);
   if (ec) throw InputError(work, "cannot create folder: " + ec.message());
-  if (!fs::exists(work / kWorkMarker)) {
-    std::ofstream f(work / kWorkMarker);
-    f << "twintex per-plane results (resumable)\n";
-    if (!f) throw InputError(work / kWorkMarker, "cannot write file");
-  }
+  if (!HasOutputMarker(work, kWorkMarker)) WriteOutputMarker(work, kWorkMarker);
 }
 
 // Removes the output folder on failure when this run created it and no plane result is in it.

@@ -1,7 +1,6 @@
 // The CLI on real and broken scenes: summaries, exit codes, one-line errors, no output left.
-#include <gtest/gtest.h>
-
 #include <fmt/format.h>
+#include <gtest/gtest.h>
 
 #include <fstream>
 
@@ -21,12 +20,8 @@ size_t CountLines(const std::string& s) { return std::count(s.begin(), s.end(), 
 class BadInputTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    DemoSceneOptions o;
-    o.width = 64;
-    o.height = 48;
-    o.num_views = 3;
     scene_ = tmp_ / "scene";
-    WriteDemoScene(o, scene_);
+    test::WriteSmallBoxScene(scene_, 3);
     // A binary copy of the model for the binary cases.
     Scene s;
     ReadColmapText(scene_ / "sparse", &s);
@@ -62,8 +57,8 @@ class BadInputTest : public ::testing::Test {
 };
 
 TEST_F(BadInputTest, GoodSceneConverts) {
-  const auto r = RunCli("convert " + scene_.string() + " --to colmap-bin --out " +
-                        (tmp_ / "ok").string());
+  const auto r =
+      RunCli("convert " + scene_.string() + " --to colmap-bin --out " + (tmp_ / "ok").string());
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(fs::exists(tmp_ / "ok" / "images.bin"));
 }
@@ -98,7 +93,8 @@ TEST_F(BadInputTest, WrongMagicOrFormat) {
   WriteText(scene_ / "proxy.ply", "solid cube\nfacet normal 0 0 1\n");
   const auto r = RunCli("info " + scene_.string());
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find((scene_ / "proxy.ply").string() + ": not a PLY file"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find((scene_ / "proxy.ply").string() + ": not a PLY file"), std::string::npos)
+      << r.err;
   // An image that is not an image.
   WriteText(scene_ / "images" / "0001.jpg", "GIF89a not a jpeg");
   ExpectFailure(scene_.string(), scene_ / "images" / "0001.jpg", "not an image");
@@ -121,8 +117,9 @@ TEST_F(BadInputTest, NanOrInfInPoseOrIntrinsics) {
   std::string text = test::ReadText(cam);
   text.replace(0, text.find(' '), "-nan");
   WriteText(cam, text);
-  ExpectFailure("--images " + (scene_ / "images").string() + " --cameras " +
-                    (scene_ / "cams").string(), cam, "not finite");
+  ExpectFailure(
+      "--images " + (scene_ / "images").string() + " --cameras " + (scene_ / "cams").string(), cam,
+      "not finite");
 }
 
 TEST_F(BadInputTest, UnknownCameraModelId) {
@@ -141,9 +138,9 @@ TEST_F(BadInputTest, UnknownCameraModelId) {
 TEST_F(BadInputTest, ImageReferencedButMissing) {
   fs::remove(scene_ / "images" / "0002.jpg");
   ExpectFailure(scene_.string(), scene_ / "sparse" / "images.txt", "'0002.jpg' which is missing");
-  ExpectFailure("--images " + (scene_ / "images").string() + " --cameras " +
-                    (scene_ / "cams").string(),
-                scene_ / "cams" / "0002.cam", "missing");
+  ExpectFailure(
+      "--images " + (scene_ / "images").string() + " --cameras " + (scene_ / "cams").string(),
+      scene_ / "cams" / "0002.cam", "missing");
 }
 
 TEST_F(BadInputTest, ImageSizeDiffersFromCalibration) {
@@ -166,7 +163,8 @@ TEST_F(BadInputTest, MeshWithZeroFacesOrIndexOutOfRange) {
   auto r = RunCli("info " + scene_.string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(CountLines(r.err), 1u);
-  EXPECT_NE(r.err.find((scene_ / "proxy.ply").string() + ": mesh has zero faces"), std::string::npos)
+  EXPECT_NE(r.err.find((scene_ / "proxy.ply").string() + ": mesh has zero faces"),
+            std::string::npos)
       << r.err;
   WriteText(scene_ / "proxy.ply",
             "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
@@ -175,8 +173,9 @@ TEST_F(BadInputTest, MeshWithZeroFacesOrIndexOutOfRange) {
   r = RunCli("info " + scene_.string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(CountLines(r.err), 1u);
-  EXPECT_NE(r.err.find((scene_ / "proxy.ply").string() + ": face 0 has vertex index 7 out of range"),
-            std::string::npos)
+  EXPECT_NE(
+      r.err.find((scene_ / "proxy.ply").string() + ": face 0 has vertex index 7 out of range"),
+      std::string::npos)
       << r.err;
 }
 
@@ -185,15 +184,16 @@ TEST_F(BadInputTest, CamLineWithWrongCount) {
   std::string text = test::ReadText(cam);
   text = text.substr(0, text.rfind(' ')) + "\n";  // drop ppy from line 2
   WriteText(cam, text);
-  ExpectFailure("--images " + (scene_ / "images").string() + " --cameras " +
-                    (scene_ / "cams").string(),
-                cam, "line 2 needs 6 numbers (f d0 d1 paspect ppx ppy), found 5");
+  ExpectFailure(
+      "--images " + (scene_ / "images").string() + " --cameras " + (scene_ / "cams").string(), cam,
+      "line 2 needs 6 numbers (f d0 d1 paspect ppx ppy), found 5");
 }
 
 TEST_F(BadInputTest, ExistingOutputIsNotOverwritten) {
   fs::create_directories(tmp_ / "out");
   WriteText(tmp_ / "out" / "keep.txt", "user data");
-  const auto r = RunCli("convert " + scene_.string() + " --to cam --out " + (tmp_ / "out").string());
+  const auto r =
+      RunCli("convert " + scene_.string() + " --to cam --out " + (tmp_ / "out").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("already exists"), std::string::npos);
   EXPECT_EQ(test::ReadText(tmp_ / "out" / "keep.txt"), "user data");
@@ -220,9 +220,11 @@ TEST(CliTest, SynthIsDeterministic) {
   test::TempDir tmp;
   for (const char* name : {"a", "b"})
     ASSERT_EQ(RunCli(std::string("synth --seed 7 --image-size 64x48 --views 3 --out ") +
-                     (tmp / name).string()).exit_code, 0);
-  for (const char* f : {"images/0000.jpg", "images/0002.jpg", "sparse/images.txt", "proxy.ply",
-                        "cams/0001.cam"})
+                     (tmp / name).string())
+                  .exit_code,
+              0);
+  for (const char* f :
+       {"images/0000.jpg", "images/0002.jpg", "sparse/images.txt", "proxy.ply", "cams/0001.cam"})
     EXPECT_EQ(test::ReadText(tmp / "a" / f), test::ReadText(tmp / "b" / f)) << f;
 }
 
@@ -235,7 +237,8 @@ TEST(CliTest, InfoOnSharedDatasets) {
     if (root.empty()) GTEST_SKIP() << "../shared/datasets not present";
     const auto r = RunCli("info " + root.string());
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_NE(r.out.find(fmt::format("Cameras       {} ", expected.first)), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(fmt::format("Cameras       {} ", expected.first)), std::string::npos)
+        << r.out;
     EXPECT_NE(r.out.find(fmt::format("{} x 3072x2048 PINHOLE", expected.first)), std::string::npos)
         << r.out;
     EXPECT_NE(r.out.find(fmt::format("{} faces", expected.second)), std::string::npos) << r.out;

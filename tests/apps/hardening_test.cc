@@ -15,7 +15,6 @@
 
 #include "test_util.h"
 #include "twintex/io/file_util.h"
-#include "twintex/synth/demo_scene.h"
 
 namespace twintex {
 namespace {
@@ -37,12 +36,8 @@ size_t CountLines(const std::string& s) { return std::count(s.begin(), s.end(), 
 class HardeningTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    DemoSceneOptions o;
-    o.width = 64;
-    o.height = 48;
-    o.num_views = 3;
     scene_ = tmp_ / "scene";
-    WriteDemoScene(o, scene_);
+    test::WriteSmallBoxScene(scene_, 3);
     before_ = Listing(scene_);
   }
   void TearDown() override { EXPECT_EQ(Listing(scene_), before_) << "the scene was modified"; }

@@ -11,7 +11,8 @@ double Area(const std::vector<Eigen::Vector3d>& p, const std::vector<std::array<
             const Eigen::Vector3d& normal) {
   double a = 0;
   for (const auto& tri : t) {
-    const double signed_area = 0.5 * (p[tri[1]] - p[tri[0]]).cross(p[tri[2]] - p[tri[0]]).dot(normal);
+    const double signed_area =
+        0.5 * (p[tri[1]] - p[tri[0]]).cross(p[tri[2]] - p[tri[0]]).dot(normal);
     EXPECT_GT(signed_area, 0) << "triangle flipped";
     a += signed_area;
   }
@@ -24,7 +25,8 @@ TEST(TriangulateTest, NonConvexLShapeInTiltedPlane) {
   const Eigen::Matrix3d R =
       (Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized())).toRotationMatrix();
   std::vector<Eigen::Vector3d> p;
-  for (const auto& q : l) p.push_back(R * Eigen::Vector3d(q.x(), q.y(), 0) + Eigen::Vector3d(5, 6, 7));
+  for (const auto& q : l)
+    p.push_back(R * Eigen::Vector3d(q.x(), q.y(), 0) + Eigen::Vector3d(5, 6, 7));
   const auto t = TriangulatePolygon(p);
   EXPECT_EQ(t.size(), 4u);
   EXPECT_NEAR(Area(p, t, R.col(2)), 3.0, 1e-12);

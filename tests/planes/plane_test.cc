@@ -25,16 +25,7 @@ PolygonMesh Triangulated(const PolygonMesh& m) {
 }
 
 TEST(PlaneTest, WallWithAHoleIsOnePlaneWithTwoLoops) {
-  // A 10 x 6 wall in the plane y = 0 (normal -y), window hole [4,6] x [2,4], as four quads.
-  PolygonMesh m;
-  auto V = [&](double x, double z) {
-    m.vertices.emplace_back(x, 0, z);
-    return static_cast<uint32_t>(m.vertices.size() - 1);
-  };
-  const uint32_t a = V(0, 0), b = V(10, 0), c = V(10, 6), d = V(0, 6);
-  const uint32_t e = V(4, 2), f = V(6, 2), g = V(6, 4), h = V(4, 4);
-  for (const auto& q : std::vector<std::vector<uint32_t>>{{a, b, f, e}, {b, c, g, f}, {c, d, h, g}, {d, a, e, h}})
-    m.AddFace(q);
+  const PolygonMesh m = test::WallWithWindow();
   const auto planes = SegmentPlanes(m, Eigen::Vector3d::UnitZ());
   ASSERT_EQ(planes.size(), 1u);
   const Plane& p = planes[0];
@@ -53,10 +44,10 @@ TEST(PlaneTest, TriangulatedAndPolygonalProxiesGiveTheSamePlanes) {
   test::TempDir tmp;
   // A small synthetic building proxy: box with a pentagon gable end.
   PolygonMesh m;
-  m.vertices = {{0, 0, 0}, {8, 0, 0}, {8, 6, 0}, {0, 6, 0}, {0, 0, 5}, {8, 0, 5}, {8, 6, 5},
-                {0, 6, 5}, {8, 3, 7}, {0, 3, 7}};
-  const std::vector<std::vector<uint32_t>> faces = {
-      {0, 1, 5, 4}, {1, 2, 6, 8, 5}, {2, 3, 7, 6}, {3, 0, 4, 9, 7}, {4, 5, 8, 9}, {6, 7, 9, 8}};
+  m.vertices = {{0, 0, 0}, {8, 0, 0}, {8, 6, 0}, {0, 6, 0}, {0, 0, 5},
+                {8, 0, 5}, {8, 6, 5}, {0, 6, 5}, {8, 3, 7}, {0, 3, 7}};
+  const std::vector<std::vector<uint32_t>> faces = {{0, 1, 5, 4},    {1, 2, 6, 8, 5}, {2, 3, 7, 6},
+                                                    {3, 0, 4, 9, 7}, {4, 5, 8, 9},    {6, 7, 9, 8}};
   for (const auto& f : faces) m.AddFace(f);
   const auto poly = SegmentPlanes(m, Eigen::Vector3d::UnitZ());
   const auto tri = SegmentPlanes(Triangulated(m), Eigen::Vector3d::UnitZ());
@@ -74,7 +65,8 @@ TEST(PlaneTest, TriangulatedAndPolygonalProxiesGiveTheSamePlanes) {
 }
 
 TEST(PlaneTest, SharedDatasetsHaveTheirPlanarParts) {
-  for (const auto& [name, parts] : {std::pair<const char*, size_t>{"castle-P19", 14}, {"herz-jesu-P8", 60}}) {
+  for (const auto& [name, parts] :
+       {std::pair<const char*, size_t>{"castle-P19", 14}, {"herz-jesu-P8", 60}}) {
     const auto root = test::Dataset(name);
     if (root.empty()) GTEST_SKIP() << "../shared/datasets not present";
     const PolygonMesh m = ReadMesh(root / "proxy.ply");

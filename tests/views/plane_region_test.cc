@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "test_util.h"
 #include "twintex/planes/plane.h"
 #include "twintex/views/projected_image.h"
 
@@ -24,16 +25,7 @@ void ExpectSameAsContains(const Plane& plane, double texel, int margin) {
 
 // A wall with a window (two loops), texel centres exactly on the window's edges included.
 TEST(PlaneRegionTest, WallWithAWindowMatchesContainsOnEveryTexel) {
-  PolygonMesh m;
-  auto V = [&](double x, double z) {
-    m.vertices.emplace_back(x, 0, z);
-    return static_cast<uint32_t>(m.vertices.size() - 1);
-  };
-  const uint32_t a = V(0, 0), b = V(10, 0), c = V(10, 6), d = V(0, 6);
-  const uint32_t e = V(4, 2), f = V(6, 2), g = V(6, 4), h = V(4, 4);
-  for (const auto& q : std::vector<std::vector<uint32_t>>{
-           {a, b, f, e}, {b, c, g, f}, {c, d, h, g}, {d, a, e, h}})
-    m.AddFace(q);
+  const PolygonMesh m = test::WallWithWindow();
   const auto planes = SegmentPlanes(m, Eigen::Vector3d::UnitZ());
   ASSERT_EQ(planes.size(), 1u);
   for (const double texel : {0.05, 0.5, 0.0371}) ExpectSameAsContains(planes[0], texel, 7);

@@ -148,15 +148,15 @@ fs::path TemporarySibling(const fs::path& destination) {
 
 }  // namespace
 
-void WriteOutputMarker(const fs::path& dir) {
-  std::ofstream f(dir / kOutputMarker);
-  f << "twintex output folder: --overwrite may replace it\n";
-  if (!f) throw InputError(dir / kOutputMarker, "cannot write file");
+void WriteOutputMarker(const fs::path& dir, const char* name) {
+  std::ofstream f(dir / name);
+  f << "written by twintex: --overwrite may replace this folder, texture may resume from it\n";
+  if (!f) throw InputError(dir / name, "cannot write file");
 }
 
-bool HasOutputMarker(const fs::path& dir) {
+bool HasOutputMarker(const fs::path& dir, const char* name) {
   std::error_code ec;
-  return fs::is_regular_file(dir / kOutputMarker, ec);
+  return fs::is_regular_file(dir / name, ec);
 }
 
 void CheckOutputLocation(const fs::path& out, std::span<const fs::path> inputs,

@@ -73,8 +73,9 @@ std::filesystem::path FindCaseInsensitive(const std::filesystem::path& dir, std:
 // The file twintex writes last into every output folder it completes. `--overwrite` replaces a
 // folder only where it holds this marker, so a mistyped --out never deletes a user's data.
 inline constexpr char kOutputMarker[] = ".twintex-output";
-void WriteOutputMarker(const std::filesystem::path& dir);
-bool HasOutputMarker(const std::filesystem::path& dir);
+// Writes the marker file `name` (kOutputMarker by default) into `dir`; whether it is there.
+void WriteOutputMarker(const std::filesystem::path& dir, const char* name = kOutputMarker);
+bool HasOutputMarker(const std::filesystem::path& dir, const char* name = kOutputMarker);
 
 // InputError (naming `option`) unless `out` is a usable output location: not empty, not inside
 // /proc or /sys, and not equal to, inside, or above any of `inputs` (the scene folder, images,

@@ -255,7 +255,8 @@ void WriteGlb(const fs::path& path, const TexturedModel& model) {
 namespace {
 
 // Decodes a glTF image through twintex's own reader (size limits before allocation, truncation
-// checks) instead of tinygltf's stb_image.
+// checks) instead of tinygltf's stb_image. The pixels stay in OpenCV's BGR order: ReadGlb is
+// their only reader, and a round trip through RGB would convert every atlas twice.
 bool LoadGltfImage(tinygltf::Image* image, const int index, std::string* err, std::string*, int,
                    int, const unsigned char* bytes, int size, void* user) {
   const fs::path& path = *static_cast<const fs::path*>(user);
@@ -263,14 +264,12 @@ bool LoadGltfImage(tinygltf::Image* image, const int index, std::string* err, st
     const cv::Mat bgr = DecodeImage(
         std::string_view(reinterpret_cast<const char*>(bytes), size_t(std::max(size, 0))),
         fmt::format("{} (image {})", path.string(), index));
-    cv::Mat rgb;
-    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-    image->width = rgb.cols;
-    image->height = rgb.rows;
+    image->width = bgr.cols;
+    image->height = bgr.rows;
     image->component = 3;
     image->bits = 8;
     image->pixel_type = TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE;
-    image->image.assign(rgb.data, rgb.data + rgb.total() * 3);
+    image->image.assign(bgr.data, bgr.data + bgr.total() * 3);
     return true;
   } catch (const InputError& e) {
     if (err) *err += e.message();
@@ -437,16 +436,13 @@ TexturedModel ReadGlbFromMemory(std::string_view data, const fs::path& path) {
                     g.nodes[0].translation[2]};
     if (!model.origin.allFinite()) throw InputError(path, "root node translation is not finite");
   }
-  for (const auto& image : g.images) {
-    if (image.width <= 0 || image.height <= 0 || image.bits != 8 ||
-        (image.component != 3 && image.component != 4) ||
-        image.image.size() != size_t(image.width) * image.height * image.component)
-      throw InputError(path, "an image is missing or not 8-bit RGB(A)");
-    cv::Mat rgba(image.height, image.width, image.component == 4 ? CV_8UC4 : CV_8UC3,
-                 const_cast<unsigned char*>(image.image.data()));
-    cv::Mat bgr;
-    cv::cvtColor(rgba, bgr, image.component == 4 ? cv::COLOR_RGBA2BGR : cv::COLOR_RGB2BGR);
-    model.atlases.push_back(bgr);
+  for (const auto& image : g.images) {  // BGR, as LoadGltfImage decoded them
+    if (image.width <= 0 || image.height <= 0 || image.bits != 8 || image.component != 3 ||
+        image.image.size() != size_t(image.width) * image.height * 3)
+      throw InputError(path, "an image is missing or not an 8-bit colour image");
+    model.atlases.push_back(
+        cv::Mat(image.height, image.width, CV_8UC3, const_cast<unsigned char*>(image.image.data()))
+            .clone());
   }
   const int index_kinds[] = {TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
                              TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,

@@ -2,12 +2,12 @@
 
 #include <fmt/format.h>
 #include <fmt/os.h>
+#include <tbb/parallel_for.h>
 
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <random>
-#include <tbb/parallel_for.h>
 
 #include "twintex/io/camera_files_io.h"
 #include "twintex/io/colmap_io.h"
@@ -23,21 +23,29 @@ constexpr double kSizeX = 12, kSizeY = 8, kHeight = 9, kGround = 30;
 PolygonMesh DemoProxy() {
   PolygonMesh m;
   const double X = kSizeX / 2, Y = kSizeY / 2;
-  m.vertices = {{-X, -Y, 0},       {X, -Y, 0},       {X, Y, 0},       {-X, Y, 0},
-                {-X, -Y, kHeight}, {X, -Y, kHeight}, {X, Y, kHeight}, {-X, Y, kHeight},
-                {-kGround, -kGround, 0}, {kGround, -kGround, 0}, {kGround, kGround, 0},
+  m.vertices = {{-X, -Y, 0},
+                {X, -Y, 0},
+                {X, Y, 0},
+                {-X, Y, 0},
+                {-X, -Y, kHeight},
+                {X, -Y, kHeight},
+                {X, Y, kHeight},
+                {-X, Y, kHeight},
+                {-kGround, -kGround, 0},
+                {kGround, -kGround, 0},
+                {kGround, kGround, 0},
                 {-kGround, kGround, 0}};
   // Outward normals: walls, roof, ground (up).
-  const std::vector<std::vector<uint32_t>> faces = {
-      {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}, {4, 5, 6, 7}, {8, 9, 10, 11}};
+  const std::vector<std::vector<uint32_t>> faces = {{0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6},
+                                                    {3, 0, 4, 7}, {4, 5, 6, 7}, {8, 9, 10, 11}};
   for (const auto& f : faces) m.AddFace(f);
   return m;
 }
 
 // Procedural albedo (RGB in [0,1]) at local facade coordinates (s along the wall, h up).
 Eigen::Vector3d FacadeColor(double s, double h, int wall) {
-  const Eigen::Vector3d plaster = wall % 2 ? Eigen::Vector3d(0.85, 0.78, 0.62)
-                                           : Eigen::Vector3d(0.80, 0.70, 0.58);
+  const Eigen::Vector3d plaster =
+      wall % 2 ? Eigen::Vector3d(0.85, 0.78, 0.62) : Eigen::Vector3d(0.80, 0.70, 0.58);
   if (h < 1.0) return Eigen::Vector3d(0.45, 0.42, 0.40) * (0.9 + 0.1 * std::sin(s * 20));
   const double bay = 2.0, floor = 2.8;
   const double fs_ = std::fmod(s + 100 * bay, bay) / bay, fh = std::fmod(h - 1.0, floor) / floor;
@@ -54,8 +62,11 @@ Eigen::Vector3d FaceColor(int face, const Eigen::Vector3d& p) {
     const double s = face % 2 == 0 ? p.x() * (face == 0 ? 1 : -1) : p.y() * (face == 1 ? 1 : -1);
     return FacadeColor(s, p.z(), face);
   }
-  if (face == 4) return Eigen::Vector3d(0.55, 0.25, 0.2) * (0.85 + 0.15 * (std::fmod(std::abs(p.x()) * 2, 1.0) < 0.5));
-  const bool check = (static_cast<int>(std::floor(p.x() / 2)) + static_cast<int>(std::floor(p.y() / 2))) % 2;
+  if (face == 4)
+    return Eigen::Vector3d(0.55, 0.25, 0.2) *
+           (0.85 + 0.15 * (std::fmod(std::abs(p.x()) * 2, 1.0) < 0.5));
+  const bool check =
+      (static_cast<int>(std::floor(p.x() / 2)) + static_cast<int>(std::floor(p.y() / 2))) % 2;
   return Eigen::Vector3d::Constant(check ? 0.42 : 0.5);
 }
 
@@ -98,8 +109,10 @@ int Trace(const PolygonMesh& mesh, const Eigen::Vector3d& o, const Eigen::Vector
 std::string DemoSceneOptions::Check() const {
   if (width < 16 || height < 16 || width > 16384 || height > 16384 ||
       int64_t(width) * height > (int64_t(64) << 20))
-    return fmt::format("image size {}x{}: each side must be 16..16384 and the photo at most 64 "
-                       "megapixels", width, height);
+    return fmt::format(
+        "image size {}x{}: each side must be 16..16384 and the photo at most 64 "
+        "megapixels",
+        width, height);
   if (num_views < 2 || num_views > 2000) return fmt::format("views {}: must be 2..2000", num_views);
   const int extra = CameraModelNumParams(camera_model) -
                     (camera_model == CameraModelId::kSimplePinhole ||
@@ -107,7 +120,8 @@ std::string DemoSceneOptions::Check() const {
                              camera_model == CameraModelId::kRadial ||
                              camera_model == CameraModelId::kSimpleRadialFisheye ||
                              camera_model == CameraModelId::kRadialFisheye
-                         ? 3 : 4);
+                         ? 3
+                         : 4);
   if (static_cast<int>(distortion.size()) > extra)
     return fmt::format("{} takes {} distortion parameters", CameraModelName(camera_model), extra);
   return {};
@@ -130,7 +144,8 @@ Scene MakeDemoScene(const DemoSceneOptions& o) {
   cam.params = single_focal ? std::vector<double>{f, o.width / 2.0, o.height / 2.0}
                             : std::vector<double>{f, f, o.width / 2.0, o.height / 2.0};
   cam.params.resize(CameraModelNumParams(o.camera_model), 0.0);
-  for (size_t i = 0; i < o.distortion.size(); ++i) cam.params[(single_focal ? 3 : 4) + i] = o.distortion[i];
+  for (size_t i = 0; i < o.distortion.size(); ++i)
+    cam.params[(single_focal ? 3 : 4) + i] = o.distortion[i];
   scene.cameras[1] = cam;
   for (int i = 0; i < o.num_views; ++i) {
     const double angle = 2 * M_PI * (i + 0.2 * jitter(rng)) / o.num_views;

@@ -6,12 +6,13 @@
 #include <tbb/parallel_for.h>
 
 #include <Eigen/Geometry>
+#include <chrono>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <chrono>
 #include <random>
 
+#include "twintex/core/polygon2.h"
 #include "twintex/core/progress.h"
 #include "twintex/eval/evaluate.h"
 #include "twintex/io/camera_files_io.h"
@@ -23,7 +24,6 @@
 #include "twintex/scene/scene.h"
 #include "twintex/synth/random.h"
 #include "twintex/synth/world.h"
-#include "twintex/core/polygon2.h"
 
 namespace twintex::synth {
 namespace fs = std::filesystem;
@@ -55,17 +55,19 @@ View LookAt(const Vec3& C, const Vec3& target, uint32_t id, const std::string& n
 
 // Camera centres and targets for the preset: oblique drone orbits at three altitudes, per-wall
 // drone views, and ground-level views in front of the front walls.
-std::vector<View> MakeViews(const SynthOptions& o, const World& w, const std::vector<BuildingSpec>& specs,
-                            std::mt19937& rng) {
+std::vector<View> MakeViews(const SynthOptions& o, const World& w,
+                            const std::vector<BuildingSpec>& specs, std::mt19937& rng) {
   std::vector<View> views;
   const BoundingBox& b = w.building_bounds;
   const Vec3 c = b.Center();
   const double H = b.max.z();
   auto add = [&](const Vec3& C, const Vec3& t) {
-    views.push_back(LookAt(C, t, static_cast<uint32_t>(views.size() + 1), fmt::format("{:04d}.jpg", views.size())));
+    views.push_back(LookAt(C, t, static_cast<uint32_t>(views.size() + 1),
+                           fmt::format("{:04d}.jpg", views.size())));
   };
   auto target = [&](const Vec3& base, double spread) {
-    return Vec3(base + Vec3(Uniform(rng, -spread, spread), Uniform(rng, -spread, spread), Uniform(rng, -spread / 2, spread / 2)));
+    return Vec3(base + Vec3(Uniform(rng, -spread, spread), Uniform(rng, -spread, spread),
+                            Uniform(rng, -spread / 2, spread / 2)));
   };
   if (o.preset == "facade") {
     // An arc in front of the front wall of the first building.
@@ -75,7 +77,8 @@ std::vector<View> MakeViews(const SynthOptions& o, const World& w, const std::ve
     const Vec3 mid = Vec3(s.position.x(), s.position.y(), 0) + x * s.width / 2;
     const double wall_h = s.floors * s.floor_height;
     for (int i = 0; i < o.views; ++i) {
-      const double a = (-50 + 100.0 * i / std::max(1, o.views - 1)) * M_PI / 180 + Uniform(rng, -0.05, 0.05);
+      const double a =
+          (-50 + 100.0 * i / std::max(1, o.views - 1)) * M_PI / 180 + Uniform(rng, -0.05, 0.05);
       const double dist = s.width * Uniform(rng, 0.9, 1.4);
       const double h = i % 3 == 0 ? 1.6 : i % 3 == 1 ? wall_h * 0.6 : wall_h * 1.3;
       const Vec3 C = mid + dist * (std::cos(a) * n + std::sin(a) * x) + Vec3(0, 0, h);
@@ -103,7 +106,8 @@ std::vector<View> MakeViews(const SynthOptions& o, const World& w, const std::ve
     const Vec3 x = R * Vec3::UnitX(), n = -(R * Vec3::UnitY());
     const Vec3 mid = Vec3(s.position.x(), s.position.y(), 0) + x * s.width / 2;
     const double h = s.floors * s.floor_height;
-    const Vec3 C = mid + n * Uniform(rng, 14, 22) + x * Uniform(rng, -8, 8) + Vec3(0, 0, h + Uniform(rng, 2, 10));
+    const Vec3 C = mid + n * Uniform(rng, 14, 22) + x * Uniform(rng, -8, 8) +
+                   Vec3(0, 0, h + Uniform(rng, 2, 10));
     add(C, target(mid + Vec3(0, 0, h / 2), 1.5));
   }
   for (int i = 0; i < ground; ++i) {
@@ -113,7 +117,9 @@ std::vector<View> MakeViews(const SynthOptions& o, const World& w, const std::ve
     const Vec3 base = Vec3(s.position.x(), s.position.y(), 0);
     const double along = s.width * Uniform(rng, -0.2, 1.2);
     const Vec3 C = base + x * along + n * Uniform(rng, 11, 16) + Vec3(0, 0, 1.6);
-    add(C, target(base + x * s.width * Uniform(rng, 0.3, 0.7) + Vec3(0, 0, s.floors * s.floor_height * 0.45), 1.0));
+    add(C, target(base + x * s.width * Uniform(rng, 0.3, 0.7) +
+                      Vec3(0, 0, s.floors * s.floor_height * 0.45),
+                  1.0));
   }
   return views;
 }
@@ -135,7 +141,8 @@ struct PlaneFrame : PlaneRaster {
   std::vector<Eigen::Vector2d> polygon;  // in (u, -v) metres relative to `corner`
 };
 
-PlaneFrame MakePlaneFrame(const PolygonMesh& proxy, size_t f, double texel, const std::string& name) {
+PlaneFrame MakePlaneFrame(const PolygonMesh& proxy, size_t f, double texel,
+                          const std::string& name) {
   PlaneFrame p;
   p.name = name;
   const auto face = proxy.Face(f);
@@ -148,7 +155,8 @@ PlaneFrame MakePlaneFrame(const PolygonMesh& proxy, size_t f, double texel, cons
       if ((proxy.vertices[face[(i + 1) % face.size()]] - proxy.vertices[face[i]]).norm() >
           (proxy.vertices[face[(best + 1) % face.size()]] - proxy.vertices[face[best]]).norm())
         best = i;
-    p.u = (proxy.vertices[face[(best + 1) % face.size()]] - proxy.vertices[face[best]]).normalized();
+    p.u =
+        (proxy.vertices[face[(best + 1) % face.size()]] - proxy.vertices[face[best]]).normalized();
   }
   p.v = p.normal.cross(p.u);
   double u0 = 1e30, u1 = -1e30, v0 = 1e30, v1 = -1e30;
@@ -175,11 +183,13 @@ PlaneFrame MakePlaneFrame(const PolygonMesh& proxy, size_t f, double texel, cons
 // Ground-truth rectified texture of a proxy plane: an orthographic view of the true buildings
 // (no occluders) along the plane normal; mask = where the true surface coincides with the plane
 // (within 1 cm) and is not inside a solid. Returns the number of texels inside the polygon.
-size_t RenderPlaneTruth(const Renderer& buildings, const PlaneFrame& p, cv::Mat* texture, cv::Mat* mask) {
+size_t RenderPlaneTruth(const Renderer& buildings, const PlaneFrame& p, cv::Mat* texture,
+                        cv::Mat* mask) {
   cv::Mat inside(p.height, p.width, CV_8UC1, cv::Scalar(0));
   for (int r = 0; r < p.height; ++r)
     for (int c = 0; c < p.width; ++c)
-      if (PointInPolygon(p.polygon, {(c + 0.5) * p.texel, (r + 0.5) * p.texel})) inside.at<uchar>(r, c) = 255;
+      if (PointInPolygon(p.polygon, {(c + 0.5) * p.texel, (r + 0.5) * p.texel}))
+        inside.at<uchar>(r, c) = 255;
   const double D = 2.5, tol = 0.01;
   const OrthographicResult ortho = RenderOrthographic(buildings, p, D, inside);
   *texture = ortho.color;
@@ -187,7 +197,8 @@ size_t RenderPlaneTruth(const Renderer& buildings, const PlaneFrame& p, cv::Mat*
   const Eigen::Vector3f n = p.normal.cast<float>();
   tbb::parallel_for(0, p.height, [&](int r) {
     for (int c = 0; c < p.width; ++c) {
-      if (!ortho.hit.at<uchar>(r, c) || std::abs(ortho.distance.at<float>(r, c) - D) > tol) continue;
+      if (!ortho.hit.at<uchar>(r, c) || std::abs(ortho.distance.at<float>(r, c) - D) > tol)
+        continue;
       const Vec3 X = p.TexelCenter(c, r);
       const RayHit out = buildings.Trace((X + 1e-3 * p.normal).cast<float>(), n, 0, 0, 1e4f);
       if (out.hit && out.normal.dot(n) > 0) continue;  // inside a solid (ground under a house)
@@ -276,11 +287,14 @@ std::string SynthOptions::Check() const {
   // Limits that keep a typo from asking for days of rendering or more memory than a machine has.
   if (width < 32 || height < 32 || width > 16384 || height > 16384 ||
       int64_t(width) * height > (int64_t(64) << 20))
-    return fmt::format("image size {}x{}: each side must be 32..16384 and the photo at most 64 "
-                       "megapixels", width, height);
+    return fmt::format(
+        "image size {}x{}: each side must be 32..16384 and the photo at most 64 "
+        "megapixels",
+        width, height);
   if (views < 2 || views > 2000) return fmt::format("views {}: must be 2..2000", views);
   if (buildings > 64) return fmt::format("buildings {}: must be 1..64", buildings);
-  if (facade_texel < 0.002) return fmt::format("facade texel {} m: must be at least 0.002", facade_texel);
+  if (facade_texel < 0.002)
+    return fmt::format("facade texel {} m: must be at least 0.002", facade_texel);
   if (pose_noise_deg < 0 || pose_noise_dist < 0 || focal_noise < 0) return "noise must be >= 0";
   if (buildings < 1) return "need at least one building";
   if (!(facade_texel > 0)) return "facade texel must be positive";
@@ -293,13 +307,14 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
   auto t0 = std::chrono::steady_clock::now();
   auto lap = [&t0](const char* stage) {
     const auto now = std::chrono::steady_clock::now();
-    spdlog::debug("synth: {} took {:.2f} s", stage, std::chrono::duration<double>(now - t0).count());
+    spdlog::debug("synth: {} took {:.2f} s", stage,
+                  std::chrono::duration<double>(now - t0).count());
     t0 = now;
   };
   const std::string problem = o.Check();
   if (!problem.empty()) throw std::invalid_argument("SynthOptions: " + problem);
   std::mt19937 rng(o.seed);
-  std::vector<BuildingSpec> specs = o.preset == "facade"   ? OneWallSpec()
+  std::vector<BuildingSpec> specs = o.preset == "facade"     ? OneWallSpec()
                                     : o.preset == "building" ? OneBuildingSpec(rng)
                                                              : BlockSpecs(o.buildings, rng);
   WorldOptions wo;
@@ -321,7 +336,8 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
   for (size_t i = 0; i < n; ++i) {
     photometric[i].exposure = Uniform(rng, 1 - o.exposure_range, 1 + o.exposure_range);
     for (int c = 0; c < 3; ++c)
-      photometric[i].white_balance[c] = Uniform(rng, 1 - o.white_balance_range, 1 + o.white_balance_range);
+      photometric[i].white_balance[c] =
+          Uniform(rng, 1 - o.white_balance_range, 1 + o.white_balance_range);
     car_s[i] = -0.5 + 2.0 * i / std::max<size_t>(1, n - 1);  // in [0,1] for about half the photos
   }
 
@@ -352,7 +368,8 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
         for (int x = 0; x < o.width; ++x) {
           const float cov = r.coverage.at<float>(y, x);
           if (cov >= 1) continue;
-          const Vec3 d = Rt * Vec3((x + 0.5 - camera.PrincipalX()) / f, (y + 0.5 - camera.PrincipalY()) / f, 1);
+          const Vec3 d = Rt * Vec3((x + 0.5 - camera.PrincipalX()) / f,
+                                   (y + 0.5 - camera.PrincipalY()) / f, 1);
           r.color.at<cv::Vec3f>(y, x) += SkyColor(d) * (1 - cov);
         }
       });
@@ -378,11 +395,13 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
   Scene scene;
   std::vector<View> written(n);
   std::mt19937 noise_rng(o.seed + 17);
-  for (size_t i = 0; i < n; ++i) written[i] = Perturb(views[i], o.pose_noise_deg, o.pose_noise_dist, noise_rng);
+  for (size_t i = 0; i < n; ++i)
+    written[i] = Perturb(views[i], o.pose_noise_deg, o.pose_noise_dist, noise_rng);
   if (o.focal_noise > 0) {
     for (size_t i = 0; i < n; ++i) {
       const double fi = f * (1 + o.focal_noise * Gaussian(noise_rng));
-      scene.cameras[static_cast<uint32_t>(i + 1)] = Camera::Pinhole(o.width, o.height, fi, fi, o.width / 2.0, o.height / 2.0);
+      scene.cameras[static_cast<uint32_t>(i + 1)] =
+          Camera::Pinhole(o.width, o.height, fi, fi, o.width / 2.0, o.height / 2.0);
       written[i].camera_id = static_cast<uint32_t>(i + 1);
     }
   } else {
@@ -392,7 +411,8 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
     const PolygonMesh& proxy = world.proxy;
     std::vector<double> area(proxy.NumFaces());
     double total = 0;
-    for (size_t k = 0; k + 1 < proxy.NumFaces(); ++k) total += area[k] = proxy.FaceAreaNormal(k).norm();
+    for (size_t k = 0; k + 1 < proxy.NumFaces(); ++k)
+      total += area[k] = proxy.FaceAreaNormal(k).norm();
     const Renderer buildings_only(world.buildings.model());
     uint64_t next_id = 1;
     for (int s = 0; s < 4000; ++s) {
@@ -404,17 +424,21 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
       BoundingBox bb;
       for (uint32_t id : face) bb.Extend(proxy.vertices[id]);
       const Vec3 nrm = proxy.FaceAreaNormal(k).normalized();
-      Vec3 X = bb.min + (bb.max - bb.min).cwiseProduct(Vec3(Uniform(rng, 0, 1), Uniform(rng, 0, 1), Uniform(rng, 0, 1)));
+      Vec3 X = bb.min +
+               (bb.max - bb.min)
+                   .cwiseProduct(Vec3(Uniform(rng, 0, 1), Uniform(rng, 0, 1), Uniform(rng, 0, 1)));
       X -= nrm * (X - proxy.vertices[face[0]]).dot(nrm);
       const RayHit surface = buildings_only.Trace((X + nrm).cast<float>(), -nrm.cast<float>());
-      if (!surface.hit || std::abs(surface.distance - 1.0) > 0.01) continue;  // not on the true surface
+      if (!surface.hit || std::abs(surface.distance - 1.0) > 0.01)
+        continue;  // not on the true surface
       Point3D p;
       p.id = next_id;
       p.xyz = X;
       p.error = 0.3;
       for (size_t i = 0; i < n; ++i) {
         const auto px = views[i].Project(camera, X);
-        if (!px || px->x() < 0 || px->y() < 0 || px->x() >= o.width || px->y() >= o.height) continue;
+        if (!px || px->x() < 0 || px->y() < 0 || px->x() >= o.width || px->y() >= o.height)
+          continue;
         const Vec3 C = views[i].Center();
         const double dist = (X - C).norm();
         const RayHit h = static_renderer.Trace(C.cast<float>(), ((X - C) / dist).cast<float>());
@@ -433,7 +457,8 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
   scene.views = written;
   WriteColmapText(scene, dir / "sparse");
   for (const View& v : scene.views)
-    WriteCamFile(dir / "cams" / (fs::path(v.name).stem().string() + ".cam"), scene.CameraOf(v), v.R, v.t);
+    WriteCamFile(dir / "cams" / (fs::path(v.name).stem().string() + ".cam"), scene.CameraOf(v), v.R,
+                 v.t);
   WritePly(dir / "proxy.ply", world.proxy, PlyFormat::kAscii);
 
   lap("sparse points");
@@ -445,18 +470,26 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
   photo_json["vignetting"] = o.vignetting;
   photo_json["noise_sigma"] = o.noise_sigma;
   photo_json["jpeg_quality"] = o.jpeg_quality;
-  photo_json["model"] = "photo = jpeg(clamp(render * exposure * white_balance[c] * (1 - vignetting * r^2) + noise)), r = 1 at the corners; sky where nothing is hit";
+  photo_json["model"] =
+      "photo = jpeg(clamp(render * exposure * white_balance[c] * (1 - vignetting * r^2) + noise)), "
+      "r = 1 at the corners; sky where nothing is hit";
   for (size_t i = 0; i < n; ++i) {
     nlohmann::json v = {{"exposure", photometric[i].exposure},
-                        {"white_balance_bgr", {photometric[i].white_balance[0], photometric[i].white_balance[1], photometric[i].white_balance[2]}}};
+                        {"white_balance_bgr",
+                         {photometric[i].white_balance[0], photometric[i].white_balance[1],
+                          photometric[i].white_balance[2]}}};
     if (o.occluders && car_s[i] >= 0 && car_s[i] <= 1) {
-      const Eigen::Vector2d p = world.moving_car.start + car_s[i] * world.moving_car.path_length * world.moving_car.direction;
-      v["moving_car"] = {{"s", car_s[i]}, {"position", {p.x(), p.y()}},
-                         {"heading", std::atan2(world.moving_car.direction.y(), world.moving_car.direction.x())}};
+      const Eigen::Vector2d p = world.moving_car.start + car_s[i] * world.moving_car.path_length *
+                                                             world.moving_car.direction;
+      v["moving_car"] = {
+          {"s", car_s[i]},
+          {"position", {p.x(), p.y()}},
+          {"heading", std::atan2(world.moving_car.direction.y(), world.moving_car.direction.x())}};
     }
     // The true pose (the written calibration may be perturbed).
     const Eigen::Quaterniond q(views[i].R);
-    v["true_pose"] = {{"qvec", {q.w(), q.x(), q.y(), q.z()}}, {"tvec", Json(views[i].t)}, {"focal", f}};
+    v["true_pose"] = {
+        {"qvec", {q.w(), q.x(), q.y(), q.z()}}, {"tvec", Json(views[i].t)}, {"focal", f}};
     photo_json["views"][views[i].name] = v;
   }
   {
@@ -486,24 +519,34 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
       const cv::Mat seen = SeenMask(static_renderer, p, mask, camera, input_views);
       cv::imwrite((dir / "gt" / "planes" / (file + "_seen.png")).string(), seen);
       const double coincident = cv::countNonZero(mask);
-      planes.push_back({{"face", k}, {"name", name}, {"texture", "planes/" + file + ".png"},
+      planes.push_back({{"face", k},
+                        {"name", name},
+                        {"texture", "planes/" + file + ".png"},
                         {"mask", "planes/" + file + "_mask.png"},
-                        {"seen", "planes/" + file + "_seen.png"}, {"corner", Json(p.corner)},
-                        {"u", Json(p.u)}, {"v", Json(p.v)}, {"normal", Json(p.normal)},
-                        {"texel_size", p.texel}, {"width", p.width}, {"height", p.height},
+                        {"seen", "planes/" + file + "_seen.png"},
+                        {"corner", Json(p.corner)},
+                        {"u", Json(p.u)},
+                        {"v", Json(p.v)},
+                        {"normal", Json(p.normal)},
+                        {"texel_size", p.texel},
+                        {"width", p.width},
+                        {"height", p.height},
                         {"coincident_fraction", coincident / std::max(1.0, double(inside))},
                         {"seen_fraction", cv::countNonZero(seen) / std::max(1.0, coincident)}});
       progress.Step();
     }
-    nlohmann::json doc = {{"pixel_to_world", "X = corner + (col + 0.5) * texel_size * u - (row + 0.5) * texel_size * v"},
-                          {"planes", planes}};
+    nlohmann::json doc = {
+        {"pixel_to_world",
+         "X = corner + (col + 0.5) * texel_size * u - (row + 0.5) * texel_size * v"},
+        {"planes", planes}};
     {
       auto out = fmt::output_file((dir / "gt" / "planes.json").string());
       out.print("{}\n", doc.dump(1));
     }
     // The proxy textured with the true plane textures: an oracle for eval comparisons.
     lap("gt planes");
-    WriteGlb(dir / "gt" / "oracle.glb", GroundTruthProxyModel(world.proxy, ReadGroundTruthPlanes(dir / "gt")));
+    WriteGlb(dir / "gt" / "oracle.glb",
+             GroundTruthProxyModel(world.proxy, ReadGroundTruthPlanes(dir / "gt")));
     lap("gt/oracle.glb");
   }
   {
