@@ -24,7 +24,8 @@ std::pair<double, double> ParsePair(const std::string& s, const char* option) {
 void RegisterSynth(CLI::App* app) {
   auto* cmd = app->add_subcommand("synth", "Generate a synthetic scene with ground truth");
   struct Args {
-    std::string preset = "building", size, pose_noise, model = "PINHOLE";
+    std::string preset = "building", size, pose_noise, proxy_error, capture = "mixed",
+                model = "PINHOLE";
     uint32_t seed = 1;
     int views = 0, buildings = 0, supersampling = 0;
     double focal_noise = 0, texel = 0;
@@ -45,6 +46,14 @@ void RegisterSynth(CLI::App* app) {
   cmd->add_option("--pose-noise", a->pose_noise,
                   "DEG,DIST: std of the written calibration's rotation (degrees) and centre "
                   "(scene units) error; the photos are rendered with the true poses");
+  cmd->add_option("--proxy-error", a->proxy_error,
+                  "SIGMA[,TILT_DEG]: the written proxy departs from the true geometry as a "
+                  "modelled one does: each plane but the ground moved along its normal (std SIGMA "
+                  "metres) and tilted (std TILT_DEG, default 1 degree); the photos stay exact");
+  cmd->add_option("--capture", a->capture,
+                  "mixed: the preset's camera placement; ground: every photo from 1.5-2 m above "
+                  "the ground (building and block presets)")
+      ->check(CLI::IsMember({"mixed", "ground"}));
   cmd->add_option("--focal-noise", a->focal_noise, "Relative std of the written focal length");
   cmd->add_flag("--no-occluders", a->no_occluders, "No trees, cars or lamp posts");
   cmd->add_option("--buildings", a->buildings, "Buildings in the block preset (default 8)");
@@ -86,6 +95,11 @@ void RegisterSynth(CLI::App* app) {
       if (!a->pose_noise.empty())
         std::tie(o.pose_noise_deg, o.pose_noise_dist) = ParsePair(a->pose_noise, "--pose-noise");
       o.focal_noise = a->focal_noise;
+      o.capture = a->capture;
+      if (!a->proxy_error.empty()) {
+        if (a->proxy_error.find(',') == std::string::npos) a->proxy_error += ",1";
+        std::tie(o.proxy_error, o.proxy_tilt_deg) = ParsePair(a->proxy_error, "--proxy-error");
+      }
       o.occluders = !a->no_occluders;
       const std::string problem = o.Check();
       if (!problem.empty()) throw InputError("synth", problem);

@@ -27,7 +27,9 @@
 #include "twintex/scene/photo_cache.h"
 #include "twintex/scene/ray_caster.h"
 #include "twintex/stitch/pose_refinement.h"
+#include "twintex/stitch/stitch_guard.h"
 #include "twintex/stitch/stitch_plane.h"
+#include "twintex/views/grazing_fill.h"
 #include "twintex/views/occluders.h"
 #include "twintex/views/view_selection.h"
 
@@ -285,7 +287,7 @@ void RegisterTexture(CLI::App* app) {
     const std::string key = CacheKey(config, scene, excluded, a->config);
     std::vector<PlaneTexture> textures(todo.size());
     std::vector<nlohmann::json> reports(todo.size());
-    std::vector<bool> textured(todo.size(), false);
+    std::vector<bool> textured(todo.size(), false), photo_textured(todo.size(), false);
     std::atomic<size_t> reused{0};
     {
       Progress progress("texture: planes", todo.size(), "planes");
@@ -303,7 +305,7 @@ void RegisterTexture(CLI::App* app) {
             const size_t k = order[next++];
             const Plane& plane = planes[todo[k]];
             if (auto cached = ReadCachedPlane(work, plane.id, key)) {
-              textured[k] = !cached->texture.image.empty();
+              textured[k] = photo_textured[k] = !cached->texture.image.empty();
               textures[k] = std::move(cached->texture);
               reports[k] = std::move(cached->report);
               ++reused;
@@ -350,16 +352,53 @@ void RegisterTexture(CLI::App* app) {
               coverage = st.coverage_after;
             }
             r["coverage_selected"] = coverage;
-            if (!selection.steps.empty()) {
-              std::optional<PlaneTexture> stitched;
-              if (config.stitch.enabled)
-                stitched = StitchPlane(plane, candidates, selection, config.stitch, &r,
-                                       a->debug ? a->out / "debug" : fs::path());
-              textures[k] = stitched ? std::move(*stitched)
-                                     : CropMargin(ComposeOverlay(plane, candidates, selection),
-                                                  candidates.margin);
+            for (size_t j = 0; j < candidates.images.size(); ++j) {
+              const ProjectedImage& p = candidates.images[j];
+              const double strict = cv::countNonZero(p.mask);
+              const double region_texels = std::max(1, cv::countNonZero(candidates.region));
+              r["candidate_views"].push_back(
+                  {{"view", p.name},
+                   {"angle_deg", std::acos(std::clamp(-p.direction.dot(plane.normal), -1.0, 1.0)) *
+                                     180 / M_PI},
+                   {"gsd", p.gsd},
+                   {"seen_fraction", strict / region_texels},
+                   {"grazing_fraction", p.visible_fraction},
+                   {"G", selection.gradient.empty() ? 0.0 : selection.gradient[j]}});
+            }
+            // §4's overlay, and §5.2's stitching where it agrees better with the photos that
+            // did not give the texels (stitch/stitch_guard).
+            PlaneTexture texture =
+                CropMargin(ComposeOverlay(plane, candidates, selection), candidates.margin);
+            if (!selection.steps.empty() && config.stitch.enabled) {
+              std::optional<PlaneTexture> stitched =
+                  StitchPlane(plane, candidates, selection, config.stitch, &r,
+                              a->debug ? a->out / "debug" : fs::path());
+              if (stitched && config.stitch.guard.enabled) {
+                const StitchGuardResult guard = GuardStitching(candidates, candidates.margin,
+                                                               *stitched, texture,
+                                                               config.stitch.guard);
+                r["stitch"]["guard"] = guard.ToJson();
+                if (!guard.keep_stitched) stitched.reset();
+              }
+              if (stitched) texture = std::move(*stitched);
+            }
+            r["stitched"] = r.contains("stitch") && r["stitch"].contains("guard")
+                                ? r["stitch"]["guard"]["kept"] == "stitched"
+                                : r.contains("stitch") && r["stitch"]["fallback"].is_null();
+            // What no selected photo saw but some candidate sees (up to
+            // views.max_grazing_angle_deg): photo texture, not inpainting.
+            const GrazingFillReport fill =
+                FillFromGrazingViews(&texture, candidates, candidates.margin);
+            const double region_texels = std::max(1, cv::countNonZero(texture.region));
+            r["grazing_fill"] = {{"filled_fraction", fill.filled_fraction},
+                                 {"photos", fill.photos}};
+            r["photo_textured_fraction"] =
+                cv::countNonZero(texture.observed & texture.region) / region_texels;
+            if (cv::countNonZero(texture.observed) > 0) {
+              textures[k] = std::move(texture);
               textured[k] = true;
-              // §5.3: the texels no selected photo saw.
+              photo_textured[k] = true;
+              // §5.3: the texels no photo saw.
               if (config.inpaint_enabled)
                 r["inpaint"] = InpaintPlaneTexture(&textures[k], config.inpaint);
               if (a->debug)
@@ -394,8 +433,7 @@ void RegisterTexture(CLI::App* app) {
             "inpaint.synthesized_from)",
             unseen.size());
     }
-    if (std::none_of(reports.begin(), reports.end(),
-                     [](const nlohmann::json& r) { return r.contains("selected"); })) {
+    if (std::none_of(photo_textured.begin(), photo_textured.end(), [](bool t) { return t; })) {
       out_guard.Discard();
       ThrowNoTexture(scene, excluded, a->exclude, todo.size());
     }

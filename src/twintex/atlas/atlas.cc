@@ -23,9 +23,11 @@ PlaneTexture ComposeOverlay(const Plane& plane, const PlaneCandidates& c, const 
   t.region = c.region;
   t.image = cv::Mat(c.region.size(), CV_8UC3, cv::Scalar::all(0));
   t.observed = cv::Mat(c.region.size(), CV_8UC1, cv::Scalar(0));
+  t.source = cv::Mat(c.region.size(), CV_16S, cv::Scalar(-1));
   for (auto it = s.steps.rbegin(); it != s.steps.rend(); ++it) {
     const ProjectedImage& p = c.images[it->candidate];
     p.image.copyTo(t.image, p.mask);
+    t.source.setTo(static_cast<int>(it->candidate), p.mask);
     t.observed |= p.mask;
   }
   return t;

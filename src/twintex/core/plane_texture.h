@@ -15,6 +15,9 @@ struct PlaneTexture {
   cv::Mat observed;    // CV_8UC1, texels some selected view saw
   cv::Mat region;      // CV_8UC1, texels inside the plane polygon
   cv::Mat inpainted;   // CV_8UC1, texels filled by inpainting (§5.3); empty: none
+  // CV_16S: the candidate (index into PlaneCandidates::images) whose photo gave the texel, -1
+  // none; empty when not known (a texture read back from OUT/work).
+  cv::Mat source;
 };
 
 // The texture without a margin of `margin` texels on every side (the raster moves with it).
@@ -26,6 +29,7 @@ inline PlaneTexture CropMargin(const PlaneTexture& t, int margin) {
   out.observed = t.observed(inner).clone();
   out.region = t.region(inner).clone();
   if (!t.inpainted.empty()) out.inpainted = t.inpainted(inner).clone();
+  if (!t.source.empty()) out.source = t.source(inner).clone();
   out.raster.corner = t.raster.corner + margin * t.raster.texel * (t.raster.u - t.raster.v);
   out.raster.width = inner.width;
   out.raster.height = inner.height;

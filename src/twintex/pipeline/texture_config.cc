@@ -137,6 +137,7 @@ TextureConfig ParseTextureConfig(std::string_view yaml, const fs::path& path) {
     get("planes", "collinear_deg", &c.planes.collinear_deg);
     get("views", "max_view_angle_deg", &c.views.max_view_angle_deg);
     get("views", "max_texel_angle_deg", &c.views.max_texel_angle_deg);
+    get("views", "max_grazing_angle_deg", &c.views.max_grazing_angle_deg);
     get("views", "max_distance_factor", &c.views.max_distance_factor);
     get("views", "max_texel_distance_factor", &c.views.max_texel_distance_factor);
     get("views", "min_visible_fraction", &c.views.min_visible_fraction);
@@ -154,11 +155,15 @@ TextureConfig ParseTextureConfig(std::string_view yaml, const fs::path& path) {
     get("select", "lambda_persp", &c.select.lambda_persp);
     get("select", "lambda_smooth", &c.select.lambda_smooth);
     get("select", "tau", &c.select.tau);
+    get("select", "resolution", &c.select.resolution);
     get("stitch", "enabled", &c.stitch.enabled);
     get("stitch", "margin_fraction", &c.stitch.margin_fraction);
     get("stitch", "max_icp_rms_fraction", &c.stitch.max_icp_rms_fraction);
     get("stitch", "max_rotation_deg", &c.stitch.max_rotation_deg);
     get("stitch", "registration", &c.stitch.registration);
+    get("stitch", "guard", &c.stitch.guard.enabled);
+    get("stitch", "guard_window", &c.stitch.guard.window);
+    get("stitch", "guard_min_texels", &c.stitch.guard.min_texels);
     get("registration", "max_shift", &c.stitch.edges.max_shift);
     get("registration", "max_rotation_deg", &c.stitch.edges.max_rotation_deg);
     get("registration", "shift_prior", &c.stitch.edges.shift_prior);

@@ -26,7 +26,8 @@ std::string StitchOptions::Check() const {
   if (!(registered_match_distance > 0)) return "lines.match_distance_registered must be positive";
   if (!(refined_max_shift >= 0)) return "registration.refined_max_shift must be >= 0";
   for (const std::string& p :
-       {lines.Check(), icp.Check(), warp.Check(), edges.Check(), illumination.Check()})
+       {lines.Check(), icp.Check(), warp.Check(), edges.Check(), illumination.Check(),
+        guard.Check()})
     if (!p.empty()) return p;
   return {};
 }
@@ -435,6 +436,9 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
   t.region = c.region;
   t.image = blended;
   t.observed = cmask & c.region;
+  t.source = cv::Mat(size, CV_16S, cv::Scalar(-1));
+  for (size_t n = 0; n < done.size(); ++n)
+    t.source.setTo(static_cast<int>(s.steps[n].candidate), (labels == static_cast<int>(n)) & c.region);
   return CropMargin(t, m);
 }
 

@@ -16,6 +16,7 @@
 #include "twintex/stitch/adaptive_mesh.h"
 #include "twintex/stitch/edge_registration.h"
 #include "twintex/stitch/icp.h"
+#include "twintex/stitch/stitch_guard.h"
 #include "twintex/views/view_selection.h"
 
 namespace twintex {
@@ -40,6 +41,7 @@ struct StitchOptions {
   LineOptions lines;
   IcpOptions icp;
   WarpOptions warp;
+  StitchGuardOptions guard;  // applied by the caller: GuardStitching
   std::string Check() const;
 };
 

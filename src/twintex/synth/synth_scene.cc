@@ -86,6 +86,18 @@ std::vector<View> MakeViews(const SynthOptions& o, const World& w,
     }
     return views;
   }
+  if (o.capture == "ground") {
+    // Photos from the ground only (1.5-2 m up, around the buildings, looking at their lower
+    // floors): the ground is seen at 75-88 degrees from its normal, as on many real captures.
+    const double radius = 0.5 * (b.max - b.min).head<2>().norm() + 8;
+    for (int i = 0; i < o.views; ++i) {
+      const double a = 2 * M_PI * (i + Uniform(rng, -0.3, 0.3)) / o.views;
+      const Vec3 C = Vec3(c.x(), c.y(), 0) +
+                     Vec3(radius * std::cos(a), radius * std::sin(a), Uniform(rng, 1.5, 2.0));
+      add(C, target(Vec3(c.x(), c.y(), H * 0.3), (b.max - b.min).head<2>().norm() * 0.1));
+    }
+    return views;
+  }
   std::vector<const BuildingSpec*> fronts;  // street-facing parts
   for (const BuildingSpec& s : specs)
     if (s.street_front) fronts.push_back(&s);
@@ -134,6 +146,45 @@ View Perturb(const View& v, double deg, double dist, std::mt19937& rng) {
   p.R = Eigen::AngleAxisd(angle, axis).toRotationMatrix() * v.R;
   p.t = -p.R * C;
   return p;
+}
+
+// A modelled proxy's error: every plane but the ground moved along its normal by N(0, sigma)
+// and tilted by N(0, tilt_deg) degrees about an axis in the plane through its centroid (roofs
+// included, so their heights are off too); each corner then moves to the least-squares meeting
+// point of its planes (held to its place where fewer than three planes fix it), so the proxy
+// stays closed. Bays, balconies, porticos, eaves and cornices are never in the proxy.
+PolygonMesh PerturbProxy(const PolygonMesh& proxy, double sigma, double tilt_deg,
+                         std::mt19937& rng) {
+  const size_t nf = proxy.NumFaces();
+  std::vector<Vec3> normal(nf);
+  std::vector<double> offset(nf);
+  std::vector<std::vector<size_t>> faces_of(proxy.vertices.size());
+  for (size_t f = 0; f < nf; ++f) {
+    const auto face = proxy.Face(f);
+    Vec3 n = proxy.FaceAreaNormal(f).normalized(), c = Vec3::Zero();
+    for (uint32_t id : face) c += proxy.vertices[id], faces_of[id].push_back(f);
+    c /= double(face.size());
+    const int g = proxy.face_group.empty() ? -1 : proxy.face_group[f];
+    const bool ground = g >= 0 && proxy.group_names[g] == "ground";
+    if (!ground) {
+      Vec3 axis(Gaussian(rng), Gaussian(rng), Gaussian(rng));
+      axis -= n * axis.dot(n);
+      const double shift = sigma * Gaussian(rng), tilt = tilt_deg * M_PI / 180 * Gaussian(rng);
+      c += shift * n;
+      if (axis.norm() > 1e-9) n = Eigen::AngleAxisd(tilt, axis.normalized()) * n;
+    }
+    normal[f] = n;
+    offset[f] = n.dot(c);
+  }
+  PolygonMesh out = proxy;
+  for (size_t v = 0; v < proxy.vertices.size(); ++v) {
+    const double hold = 1e-4;
+    Eigen::Matrix3d A = hold * Eigen::Matrix3d::Identity();
+    Vec3 b = hold * proxy.vertices[v];
+    for (size_t f : faces_of[v]) A += normal[f] * normal[f].transpose(), b += offset[f] * normal[f];
+    out.vertices[v] = A.ldlt().solve(b);
+  }
+  return out;
 }
 
 struct PlaneFrame : PlaneRaster {
@@ -284,6 +335,8 @@ SynthOptions SynthOptions::ForPreset(const std::string& preset) {
 std::string SynthOptions::Check() const {
   if (preset != "facade" && preset != "building" && preset != "block")
     return fmt::format("unknown preset '{}' (facade, building, block)", preset);
+  if (capture != "mixed" && capture != "ground")
+    return fmt::format("unknown capture '{}' (mixed, ground)", capture);
   // Limits that keep a typo from asking for days of rendering or more memory than a machine has.
   if (width < 32 || height < 32 || width > 16384 || height > 16384 ||
       int64_t(width) * height > (int64_t(64) << 20))
@@ -296,6 +349,8 @@ std::string SynthOptions::Check() const {
   if (facade_texel < 0.002)
     return fmt::format("facade texel {} m: must be at least 0.002", facade_texel);
   if (pose_noise_deg < 0 || pose_noise_dist < 0 || focal_noise < 0) return "noise must be >= 0";
+  if (!(proxy_error >= 0 && proxy_error <= 5) || !(proxy_tilt_deg >= 0 && proxy_tilt_deg <= 20))
+    return "proxy error must be 0..5 m and its tilt 0..20 degrees";
   if (buildings < 1) return "need at least one building";
   if (!(facade_texel > 0)) return "facade texel must be positive";
   if (supersampling < 1 || supersampling > 8) return "supersampling must be 1..8";
@@ -325,6 +380,12 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
   World world = MakeWorld(specs, wo);
   ModelBuilder truth = world.buildings;
   truth.Append(world.occluders);
+  // The proxy as written (proxy.ply, gt/planes): with proxy_error, off the true geometry.
+  std::mt19937 proxy_rng(o.seed + 29);
+  const PolygonMesh written_proxy =
+      o.proxy_error > 0 || o.proxy_tilt_deg > 0
+          ? PerturbProxy(world.proxy, o.proxy_error, o.proxy_tilt_deg, proxy_rng)
+          : world.proxy;
 
   // Cameras: ~65 degrees horizontal field of view.
   const double f = 0.5 * o.width / std::tan(32.5 * M_PI / 180);
@@ -459,7 +520,7 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
   for (const View& v : scene.views)
     WriteCamFile(dir / "cams" / (fs::path(v.name).stem().string() + ".cam"), scene.CameraOf(v), v.R,
                  v.t);
-  WritePly(dir / "proxy.ply", world.proxy, PlyFormat::kAscii);
+  WritePly(dir / "proxy.ply", written_proxy, PlyFormat::kAscii);
 
   lap("sparse points");
   // Ground truth: true geometry, the moving car, photometric record, plane textures.
@@ -506,11 +567,11 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
     for (size_t i = 0; i < n; ++i)
       if (!held_out(i)) input_views.push_back(&views[i]);
     nlohmann::json planes;
-    Progress progress("synth: plane truth", world.proxy.NumFaces(), "planes");
-    for (size_t k = 0; k < world.proxy.NumFaces(); ++k) {
-      const std::string name = world.proxy.group_names[world.proxy.face_group[k]];
+    Progress progress("synth: plane truth", written_proxy.NumFaces(), "planes");
+    for (size_t k = 0; k < written_proxy.NumFaces(); ++k) {
+      const std::string name = written_proxy.group_names[written_proxy.face_group[k]];
       const bool ground = name == "ground";
-      const PlaneFrame p = MakePlaneFrame(world.proxy, k, ground ? 0.1 : o.facade_texel, name);
+      const PlaneFrame p = MakePlaneFrame(written_proxy, k, ground ? 0.1 : o.facade_texel, name);
       cv::Mat texture, mask;
       const size_t inside = RenderPlaneTruth(buildings_only, p, &texture, &mask);
       const std::string file = fmt::format("{:03d}", k);
@@ -546,7 +607,7 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
     // The proxy textured with the true plane textures: an oracle for eval comparisons.
     lap("gt planes");
     WriteGlb(dir / "gt" / "oracle.glb",
-             GroundTruthProxyModel(world.proxy, ReadGroundTruthPlanes(dir / "gt")));
+             GroundTruthProxyModel(written_proxy, ReadGroundTruthPlanes(dir / "gt")));
     lap("gt/oracle.glb");
   }
   {
@@ -558,6 +619,8 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
   j["generator"] = "twintex synth";
   j["preset"] = o.preset;
   j["seed"] = o.seed;
+  j["proxy_error"] = {{"sigma_m", o.proxy_error}, {"tilt_deg", o.proxy_tilt_deg}};
+  j["capture"] = o.capture;
   j["image_size"] = {o.width, o.height};
   j["views"] = n;
   j["pose_noise"] = {o.pose_noise_deg, o.pose_noise_dist};

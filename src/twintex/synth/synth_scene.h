@@ -20,6 +20,14 @@ struct SynthOptions {
   int views = 40;
   double pose_noise_deg = 0, pose_noise_dist = 0;  // std of the written calibration's error
   double focal_noise = 0;                          // relative std of the written focal length
+  // The written proxy's error (metres along each plane's normal, degrees of tilt; std): a
+  // modelled proxy is off by decimetres while the photos are calibrated well. gt/planes are
+  // then the truth seen orthographically onto the written planes, not what a texture of the
+  // proxy should show; held-out photos are the truth (docs/synthetic.md).
+  double proxy_error = 0, proxy_tilt_deg = 0;
+  // Camera placement: "mixed" (the preset's: orbits at several heights, walls, ground level) or
+  // "ground" (every photo 1.5-2 m above the ground; building and block presets).
+  std::string capture = "mixed";
   bool occluders = true;
   int buildings = 8;                // block preset
   double facade_texel = 0.02;       // metres per texel of true facades and gt plane textures

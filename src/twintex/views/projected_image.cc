@@ -15,6 +15,8 @@ std::string ViewOptions::Check() const {
     return "views.max_view_angle_deg must be in (0, 90]";
   if (!(max_texel_angle_deg > 0 && max_texel_angle_deg <= 90))
     return "views.max_texel_angle_deg must be in (0, 90]";
+  if (!(max_grazing_angle_deg >= max_texel_angle_deg && max_grazing_angle_deg < 90))
+    return "views.max_grazing_angle_deg must be in [views.max_texel_angle_deg, 90)";
   if (!(max_distance_factor > 0) || !(max_texel_distance_factor > 0))
     return "distance factors must be positive";
   if (!(min_visible_fraction >= 0 && min_visible_fraction < 1))
@@ -34,6 +36,7 @@ namespace {
 struct ViewGeometry {
   size_t index;
   double distance, cos_angle, gsd;
+  double focal;
 };
 
 }  // namespace
@@ -116,6 +119,7 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
   const Eigen::Vector3d centre = plane.ToWorld(0.5 * (plane.min + plane.max));
   const double cos_view = std::cos(o.max_view_angle_deg * M_PI / 180);
   const double cos_texel = std::cos(o.max_texel_angle_deg * M_PI / 180);
+  const double cos_grazing = std::cos(o.max_grazing_angle_deg * M_PI / 180);
   // View-level filters: in front of the plane, viewing angle, distance, plane in the frustum,
   // tested at the centre, the corners and a 16 x 16 grid of points inside the polygon.
   std::vector<Eigen::Vector3d> plane_samples = {centre};
@@ -160,7 +164,12 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     const Eigen::Vector3d to_plane = centre - C;
     const double dist = to_plane.norm();
     const double cos_angle = std::max(0.0, -to_plane.dot(plane.normal) / dist);
-    views.push_back({i, dist, cos_angle, dist / (cam.FocalX() * std::max(cos_angle, 0.1))});
+    // A pixel's footprint is d/f across the viewing direction and d/(f cos) along it; the GSD is
+    // the longer. (A texel of the footprint's area, d/(f sqrt(cos)), gave the ground 3x the
+    // texels on herz-jesu-P8, 3x the texture time, and held-out SSIM 0.004 lower: the finer
+    // ground detail sits off by the proxy's height error.)
+    views.push_back(
+        {i, dist, cos_angle, dist / (cam.FocalX() * std::max(cos_angle, 0.1)), cam.FocalX()});
   }
   spdlog::debug("plane {}: {} views pass the view-level filters", plane.id, views.size());
   // Texel size: given, or the median ground sampling distance of the candidates; capped so that
@@ -204,7 +213,8 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     const View& v = scene.views[views[k].index];
     const Camera cam = scene.CameraOf(v).UndistortedPinhole();
     const Eigen::Vector3d C = v.Center();
-    cv::Mat grid(gh, gw, CV_8UC1, cv::Scalar(0));
+    cv::Mat grid(gh, gw, CV_8UC1, cv::Scalar(0)), wide_grid(gh, gw, CV_8UC1, cv::Scalar(0));
+    cv::Mat resolution(gh, gw, CV_32F, cv::Scalar(0));
     for (int gy = 0; gy < gh; ++gy)
       for (int gx = 0; gx < gw; ++gx) {
         const int c = std::min(gx * cell + cell / 2, R.width - 1),
@@ -215,27 +225,34 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
           continue;
         const Eigen::Vector3d ray = X - C;
         const double dist = ray.norm();
-        if (-ray.dot(R.normal) / dist < cos_texel ||
-            dist > o.max_texel_distance_factor * scene_scale)
-          continue;
+        const double cos_ray = -ray.dot(R.normal) / dist;
+        if (cos_ray < cos_grazing || dist > o.max_texel_distance_factor * scene_scale) continue;
         // Occluded when anything is hit before the texel (the plane itself is not reached).
         const double tol = std::max(1e-3 * dist, 1e-4 * scene_scale);
         if (std::isfinite(occluders.FirstHit(C.cast<float>(), (ray / dist).cast<float>(), 0,
                                              static_cast<float>(dist - tol))))
           continue;
-        grid.at<uchar>(gy, gx) = 255;
+        wide_grid.at<uchar>(gy, gx) = 255;
+        if (cos_ray >= cos_texel) grid.at<uchar>(gy, gx) = 255;
+        resolution.at<float>(gy, gx) =
+            static_cast<float>(views[k].focal * std::sqrt(cos_ray) / dist);
       }
-    cv::Mat mask;
-    cv::resize(grid, mask, cv::Size(gw * cell, gh * cell), 0, 0, cv::INTER_NEAREST);
-    mask = mask(cv::Rect(0, 0, R.width, R.height)) & out.region;
-    const double fraction = cv::countNonZero(mask) / region_texels;
+    auto to_texels = [&](const cv::Mat& g) {
+      cv::Mat m;
+      cv::resize(g, m, cv::Size(gw * cell, gh * cell), 0, 0, cv::INTER_NEAREST);
+      return cv::Mat(m(cv::Rect(0, 0, R.width, R.height)) & out.region);
+    };
+    cv::Mat mask = to_texels(grid), wide = to_texels(wide_grid);
+    const double fraction = cv::countNonZero(wide) / region_texels;
     if (fraction < std::max(o.min_visible_fraction, 1e-9)) {
       spdlog::debug("plane {}: {} sees {:.4f} of it, below views.min_visible_fraction", plane.id,
                     v.name, fraction);
       return;
     }
-    // Decode at the reduction that keeps at least one photo pixel per texel.
-    const double pixels_per_texel = texel / views[k].gsd;
+    // Decode at the reduction that keeps at least one photo pixel per texel along the viewing
+    // direction (where the footprint is longest).
+    const double cos_centre = std::max(views[k].cos_angle, 0.1);
+    const double pixels_per_texel = texel * views[k].focal * cos_centre / views[k].distance;
     int reduction = 1;
     while (reduction < 8 && pixels_per_texel / (2 * reduction) >= 1.0) reduction *= 2;
     const auto photo = photos->Get(views[k].index, reduction);
@@ -252,11 +269,14 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     cv::Mat Mcv(3, 3, CV_64F);
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) Mcv.at<double>(i, j) = M(i, j);
-    // Area-correct minification: blur by the remaining scale before sampling.
+    // Area-correct minification: blur by the remaining scale across the viewing direction
+    // (where a texel spans the most pixels) before sampling; along it an oblique photo is
+    // magnified. Blurring by the along scale left oblique photos aliased across, and aliasing
+    // raises G (§4), so view selection favoured oblique photos.
     // Into a new buffer: the cached photo is shared with the other planes' threads (blurring
     // it in place made every plane's result depend on which planes ran before it).
     cv::Mat source = photo->image;
-    const double remaining = pixels_per_texel / reduction;
+    const double remaining = pixels_per_texel / cos_centre / reduction;
     if (remaining > 1.2) {
       cv::Mat blurred;
       cv::GaussianBlur(photo->image, blurred, cv::Size(),
@@ -276,10 +296,14 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
       cv::erode(p.frame, p.frame, cv::Mat(), cv::Point(-1, -1), 1, cv::BORDER_CONSTANT,
                 cv::Scalar(255));
       mask &= p.frame;
+      wide &= p.frame;
     }
     p.view_index = views[k].index;
     p.name = v.name;
     p.mask = mask;
+    p.grazing = wide;
+    p.resolution = resolution;
+    p.resolution_cell = cell;
     p.visible_fraction = fraction;
     p.direction = (centre - C).normalized();
     p.gsd = views[k].gsd;

@@ -19,6 +19,12 @@ namespace twintex {
 struct ViewOptions {
   double max_view_angle_deg = 85;          // views.max_angle_deg (filtering)
   double max_texel_angle_deg = 75;         // views.max_angle_deg (per texel)
+  // views.max_grazing_angle_deg: texels seen at up to this angle (beyond max_texel_angle_deg)
+  // are kept in ProjectedImage::grazing. View selection (§4) and stitching use only `mask`;
+  // what no selected photo saw is then textured from the best grazing view (views/grazing_fill)
+  // instead of inpainted. Not in the paper, whose 75 deg leaves ground seen from the ground
+  // (75-88 deg) to inpainting.
+  double max_grazing_angle_deg = 88;
   double max_distance_factor = 2.0;        // views.max_distance_factor (filtering), x scene scale
   double max_texel_distance_factor = 1.5;  // same, per texel
   double min_visible_fraction = 0.001;     // views.min_visible_fraction
@@ -42,9 +48,17 @@ struct ProjectedImage {
   cv::Mat mask;      // CV_8UC1, 255 where the texel is visible in this view
   cv::Mat frame;     // CV_8UC1, 255 where the photo covers the texel (one-texel fringe excluded)
   cv::Mat occluded;  // CV_8UC1, taken from `mask`: an occluder hides the plane (MaskOccluders)
+  cv::Mat grazing;   // CV_8UC1, 255 where visible at up to max_grazing_angle_deg (mask's superset)
+  // CV_32F, one value per visibility cell (ViewOptions::visibility_cell): photo pixels per metre
+  // on the plane, f sqrt(cos angle) / distance (the side of a square of the area one pixel's
+  // footprint covers, inverted); 0 where the cell is not visible.
+  cv::Mat resolution;
+  int resolution_cell = 1;  // texels per cell of `resolution`
   double visible_fraction = 0;  // of the plane's area
   Eigen::Vector3d direction;    // unit viewing direction, camera centre to plane centre
-  double gsd = 0;               // scene units per pixel at the plane centre
+  // Scene units per pixel at the plane centre along the viewing direction (the footprint's
+  // longer side): distance / (f cos angle), the angle's cosine at least 0.1.
+  double gsd = 0;
   bool pose_refined = false;    // the photo's pose was refined to the proxy's edges (stitch/)
 };
 

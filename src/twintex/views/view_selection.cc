@@ -11,6 +11,8 @@ std::string SelectOptions::Check() const {
     return "select.lambda_* must be >= 0";
   if (!(tau >= 0 && tau < 1)) return "select.tau must be in [0, 1)";
   if (consistency_cell < 1) return "select.consistency_cell must be >= 1";
+  if (resolution != "sampling" && resolution != "gradient")
+    return "select.resolution must be sampling or gradient";
   return {};
 }
 
@@ -102,12 +104,20 @@ Selection SelectViews(const PlaneCandidates& c, const SelectOptions& o) {
   if (n == 0) return s;
   // G and C, normalised by their maximum over the candidates.
   std::vector<double> G(n), C = PhotoConsistency(c, o.consistency_cell);
-  for (size_t i = 0; i < n; ++i) G[i] = MeanGradient(c.images[i]);
+  if (o.resolution == "gradient") {
+    for (size_t i = 0; i < n; ++i) G[i] = MeanGradient(c.images[i]);
+  } else {
+    // The sampling density of the view on the plane (1 / GSD) in place of the mean gradient:
+    // on real facades the gradient rewards what is not resolution (relief seen from the side,
+    // its shadows, things in front), so the oblique photos won (docs/view_selection.md).
+    for (size_t i = 0; i < n; ++i) G[i] = c.images[i].gsd > 0 ? 1 / c.images[i].gsd : 0;
+  }
   const double gmax = *std::max_element(G.begin(), G.end()), cmax = *std::max_element(C.begin(), C.end());
   for (size_t i = 0; i < n; ++i) {
     G[i] = gmax > 0 ? G[i] / gmax : 0;
     C[i] = cmax > 0 ? C[i] / cmax : 0;
   }
+  s.gradient = G;
   cv::Mat observed(c.region.size(), CV_8UC1, cv::Scalar(0));
   cv::Mat composite(c.region.size(), CV_8UC3, cv::Scalar::all(0));
   std::vector<bool> used(n, false);

@@ -15,6 +15,10 @@ struct SelectOptions {
   double lambda_smooth = 0.05;       // λs
   double tau = 0.01;                 // stop when the unobserved fraction of the seen area < τ
   int consistency_cell = 16;         // texels per cell of the photo-consistency term
+  // select.resolution, how G measures a view's resolution: "sampling" (ours: the view's pixels
+  // per metre on the plane, 1 / ProjectedImage::gsd) or "gradient" (the paper's: the mean
+  // gradient magnitude of the projected region).
+  std::string resolution = "sampling";
   std::string Check() const;
 };
 
@@ -29,6 +33,7 @@ struct SelectionStep {
 struct Selection {
   std::vector<SelectionStep> steps;  // in selection order
   double coverage_candidates = 0;    // fraction of the plane seen by any candidate
+  std::vector<double> gradient;      // G of every candidate (normalised), for the report
 };
 
 // Q = Q_photo + λp Q_persp, Q_photo = [λg G + λc C] A_inc / A_unobs + λs Q_smooth (§4).

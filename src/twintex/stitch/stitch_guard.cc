@@ -1,0 +1,97 @@
+#include "twintex/stitch/stitch_guard.h"
+
+#include <fmt/format.h>
+
+#include <opencv2/imgproc.hpp>
+
+namespace twintex {
+
+std::string StitchGuardOptions::Check() const {
+  if (window < 3 || window > 63) return "stitch.guard_window must be 3..63";
+  if (min_texels < 0) return "stitch.guard_min_texels must be >= 0";
+  return {};
+}
+
+nlohmann::json StitchGuardResult::ToJson() const {
+  return {{"ncc_stitched", stitched}, {"ncc_overlay", overlay},
+          {"texels", texels},         {"photos", photos},
+          {"kept", keep_stitched ? "stitched" : "overlay"}, {"reason", reason}};
+}
+
+namespace {
+
+cv::Mat Luminance(const cv::Mat& bgr) {
+  cv::Mat g, f;
+  cv::cvtColor(bgr, g, cv::COLOR_BGR2GRAY);
+  g.convertTo(f, CV_32F);
+  return f;
+}
+
+// Masked local means over a window x window box: sum(w x) / sum(w).
+cv::Mat Box(const cv::Mat& x, int window) {
+  cv::Mat out;
+  cv::boxFilter(x, out, CV_32F, cv::Size(window, window), cv::Point(-1, -1), false,
+                cv::BORDER_CONSTANT);
+  return out;
+}
+
+}  // namespace
+
+StitchGuardResult GuardStitching(const PlaneCandidates& c, int margin, const PlaneTexture& stitched,
+                                 const PlaneTexture& overlay, const StitchGuardOptions& o) {
+  StitchGuardResult r;
+  const cv::Rect inner(margin, margin, stitched.image.cols, stitched.image.rows);
+  const cv::Mat ls = Luminance(stitched.image), lo = Luminance(overlay.image);
+  const cv::Mat both = stitched.observed & overlay.observed & stitched.region;
+  const double min_var = 2.0 * 2.0, full = 0.5 * o.window * o.window;
+  double sum_s = 0, sum_o = 0;
+  for (size_t j = 0; j < c.images.size(); ++j) {
+    const ProjectedImage& p = c.images[j];
+    cv::Mat valid = p.mask(inner) & both;
+    if (!p.occluded.empty()) valid &= ~p.occluded(inner);
+    if (!stitched.source.empty()) valid &= stitched.source != static_cast<int>(j);
+    if (!overlay.source.empty()) valid &= overlay.source != static_cast<int>(j);
+    if (cv::countNonZero(valid) < o.window * o.window) continue;
+    cv::Mat w;
+    valid.convertTo(w, CV_32F, 1.0 / 255);
+    const cv::Mat lc = Luminance(p.image(inner));
+    const cv::Mat n = Box(w, o.window);
+    const cv::Mat inv_n = 1.0 / cv::max(n, 1e-6);
+    auto mean = [&](const cv::Mat& x) { return cv::Mat(Box(w.mul(x), o.window).mul(inv_n)); };
+    const cv::Mat mc = mean(lc), vc = mean(lc.mul(lc)) - mc.mul(mc);
+    auto ncc = [&](const cv::Mat& lt) {
+      const cv::Mat mt = mean(lt);
+      const cv::Mat vt = mean(lt.mul(lt)) - mt.mul(mt);
+      const cv::Mat cov = mean(lt.mul(lc)) - mt.mul(mc);
+      cv::Mat den;
+      cv::sqrt(cv::max(vt, 1e-6).mul(cv::max(vc, 1e-6)), den);
+      return cv::Mat(cov / den);
+    };
+    const cv::Mat ns = ncc(ls), no = ncc(lo);
+    size_t count = 0;
+    for (int y = 0; y < valid.rows; ++y) {
+      const uchar* v = valid.ptr<uchar>(y);
+      const float *nn = n.ptr<float>(y), *var = vc.ptr<float>(y);
+      const float *a = ns.ptr<float>(y), *b = no.ptr<float>(y);
+      for (int x = 0; x < valid.cols; ++x)
+        if (v[x] && nn[x] >= full && var[x] >= min_var) sum_s += a[x], sum_o += b[x], ++count;
+    }
+    if (count == 0) continue;
+    r.texels += count;
+    ++r.photos;
+  }
+  if (r.texels) r.stitched = sum_s / r.texels, r.overlay = sum_o / r.texels;
+  if (r.texels < static_cast<size_t>(o.min_texels)) {
+    r.reason = fmt::format("{} texels seen by a photo that did not give them: no evidence that "
+                           "stitching agrees better",
+                           r.texels);
+    return r;
+  }
+  r.keep_stitched = r.stitched > r.overlay;
+  r.reason = r.keep_stitched ? "agrees better with the photos that did not give the texels"
+                             : "the overlay agrees better with the photos that did not give the "
+                               "texels";
+  return r;
+}
+
+}  // namespace twintex

@@ -1,0 +1,65 @@
+#include "twintex/views/grazing_fill.h"
+
+#include <algorithm>
+#include <opencv2/imgproc.hpp>
+
+namespace twintex {
+
+GrazingFillReport FillFromGrazingViews(PlaneTexture* t, const PlaneCandidates& c, int margin) {
+  GrazingFillReport report;
+  const cv::Rect inner(margin, margin, t->image.cols, t->image.rows);
+  const cv::Mat todo = t->region & ~t->observed;
+  const int region = cv::countNonZero(t->region);
+  if (region == 0 || cv::countNonZero(todo) == 0) return report;
+  // Per texel, the best-resolving candidate.
+  cv::Mat best(todo.size(), CV_16S, cv::Scalar(-1));
+  cv::Mat best_resolution(todo.size(), CV_32F, cv::Scalar(0));
+  for (size_t j = 0; j < c.images.size(); ++j) {
+    const ProjectedImage& p = c.images[j];
+    if (p.grazing.empty() || p.resolution.empty()) continue;
+    cv::Mat usable = p.grazing(inner) & todo;
+    if (!p.occluded.empty()) usable &= ~p.occluded(inner);
+    const int cell = std::max(1, p.resolution_cell);
+    for (int y = 0; y < usable.rows; ++y) {
+      const uchar* u = usable.ptr<uchar>(y);
+      const float* res = p.resolution.ptr<float>((y + margin) / cell);
+      float* br = best_resolution.ptr<float>(y);
+      int16_t* b = best.ptr<int16_t>(y);
+      for (int x = 0; x < usable.cols; ++x)
+        if (u[x] && res[(x + margin) / cell] > br[x])
+          br[x] = res[(x + margin) / cell], b[x] = static_cast<int16_t>(j);
+    }
+  }
+  if (t->source.empty()) t->source = cv::Mat(todo.size(), CV_16S, cv::Scalar(-1));
+  const cv::Mat textured = t->observed.clone();
+  int filled = 0;
+  for (size_t j = 0; j < c.images.size(); ++j) {
+    const cv::Mat take = best == static_cast<int>(j);
+    const int n = cv::countNonZero(take);
+    if (n == 0) continue;
+    const ProjectedImage& p = c.images[j];
+    const cv::Mat photo = p.image(inner);
+    // The gain that brings this photo to the texture's colours where both exist (exposure and
+    // white balance differ between photos; §5.3's adjustment ran on the selected ones only).
+    cv::Mat overlap = p.grazing(inner) & textured;
+    if (!p.occluded.empty()) overlap &= ~p.occluded(inner);
+    cv::Vec3d gain(1, 1, 1);
+    if (cv::countNonZero(overlap) >= 64) {
+      const cv::Scalar a = cv::mean(t->image, overlap), b = cv::mean(photo, overlap);
+      for (int k = 0; k < 3; ++k) gain[k] = std::clamp(b[k] > 1 ? a[k] / b[k] : 1.0, 2 / 3.0, 1.5);
+    }
+    cv::Mat adjusted;
+    photo.convertTo(adjusted, CV_32FC3);
+    cv::multiply(adjusted, cv::Scalar(gain[0], gain[1], gain[2]), adjusted);
+    adjusted.convertTo(adjusted, CV_8UC3);
+    adjusted.copyTo(t->image, take);
+    t->source.setTo(static_cast<int>(j), take);
+    t->observed |= take;
+    filled += n;
+    ++report.photos;
+  }
+  report.filled_fraction = double(filled) / region;
+  return report;
+}
+
+}  // namespace twintex
