@@ -1,10 +1,15 @@
 // twintex texture end to end on a small synthetic building.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "test_util.h"
+#include "twintex/eval/evaluate.h"
 #include "twintex/io/model_io.h"
+#include "twintex/io/mesh_io.h"
+#include "twintex/scene/ray_caster.h"
+#include "twintex/scene/scene_loader.h"
 #include "twintex/synth/synth_scene.h"
 
 namespace twintex {
@@ -141,6 +146,86 @@ TEST_F(TextureCliTest, StitchingCanBeSwitchedOffAndReportsItsFigures) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("badstitch.yaml"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(*dir_ / "bad" / "model.glb"));
+}
+
+}  // namespace
+}  // namespace twintex
+
+namespace twintex {
+namespace {
+
+// Ground photographed from the ground (every photo 1.5-2 m up): its texels are seen at 75-88
+// degrees from its normal, beyond the paper's 75-degree texel limit. What a training photo
+// sees there must be photo texture (views/grazing_fill), not inpainting.
+TEST(GroundCaptureTest, GroundSeenAtGrazingAnglesIsPhotoTextured) {
+  test::TempDir dir;
+  synth::SynthOptions o = test::SmallPreset("building", 480, 360, 14);
+  o.capture = "ground";
+  o.holdout_fraction = 0;
+  WriteSynthScene(o, dir / "scene");
+  const fs::path scene = dir / "scene";
+  test::WriteText(dir / "paper.yaml", "views:\n  max_grazing_angle_deg: 75\n");
+  for (const char* run : {"out", "paper"}) {
+    const std::string config = std::string(run) == "paper" ? " --config " + (dir / "paper.yaml").string() : "";
+    const auto r = test::RunCli("texture " + scene.string() + " --out " + (dir / run).string() + config);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  // The ground texels a training photo sees unoccluded by the true geometry (gt/truth.obj, which
+  // the proxy lacks: trees, cars, recesses) at up to 88 degrees, in m^2 (every other texel of the
+  // gt seen mask, each counting for four).
+  const Scene s = LoadScene(ResolveSceneFolder(scene));
+  const RayCaster truth(ReadMesh(scene / "gt" / "truth.obj"));
+  const double cos88 = std::cos(88 * M_PI / 180);
+  double seen88 = 0;
+  for (const GroundTruthPlane& g : ReadGroundTruthPlanes(scene / "gt")) {
+    if (g.name != "ground") continue;
+    for (int r = 0; r < g.seen.rows; r += 2)
+      for (int c = 0; c < g.seen.cols; c += 2) {
+        if (!g.seen.at<uchar>(r, c)) continue;
+        const Eigen::Vector3d X = g.raster.TexelCenter(c, r) + 0.015 * g.raster.normal;
+        for (const View& v : s.views) {
+          const Camera& cam = s.CameraOf(v);
+          const auto px = v.Project(cam, X);
+          const Eigen::Vector3d ray = v.Center() - X;
+          const double d = ray.norm();
+          if (!px || px->x() < 0 || px->y() < 0 || px->x() >= cam.width || px->y() >= cam.height ||
+              ray.dot(g.raster.normal) < cos88 * d ||
+              std::isfinite(truth.FirstHit(X.cast<float>(), (ray / d).cast<float>(), 0,
+                                           static_cast<float>(d))))
+            continue;
+          seen88 += 4 * g.raster.texel * g.raster.texel;
+          break;
+        }
+      }
+  }
+  ASSERT_GT(seen88, 100.0);
+  auto ground_photo_area = [&](const char* run) {
+    const auto report = nlohmann::json::parse(test::ReadText(dir / run / "report.json"));
+    double best_area = 0, photo = 0;
+    for (const auto& p : report["planes"])
+      if (std::abs(p["normal"][2].get<double>()) > 0.99 && p["area"].get<double>() > best_area)
+        best_area = p["area"], photo = best_area * p["photo_textured_fraction"].get<double>();
+    return photo;
+  };
+  const double textured = ground_photo_area("out"), paper = ground_photo_area("paper");
+  EXPECT_GE(textured, 0.95 * seen88) << "photo-textured " << textured << " m^2 of " << seen88;
+  std::cerr << "ground: photo-textured " << textured << " m^2 (75-degree limit: " << paper
+            << ") of " << seen88 << " seen at up to 88 degrees\n";
+  EXPECT_LT(paper, 0.5 * seen88) << "the 75-degree limit alone";
+  // ... and it is the ground's texture: closer to the truth than the 75-degree run's fill.
+  double psnr[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    const char* run = k == 0 ? "out" : "paper";
+    const fs::path metrics = dir / (std::string(run) + ".json");
+    const auto e = test::RunCli("eval " + scene.string() + " --model " + (dir / run / "model.glb").string() +
+                                " --views 0000.jpg --gt " + (scene / "gt").string() + " --out " + metrics.string());
+    ASSERT_EQ(e.exit_code, 0) << e.err;
+    const auto j = nlohmann::json::parse(test::ReadText(metrics));
+    for (const auto& p : j["planes"])
+      if (p["plane"] == "ground" && p["psnr"].is_number()) psnr[k] = p["psnr"];
+  }
+  std::cerr << "ground gt PSNR " << psnr[0] << " (75-degree limit: " << psnr[1] << ")\n";
+  EXPECT_GT(psnr[0], psnr[1] + 1.0) << "ground gt PSNR, grazing fill vs the 75-degree limit";
 }
 
 }  // namespace

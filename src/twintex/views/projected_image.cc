@@ -37,6 +37,7 @@ struct ViewGeometry {
   size_t index;
   double distance, cos_angle, gsd;
   double focal;
+  Eigen::Vector3d looked_at;  // where on the plane the view looks (distance, angle, GSD there)
 };
 
 }  // namespace
@@ -142,15 +143,22 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     // filters below do the rest.
     const std::vector<Eigen::Vector3d>& samples = plane_samples;
     bool passes = false, any_in_frustum = false;
+    // Where the view sees the plane: the mean of the samples in its frame (the plane centre of
+    // a large ground can lie under a building, far from every photo's footprint).
+    Eigen::Vector3d seen_sum = Eigen::Vector3d::Zero();
+    int seen_count = 0;
     for (const Eigen::Vector3d& X : samples) {
       const Eigen::Vector3d ray = X - C;
       const double d = ray.norm();
       if (-ray.dot(plane.normal) / d >= cos_view && d <= o.max_distance_factor * scene_scale)
         passes = true;
       const auto px = v.Project(cam, X);
-      if (px && px->x() >= 0 && px->y() >= 0 && px->x() < cam.width && px->y() < cam.height)
+      if (px && px->x() >= 0 && px->y() >= 0 && px->x() < cam.width && px->y() < cam.height) {
         any_in_frustum = true;
+        if (-ray.dot(plane.normal) / d >= cos_grazing) seen_sum += X, ++seen_count;
+      }
     }
+    Eigen::Vector3d looked_at = seen_count > 0 ? Eigen::Vector3d(seen_sum / seen_count) : centre;
     // A plane can also fill the frustum with all samples outside: test the image centre ray.
     if (!any_in_frustum) {
       const Eigen::Vector3d axis = v.R.row(2).transpose();
@@ -158,18 +166,19 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
       if (denom < 0) {
         const double t = (plane.offset - plane.normal.dot(C)) / denom;
         any_in_frustum = t > 0 && plane.Contains(plane.ToPlane(C + t * axis));
+        if (any_in_frustum) looked_at = C + t * axis;
       }
     }
     if (!passes || !any_in_frustum) continue;
-    const Eigen::Vector3d to_plane = centre - C;
+    const Eigen::Vector3d to_plane = looked_at - C;
     const double dist = to_plane.norm();
     const double cos_angle = std::max(0.0, -to_plane.dot(plane.normal) / dist);
     // A pixel's footprint is d/f across the viewing direction and d/(f cos) along it; the GSD is
     // the longer. (A texel of the footprint's area, d/(f sqrt(cos)), gave the ground 3x the
     // texels on herz-jesu-P8, 3x the texture time, and held-out SSIM 0.004 lower: the finer
     // ground detail sits off by the proxy's height error.)
-    views.push_back(
-        {i, dist, cos_angle, dist / (cam.FocalX() * std::max(cos_angle, 0.1)), cam.FocalX()});
+    views.push_back({i, dist, cos_angle, dist / (cam.FocalX() * std::max(cos_angle, 0.1)),
+                     cam.FocalX(), looked_at});
   }
   spdlog::debug("plane {}: {} views pass the view-level filters", plane.id, views.size());
   // Texel size: given, or the median ground sampling distance of the candidates; capped so that
@@ -305,7 +314,7 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     p.resolution = resolution;
     p.resolution_cell = cell;
     p.visible_fraction = fraction;
-    p.direction = (centre - C).normalized();
+    p.direction = (views[k].looked_at - C).normalized();
     p.gsd = views[k].gsd;
     keep[k] = true;
   });

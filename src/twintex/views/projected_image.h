@@ -55,8 +55,10 @@ struct ProjectedImage {
   cv::Mat resolution;
   int resolution_cell = 1;  // texels per cell of `resolution`
   double visible_fraction = 0;  // of the plane's area
-  Eigen::Vector3d direction;    // unit viewing direction, camera centre to plane centre
-  // Scene units per pixel at the plane centre along the viewing direction (the footprint's
+  // Unit viewing direction, camera centre to where the view looks at the plane (the mean of
+  // the plane samples in its frame).
+  Eigen::Vector3d direction;
+  // Scene units per pixel where the view looks at the plane, along the viewing direction (the footprint's
   // longer side): distance / (f cos angle), the angle's cosine at least 0.1.
   double gsd = 0;
   bool pose_refined = false;    // the photo's pose was refined to the proxy's edges (stitch/)

@@ -1,0 +1,97 @@
+// stitch/stitch_guard: the stitched texture is kept only where the photos that did not give
+// its texels agree with it better than with the overlay.
+#include "twintex/stitch/stitch_guard.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+namespace twintex {
+namespace {
+
+cv::Mat Facade(cv::Size size) {
+  cv::Mat m(size, CV_8UC3);
+  cv::theRNG().state = 11;
+  cv::randu(m, cv::Scalar::all(30), cv::Scalar::all(230));
+  cv::GaussianBlur(m, m, cv::Size(), 2.0);
+  return m;
+}
+
+cv::Mat Shifted(const cv::Mat& m, double dx) {
+  cv::Mat out;
+  const cv::Mat T = (cv::Mat_<double>(2, 3) << 1, 0, dx, 0, 1, 0);
+  cv::warpAffine(m, out, T, m.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  return out;
+}
+
+PlaneTexture Texture(const cv::Mat& image, int source) {
+  PlaneTexture t;
+  t.image = image;
+  t.region = cv::Mat(image.size(), CV_8UC1, cv::Scalar(255));
+  t.observed = t.region.clone();
+  t.source = cv::Mat(image.size(), CV_16S, cv::Scalar(source));
+  return t;
+}
+
+class StitchGuardTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    truth_ = Facade({160, 120});
+    // Candidate 0 gave the texels; candidate 1, which did not, sees the truth (its own
+    // calibration), 30 % brighter.
+    for (int k = 0; k < 2; ++k) {
+      ProjectedImage p;
+      p.image = k == 0 ? truth_.clone() : cv::Mat(truth_ * 1.3);
+      p.mask = cv::Mat(truth_.size(), CV_8UC1, cv::Scalar(255));
+      c_.images.push_back(p);
+    }
+    c_.region = c_.images[0].mask.clone();
+  }
+  cv::Mat truth_;
+  PlaneCandidates c_;
+};
+
+TEST_F(StitchGuardTest, AStitchedTextureMovedOffThePhotosIsNotKept) {
+  const StitchGuardResult r = GuardStitching(c_, 0, Texture(Shifted(truth_, 2.5), 0),
+                                             Texture(truth_, 0), StitchGuardOptions());
+  EXPECT_FALSE(r.keep_stitched);
+  EXPECT_EQ(r.photos, 1);
+  EXPECT_GT(r.texels, 10000u);
+  EXPECT_GT(r.overlay, 0.95);
+  EXPECT_LT(r.stitched, r.overlay - 0.1);
+  EXPECT_EQ(r.ToJson()["kept"], "overlay");
+}
+
+TEST_F(StitchGuardTest, AStitchedTextureThatMovesOntoThePhotosIsKept) {
+  const StitchGuardResult r = GuardStitching(c_, 0, Texture(truth_, 0),
+                                             Texture(Shifted(truth_, -2.0), 0), StitchGuardOptions());
+  EXPECT_TRUE(r.keep_stitched);
+  EXPECT_GT(r.stitched, r.overlay + 0.1);
+}
+
+TEST_F(StitchGuardTest, APhotoIsNeverItsOwnWitness) {
+  // Only the photo that gave every texel sees the plane: no evidence, the overlay stays.
+  c_.images[1].mask.setTo(0);
+  const StitchGuardResult r = GuardStitching(c_, 0, Texture(truth_, 0),
+                                             Texture(Shifted(truth_, -2.0), 0), StitchGuardOptions());
+  EXPECT_EQ(r.texels, 0u);
+  EXPECT_FALSE(r.keep_stitched);
+}
+
+TEST_F(StitchGuardTest, MarginIsCroppedFromTheCandidates) {
+  // Candidates with a 10-texel margin around the textures.
+  PlaneCandidates wide;
+  for (const ProjectedImage& p : c_.images) {
+    ProjectedImage q = p;
+    cv::copyMakeBorder(p.image, q.image, 10, 10, 10, 10, cv::BORDER_CONSTANT);
+    cv::copyMakeBorder(p.mask, q.mask, 10, 10, 10, 10, cv::BORDER_CONSTANT);
+    wide.images.push_back(q);
+  }
+  const StitchGuardResult r = GuardStitching(wide, 10, Texture(Shifted(truth_, 2.5), 0),
+                                             Texture(truth_, 0), StitchGuardOptions());
+  EXPECT_FALSE(r.keep_stitched);
+  EXPECT_GT(r.overlay, 0.95);
+}
+
+}  // namespace
+}  // namespace twintex
