@@ -331,6 +331,7 @@ void RegisterTexture(CLI::App* app) {
                                  {{"enabled", config.occluders.enabled},
                                   {"cells", hidden.cells},
                                   {"flagged_cells", hidden.flagged_cells},
+                                  {"two_view_cells", hidden.pair_cells},
                                   {"removed_fraction", hidden.removed_fraction}}},
                                 {"texel_size", candidates.raster.texel},
                                 {"texel_limited_by", candidates.texel_limit},
@@ -362,7 +363,7 @@ void RegisterTexture(CLI::App* app) {
                                      180 / M_PI},
                    {"gsd", p.gsd},
                    {"seen_fraction", strict / region_texels},
-                   {"grazing_fraction", p.visible_fraction},
+                   {"visible_fraction", p.visible_fraction},
                    {"G", selection.gradient.empty() ? 0.0 : selection.gradient[j]}});
             }
             // §4's overlay, and §5.2's stitching where it agrees better with the photos that

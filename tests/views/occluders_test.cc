@@ -108,6 +108,37 @@ TEST(OccludersTest, MisregistrationAlongEdgesIsNotAnOccluder) {
   EXPECT_EQ(cv::countNonZero(c.images[2].mask), kW * kH);
 }
 
+TEST(OccludersTest, OfTwoViewsTheOneThroughATreeLosesTheTree) {
+  // A wall only two photos see, one of them through a tree: no majority can decide, the colour
+  // of the rest of the wall does. Whichever view is selected first, the texture has no foliage.
+  for (size_t tree_in : {0u, 1u}) {
+    PlaneCandidates c = Candidates(2);
+    AddTree(&c, tree_in, 120);
+    const OccluderReport r = MaskOccluders(&c, OccluderOptions());
+    EXPECT_GT(r.pair_cells, 50u);
+    const ProjectedImage& through = c.images[tree_in];
+    EXPECT_EQ(through.mask.at<uchar>(kH / 2, 120), 0);
+    EXPECT_EQ(c.images[1 - tree_in].mask.at<uchar>(kH / 2, 120), 255);
+    cv::Mat composite(kH, kW, CV_8UC3, cv::Scalar::all(0));
+    c.images[1 - tree_in].image.copyTo(composite, c.images[1 - tree_in].mask);
+    through.image.copyTo(composite, through.mask);  // the tree view on top
+    cv::Mat green;
+    cv::inRange(composite, cv::Scalar(30, 110, 40), cv::Scalar(50, 130, 60), green);
+    cv::Mat crown(kH, kW, CV_8UC1, cv::Scalar(0));
+    cv::circle(crown, cv::Point(120, kH / 2), 40, cv::Scalar(255), cv::FILLED);
+    EXPECT_LT(cv::countNonZero(green), 0.05 * cv::countNonZero(crown)) << tree_in;
+    // The rest of the wall stays with both views.
+    EXPECT_EQ(through.mask.at<uchar>(kH / 2, 280), 255);
+  }
+}
+
+TEST(OccludersTest, TwoViewsThatAgreeKeepEverything) {
+  PlaneCandidates c = Candidates(2);
+  const OccluderReport r = MaskOccluders(&c, OccluderOptions());
+  EXPECT_EQ(r.pair_cells, 0u);
+  for (const auto& p : c.images) EXPECT_EQ(cv::countNonZero(p.mask), kW * kH);
+}
+
 TEST(OccludersTest, OptionsAreChecked) {
   OccluderOptions o;
   EXPECT_TRUE(o.Check().empty());

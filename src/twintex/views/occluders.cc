@@ -106,12 +106,76 @@ size_t FindOutliers(const std::vector<CellColours>& cells, const std::vector<Eig
   return std::count(decided->begin(), decided->end(), 1);
 }
 
+// Cells seen by fewer candidates than a consensus needs, where two of them disagree (beyond
+// `threshold`): the one whose colour is rare on the plane (a tree's foliage, a car in front of
+// a facade) sees an occluder, if the other's colour is at least `kRatio` times as common. How
+// common a colour is: its kernel density among the colours the candidates agree on elsewhere
+// on the plane (consensus cells, and cells where the candidates seeing them agree).
+size_t FindPairOutliers(const std::vector<CellColours>& cells,
+                        const std::vector<Eigen::Vector3f>& gain, const OccluderOptions& o,
+                        const std::vector<uint8_t>& decided,
+                        const std::vector<Eigen::Vector3f>& consensus,
+                        std::vector<std::vector<uint8_t>>* outlier) {
+  constexpr double kRatio = 4;
+  const size_t n = cells.size(), m = cells[0].colour.size();
+  const float t2 = static_cast<float>(o.threshold * o.threshold);
+  std::vector<Eigen::Vector3f> agreed;
+  std::vector<std::pair<size_t, size_t>> pairs;  // cell, first candidate; the second follows
+  std::vector<size_t> second;
+  for (size_t k = 0; k < m; ++k) {
+    if (decided[k]) {
+      agreed.push_back(consensus[k]);
+      continue;
+    }
+    std::vector<size_t> who;
+    for (size_t i = 0; i < n; ++i)
+      if (cells[i].valid[k]) who.push_back(i);
+    if (who.size() < 2) continue;
+    bool all_agree = true;
+    Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+    for (size_t a : who) {
+      mean += cells[a].colour[k].cwiseProduct(gain[a]) / float(who.size());
+      for (size_t b : who)
+        all_agree = all_agree && (cells[a].colour[k].cwiseProduct(gain[a]) -
+                                  cells[b].colour[k].cwiseProduct(gain[b]))
+                                         .squaredNorm() <= t2;
+    }
+    if (all_agree) {
+      agreed.push_back(mean);
+    } else if (who.size() == 2) {
+      pairs.push_back({k, who[0]});
+      second.push_back(who[1]);
+    }
+  }
+  if (agreed.size() < 16 || pairs.empty()) return 0;
+  // A subsample keeps the density cheap on large planes.
+  const size_t step = std::max<size_t>(1, agreed.size() / 4000);
+  const float kernel = static_cast<float>(-0.5 / (0.25 * o.threshold * o.threshold));
+  auto density = [&](const Eigen::Vector3f& q) {
+    double d = 0;
+    for (size_t j = 0; j < agreed.size(); j += step) d += std::exp(kernel * (q - agreed[j]).squaredNorm());
+    return d;
+  };
+  size_t flagged = 0;
+  for (size_t p = 0; p < pairs.size(); ++p) {
+    const auto [k, a] = pairs[p];
+    const size_t b = second[p];
+    const double da = density(cells[a].colour[k].cwiseProduct(gain[a]));
+    const double db = density(cells[b].colour[k].cwiseProduct(gain[b]));
+    if (db >= kRatio * da && db > 0)
+      (*outlier)[a][k] = 1, ++flagged;
+    else if (da >= kRatio * db && da > 0)
+      (*outlier)[b][k] = 1, ++flagged;
+  }
+  return flagged;
+}
+
 }  // namespace
 
 OccluderReport MaskOccluders(PlaneCandidates* c, const OccluderOptions& o) {
   OccluderReport report;
   const size_t n = c->images.size();
-  if (!o.enabled || static_cast<int>(n) < o.min_agreeing) return report;
+  if (!o.enabled || n < 2) return report;
   const int W = c->raster.width, H = c->raster.height, s = o.cell;
   const int gw = (W + s - 1) / s, gh = (H + s - 1) / s;
   std::vector<CellColours> cells(n);
@@ -139,6 +203,7 @@ OccluderReport MaskOccluders(PlaneCandidates* c, const OccluderOptions& o) {
     }
   }
   report.cells = FindOutliers(cells, gain, o, &outlier, &consensus, &decided);
+  report.pair_cells = FindPairOutliers(cells, gain, o, decided, consensus, &outlier);
 
   // Texels: the outlier cells, grown by half a cell (an occluder's fringe shifts a cell's mean
   // less than the threshold), inside each candidate's mask.

@@ -25,6 +25,7 @@ struct OccluderOptions {
 struct OccluderReport {
   size_t cells = 0;             // cells where a consensus was reached
   size_t flagged_cells = 0;     // (candidate, cell) pairs far from the consensus, after the opening
+  size_t pair_cells = 0;        // cells two candidates see and disagree on, decided by colour rarity
   double removed_fraction = 0;  // texels taken from the candidates' masks, of their total
 };
 
@@ -33,7 +34,10 @@ struct OccluderReport {
 // at least `min_agreeing` and more than half agree, a candidate farther than `threshold`
 // sees an occluder: those texels (grown by half a cell) leave its mask and go to
 // ProjectedImage::occluded, but only where another candidate sees the texel unoccluded, so
-// that nothing becomes unobserved. Run before SelectViews.
+// that nothing becomes unobserved. Where only two candidates see a cell and they disagree, the
+// one whose colour is rare among the colours the candidates agree on elsewhere on the plane is
+// the one that sees the occluder (a tree in front of a wall two photos see). Run before
+// SelectViews.
 OccluderReport MaskOccluders(PlaneCandidates* candidates, const OccluderOptions& options);
 
 }  // namespace twintex

@@ -38,6 +38,7 @@ struct ViewGeometry {
   double distance, cos_angle, gsd;
   double focal;
   Eigen::Vector3d looked_at;  // where on the plane the view looks (distance, angle, GSD there)
+  double seen = 0;            // fraction of the plane samples in its frame
 };
 
 }  // namespace
@@ -178,11 +179,15 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     // texels on herz-jesu-P8, 3x the texture time, and held-out SSIM 0.004 lower: the finer
     // ground detail sits off by the proxy's height error.)
     views.push_back({i, dist, cos_angle, dist / (cam.FocalX() * std::max(cos_angle, 0.1)),
-                     cam.FocalX(), looked_at});
+                     cam.FocalX(), looked_at, double(seen_count) / double(samples.size())});
   }
   spdlog::debug("plane {}: {} views pass the view-level filters", plane.id, views.size());
-  // Texel size: given, or the median ground sampling distance of the candidates; capped so that
-  // the texture fits max_texture_size.
+  // Texel size: given, or the GSD at which the candidates at least that fine cover the plane
+  // twice (by their share of the plane samples in frame), at most the candidates' median GSD;
+  // capped so that the texture fits max_texture_size. The median alone follows the many far
+  // photos of a drone capture: on the synthetic building (proxy 0.15 m off) it left the walls
+  // 2-3x coarser than the ground-level photos that texture them, held-out SSIM 0.58 against
+  // 0.66 (bench/RESULTS.md).
   double texel = o.texel_size;
   if (texel <= 0) {
     std::vector<double> gsd;
@@ -190,6 +195,16 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     if (gsd.empty()) gsd.push_back(scene_scale / 1024);
     std::nth_element(gsd.begin(), gsd.begin() + gsd.size() / 2, gsd.end());
     texel = gsd[gsd.size() / 2];
+    std::vector<const ViewGeometry*> finest;
+    for (const auto& g : views) finest.push_back(&g);
+    std::sort(finest.begin(), finest.end(),
+              [](const ViewGeometry* a, const ViewGeometry* b) { return a->gsd < b->gsd; });
+    double covered = 0;
+    for (const ViewGeometry* g : finest)
+      if ((covered += g->seen) >= 2) {
+        texel = std::min(texel, g->gsd);
+        break;
+      }
   }
   const double extent = std::max(plane.max.x() - plane.min.x(), plane.max.y() - plane.min.y());
   if (texel < extent / o.max_texture_size)
