@@ -359,8 +359,8 @@ void RegisterTexture(CLI::App* app) {
               const double region_texels = std::max(1, cv::countNonZero(candidates.region));
               r["candidate_views"].push_back(
                   {{"view", p.name},
-                   {"angle_deg", std::acos(std::clamp(-p.direction.dot(plane.normal), -1.0, 1.0)) *
-                                     180 / M_PI},
+                   {"angle_deg",
+                    std::acos(std::clamp(-p.direction.dot(plane.normal), -1.0, 1.0)) * 180 / M_PI},
                    {"gsd", p.gsd},
                    {"seen_fraction", strict / region_texels},
                    {"visible_fraction", p.visible_fraction},
@@ -370,22 +370,22 @@ void RegisterTexture(CLI::App* app) {
             // did not give the texels (stitch/stitch_guard).
             PlaneTexture texture =
                 CropMargin(ComposeOverlay(plane, candidates, selection), candidates.margin);
+            bool stitched_kept = false;
             if (!selection.steps.empty() && config.stitch.enabled) {
+              StitchReport stitch_report;
               std::optional<PlaneTexture> stitched =
-                  StitchPlane(plane, candidates, selection, config.stitch, &r,
+                  StitchPlane(plane, candidates, selection, config.stitch, &stitch_report,
                               a->debug ? a->out / "debug" : fs::path());
+              r["stitch"] = stitch_report.ToJson();
               if (stitched && config.stitch.guard.enabled) {
-                const StitchGuardResult guard = GuardStitching(candidates, candidates.margin,
-                                                               *stitched, texture,
-                                                               config.stitch.guard);
+                const StitchGuardResult guard = GuardStitching(
+                    candidates, candidates.margin, *stitched, texture, config.stitch.guard);
                 r["stitch"]["guard"] = guard.ToJson();
                 if (!guard.keep_stitched) stitched.reset();
               }
-              if (stitched) texture = std::move(*stitched);
+              if (stitched) texture = std::move(*stitched), stitched_kept = true;
             }
-            r["stitched"] = r.contains("stitch") && r["stitch"].contains("guard")
-                                ? r["stitch"]["guard"]["kept"] == "stitched"
-                                : r.contains("stitch") && r["stitch"]["fallback"].is_null();
+            r["stitched"] = stitched_kept;
             // What no selected photo saw but some candidate sees (up to
             // views.max_grazing_angle_deg): photo texture, not inpainting.
             const GrazingFillReport fill =

@@ -6,8 +6,8 @@
 
 #include "test_util.h"
 #include "twintex/eval/evaluate.h"
-#include "twintex/io/model_io.h"
 #include "twintex/io/mesh_io.h"
+#include "twintex/io/model_io.h"
 #include "twintex/scene/ray_caster.h"
 #include "twintex/scene/scene_loader.h"
 #include "twintex/synth/synth_scene.h"
@@ -31,8 +31,9 @@ test::TempDir* TextureCliTest::dir_ = nullptr;
 
 TEST_F(TextureCliTest, TexturesTheBuildingWithinTheIssueLimits) {
   const fs::path scene = *dir_ / "scene", out = *dir_ / "out";
-  const auto r = test::RunCli("texture " + scene.string() + " --exclude-views " + (scene / "holdout.txt").string() +
-                              " --out " + out.string() + " --debug");
+  const auto r =
+      test::RunCli("texture " + scene.string() + " --exclude-views " +
+                   (scene / "holdout.txt").string() + " --out " + out.string() + " --debug");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* f : {"model.obj", "model.mtl", "model_atlas_0.png", "model.glb", "report.json",
                         "debug/plane_000_selection.png", "debug/plane_000_occluders.png"})
@@ -44,22 +45,25 @@ TEST_F(TextureCliTest, TexturesTheBuildingWithinTheIssueLimits) {
     seen += p["area"].get<double>() * p["coverage_candidates"].get<double>();
     covered += p["area"].get<double>() * p["coverage_selected"].get<double>();
     for (const auto& s : p.value("selected", nlohmann::json::array()))
-      EXPECT_EQ(holdout.find(s["view"].get<std::string>()), std::string::npos) << "held-out view used";
+      EXPECT_EQ(holdout.find(s["view"].get<std::string>()), std::string::npos)
+          << "held-out view used";
   }
-  EXPECT_GE(covered / seen, 0.97);                       // #4 acceptance: coverage
+  EXPECT_GE(covered / seen, 0.97);                              // #4 acceptance: coverage
   EXPECT_LE(report["mean_selected_views"].get<double>(), 6.0);  // #4 acceptance: views per plane
   EXPECT_GT(report["planes"].size(), 15u);
   // The GLB reads back textured; eval runs on it.
   const TexturedModel m = ReadGlb(out / "model.glb");
   EXPECT_FALSE(m.atlases.empty());
-  const auto e = test::RunCli("eval " + scene.string() + " --model " + (out / "model.glb").string() +
-                              " --holdout " + (scene / "holdout.txt").string());
+  const auto e =
+      test::RunCli("eval " + scene.string() + " --model " + (out / "model.glb").string() +
+                   " --holdout " + (scene / "holdout.txt").string());
   EXPECT_EQ(e.exit_code, 0) << e.err;
 }
 
 TEST_F(TextureCliTest, SinglePlaneAndBadInputs) {
   const fs::path scene = *dir_ / "scene";
-  auto r = test::RunCli("texture " + scene.string() + " --plane 3 --out " + (*dir_ / "one").string());
+  auto r =
+      test::RunCli("texture " + scene.string() + " --plane 3 --out " + (*dir_ / "one").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto report = nlohmann::json::parse(test::ReadText(*dir_ / "one" / "report.json"));
   ASSERT_EQ(report["planes"].size(), 1u);
@@ -68,13 +72,13 @@ TEST_F(TextureCliTest, SinglePlaneAndBadInputs) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_FALSE(fs::exists(*dir_ / "bad"));
   test::WriteText(*dir_ / "bad.yaml", "select:\n  tau: 2\n");
-  r = test::RunCli("texture " + scene.string() + " --config " + (*dir_ / "bad.yaml").string() + " --out " +
-                   (*dir_ / "bad").string());
+  r = test::RunCli("texture " + scene.string() + " --config " + (*dir_ / "bad.yaml").string() +
+                   " --out " + (*dir_ / "bad").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("select.tau"), std::string::npos) << r.err;
   test::WriteText(*dir_ / "ex.txt", "nope.jpg\n");
-  r = test::RunCli("texture " + scene.string() + " --exclude-views " + (*dir_ / "ex.txt").string() + " --out " +
-                   (*dir_ / "bad").string());
+  r = test::RunCli("texture " + scene.string() + " --exclude-views " + (*dir_ / "ex.txt").string() +
+                   " --out " + (*dir_ / "bad").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_FALSE(fs::exists(*dir_ / "bad"));
 }
@@ -99,8 +103,8 @@ TEST_F(TextureCliTest, StagesRunSeparatelyAndResume) {
   EXPECT_EQ(report["planes_reused_from_work"].get<size_t>() + 1, report["planes"].size());
   // Another configuration invalidates the cache; the atlas stage then refuses.
   test::WriteText(*dir_ / "other.yaml", "select:\n  tau: 0.05\n");
-  r = test::RunCli("texture " + scene.string() + " --stages atlas --config " + (*dir_ / "other.yaml").string() +
-                   " --out " + out.string());
+  r = test::RunCli("texture " + scene.string() + " --stages atlas --config " +
+                   (*dir_ / "other.yaml").string() + " --out " + out.string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("run --stages views first"), std::string::npos) << r.err;
 }
@@ -116,10 +120,12 @@ namespace {
 TEST_F(TextureCliTest, StitchingCanBeSwitchedOffAndReportsItsFigures) {
   const fs::path scene = *dir_ / "scene";
   test::WriteText(*dir_ / "nostitch.yaml", "stitch:\n  enabled: false\n");
-  auto r = test::RunCli("texture " + scene.string() + " --config " + (*dir_ / "nostitch.yaml").string() + " --out " +
-                        (*dir_ / "overlay").string());
+  auto r =
+      test::RunCli("texture " + scene.string() + " --config " + (*dir_ / "nostitch.yaml").string() +
+                   " --out " + (*dir_ / "overlay").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = test::RunCli("texture " + scene.string() + " --plane 1 --debug --out " + (*dir_ / "stitched").string());
+  r = test::RunCli("texture " + scene.string() + " --plane 1 --debug --out " +
+                   (*dir_ / "stitched").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto overlay = nlohmann::json::parse(test::ReadText(*dir_ / "overlay" / "report.json"));
   for (const auto& p : overlay["planes"]) EXPECT_FALSE(p.contains("stitch"));
@@ -141,8 +147,8 @@ TEST_F(TextureCliTest, StitchingCanBeSwitchedOffAndReportsItsFigures) {
   EXPECT_EQ(overlay["planes"][1]["selected"].size(), stitched["planes"][0]["selected"].size());
   // A bad value is refused with the file named.
   test::WriteText(*dir_ / "badstitch.yaml", "lines:\n  detector: hough\n");
-  r = test::RunCli("texture " + scene.string() + " --config " + (*dir_ / "badstitch.yaml").string() + " --out " +
-                   (*dir_ / "bad").string());
+  r = test::RunCli("texture " + scene.string() + " --config " +
+                   (*dir_ / "badstitch.yaml").string() + " --out " + (*dir_ / "bad").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("badstitch.yaml"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(*dir_ / "bad" / "model.glb"));
@@ -166,8 +172,10 @@ TEST(GroundCaptureTest, GroundSeenAtGrazingAnglesIsPhotoTextured) {
   const fs::path scene = dir / "scene";
   test::WriteText(dir / "paper.yaml", "views:\n  max_grazing_angle_deg: 75\n");
   for (const char* run : {"out", "paper"}) {
-    const std::string config = std::string(run) == "paper" ? " --config " + (dir / "paper.yaml").string() : "";
-    const auto r = test::RunCli("texture " + scene.string() + " --out " + (dir / run).string() + config);
+    const std::string config =
+        std::string(run) == "paper" ? " --config " + (dir / "paper.yaml").string() : "";
+    const auto r =
+        test::RunCli("texture " + scene.string() + " --out " + (dir / run).string() + config);
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   // The ground texels a training photo sees unoccluded by the true geometry (gt/truth.obj, which
@@ -217,8 +225,9 @@ TEST(GroundCaptureTest, GroundSeenAtGrazingAnglesIsPhotoTextured) {
   for (int k = 0; k < 2; ++k) {
     const char* run = k == 0 ? "out" : "paper";
     const fs::path metrics = dir / (std::string(run) + ".json");
-    const auto e = test::RunCli("eval " + scene.string() + " --model " + (dir / run / "model.glb").string() +
-                                " --views 0000.jpg --gt " + (scene / "gt").string() + " --out " + metrics.string());
+    const auto e = test::RunCli("eval " + scene.string() + " --model " +
+                                (dir / run / "model.glb").string() + " --views 0000.jpg --gt " +
+                                (scene / "gt").string() + " --out " + metrics.string());
     ASSERT_EQ(e.exit_code, 0) << e.err;
     const auto j = nlohmann::json::parse(test::ReadText(metrics));
     for (const auto& p : j["planes"])

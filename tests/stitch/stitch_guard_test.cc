@@ -63,8 +63,8 @@ TEST_F(StitchGuardTest, AStitchedTextureMovedOffThePhotosIsNotKept) {
 }
 
 TEST_F(StitchGuardTest, AStitchedTextureThatMovesOntoThePhotosIsKept) {
-  const StitchGuardResult r = GuardStitching(c_, 0, Texture(truth_, 0),
-                                             Texture(Shifted(truth_, -2.0), 0), StitchGuardOptions());
+  const StitchGuardResult r = GuardStitching(
+      c_, 0, Texture(truth_, 0), Texture(Shifted(truth_, -2.0), 0), StitchGuardOptions());
   EXPECT_TRUE(r.keep_stitched);
   EXPECT_GT(r.stitched, r.overlay + 0.1);
 }
@@ -72,8 +72,8 @@ TEST_F(StitchGuardTest, AStitchedTextureThatMovesOntoThePhotosIsKept) {
 TEST_F(StitchGuardTest, APhotoIsNeverItsOwnWitness) {
   // Only the photo that gave every texel sees the plane: no evidence, the overlay stays.
   c_.images[1].mask.setTo(0);
-  const StitchGuardResult r = GuardStitching(c_, 0, Texture(truth_, 0),
-                                             Texture(Shifted(truth_, -2.0), 0), StitchGuardOptions());
+  const StitchGuardResult r = GuardStitching(
+      c_, 0, Texture(truth_, 0), Texture(Shifted(truth_, -2.0), 0), StitchGuardOptions());
   EXPECT_EQ(r.texels, 0u);
   EXPECT_FALSE(r.keep_stitched);
 }

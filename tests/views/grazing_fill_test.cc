@@ -25,7 +25,8 @@ ProjectedImage Candidate(const cv::Mat& truth, const cv::Rect& seen, const cv::R
   p.grazing = p.mask.clone();
   p.grazing(grazing).setTo(255);
   p.resolution_cell = 4;
-  p.resolution = cv::Mat((truth.rows + 3) / 4, (truth.cols + 3) / 4, CV_32F, cv::Scalar(resolution));
+  p.resolution =
+      cv::Mat((truth.rows + 3) / 4, (truth.cols + 3) / 4, CV_32F, cv::Scalar(resolution));
   return p;
 }
 

@@ -11,7 +11,8 @@
 namespace twintex {
 
 std::string AtlasOptions::Check() const {
-  if (max_texture_size < 64 || max_texture_size > 32768) return "atlas.max_texture_size must be 64..32768";
+  if (max_texture_size < 64 || max_texture_size > 32768)
+    return "atlas.max_texture_size must be 64..32768";
   if (padding < 0 || padding > 64) return "atlas.padding must be 0..64";
   return {};
 }
@@ -39,7 +40,8 @@ namespace {
 cv::Mat FillFromNearest(const cv::Mat& image, const cv::Mat& valid) {
   if (cv::countNonZero(valid) == 0) return image.clone();
   cv::Mat dist, labels;
-  cv::distanceTransform(valid == 0, dist, labels, cv::DIST_L2, cv::DIST_MASK_5, cv::DIST_LABEL_PIXEL);
+  cv::distanceTransform(valid == 0, dist, labels, cv::DIST_L2, cv::DIST_MASK_5,
+                        cv::DIST_LABEL_PIXEL);
   std::vector<cv::Point> where(cv::countNonZero(valid) + 1);
   for (int r = 0; r < valid.rows; ++r)
     for (int c = 0; c < valid.cols; ++c)
@@ -47,7 +49,8 @@ cv::Mat FillFromNearest(const cv::Mat& image, const cv::Mat& valid) {
   cv::Mat out = image.clone();
   for (int r = 0; r < valid.rows; ++r)
     for (int c = 0; c < valid.cols; ++c)
-      if (!valid.at<uchar>(r, c)) out.at<cv::Vec3b>(r, c) = image.at<cv::Vec3b>(where[labels.at<int>(r, c)]);
+      if (!valid.at<uchar>(r, c))
+        out.at<cv::Vec3b>(r, c) = image.at<cv::Vec3b>(where[labels.at<int>(r, c)]);
   return out;
 }
 
@@ -111,7 +114,8 @@ TexturedModel PackAtlases(const PolygonMesh& mesh, const std::vector<Plane>& pla
     model.mesh.material_names.push_back(fmt::format("atlas_{}", model.atlases.size() - 1));
   }
   std::vector<int> texture_of_plane(planes.size(), -1);
-  for (size_t i = 0; i < textures.size(); ++i) texture_of_plane[textures[i].plane] = static_cast<int>(i);
+  for (size_t i = 0; i < textures.size(); ++i)
+    texture_of_plane[textures[i].plane] = static_cast<int>(i);
   for (size_t i = 0; i < textures.size(); ++i) {
     const PlaneTexture& t = textures[i];
     cv::Mat padded(t.image.rows + 2 * pad, t.image.cols + 2 * pad, CV_8UC3, cv::Scalar::all(0));

@@ -13,9 +13,12 @@ std::string StitchGuardOptions::Check() const {
 }
 
 nlohmann::json StitchGuardResult::ToJson() const {
-  return {{"ncc_stitched", stitched}, {"ncc_overlay", overlay},
-          {"texels", texels},         {"photos", photos},
-          {"kept", keep_stitched ? "stitched" : "overlay"}, {"reason", reason}};
+  return {{"ncc_stitched", stitched},
+          {"ncc_overlay", overlay},
+          {"texels", texels},
+          {"photos", photos},
+          {"kept", keep_stitched ? "stitched" : "overlay"},
+          {"reason", reason}};
 }
 
 namespace {
@@ -82,9 +85,10 @@ StitchGuardResult GuardStitching(const PlaneCandidates& c, int margin, const Pla
   }
   if (r.texels) r.stitched = sum_s / r.texels, r.overlay = sum_o / r.texels;
   if (r.texels < static_cast<size_t>(o.min_texels)) {
-    r.reason = fmt::format("{} texels seen by a photo that did not give them: no evidence that "
-                           "stitching agrees better",
-                           r.texels);
+    r.reason = fmt::format(
+        "{} texels seen by a photo that did not give them: no evidence that "
+        "stitching agrees better",
+        r.texels);
     return r;
   }
   r.keep_stitched = r.stitched > r.overlay;

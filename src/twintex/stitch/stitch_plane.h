@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "twintex/core/plane_texture.h"
 #include "twintex/lines/levels_of_lines.h"
@@ -16,17 +17,20 @@
 #include "twintex/stitch/adaptive_mesh.h"
 #include "twintex/stitch/edge_registration.h"
 #include "twintex/stitch/icp.h"
+#include "twintex/stitch/reference_registration.h"
+#include "twintex/stitch/seams.h"
 #include "twintex/stitch/stitch_guard.h"
 #include "twintex/views/view_selection.h"
 
 namespace twintex {
 
 struct StitchOptions {
-  bool enabled = true;           // stitch.enabled: false gives the overlay of §4 (issue #4)
+  bool enabled = true;            // stitch.enabled: false gives the overlay of §4 (issue #4)
   double margin_fraction = 0.05;  // stitch.margin_fraction: of B_i's bounding-box diagonal
-  double blend_strip = 20;       // blend.strip_width (px, scaled like the line thresholds)
-  double max_icp_rms_fraction = 0.5;  // fall back when the ICP residual exceeds this x icp.max_distance
-  double max_rotation_deg = 5;   // fall back when ICP rotates more than this
+  double blend_strip = 20;        // blend.strip_width (px, scaled like the line thresholds)
+  double max_icp_rms_fraction =
+      0.5;                      // fall back when the ICP residual exceeds this x icp.max_distance
+  double max_rotation_deg = 5;  // fall back when ICP rotates more than this
   // stitch.registration: "edges" (ours, stitch/edge_registration; ICP where B_i is not seen
   // enough) or "icp" (the paper's).
   std::string registration = "edges";
@@ -37,7 +41,7 @@ struct StitchOptions {
   // 0.1-0.2 texels on the planes, a per-plane search added 0.1-0.3).
   double refined_max_shift = 0;
   double registered_match_distance = 3;  // lines.match_distance_registered: D_l (px) after it
-  IlluminationOptions illumination;  // §5.3, before the seams
+  IlluminationOptions illumination;      // §5.3, before the seams
   LineOptions lines;
   IcpOptions icp;
   WarpOptions warp;
@@ -45,12 +49,50 @@ struct StitchOptions {
   std::string Check() const;
 };
 
-// The stitched texture (margin cropped), or nothing when a check fails; `report` receives the
-// per-image figures and, on failure, "fallback" with the reason. Debug pictures go to
-// `debug_dir` when it is not empty.
+// Why a plane's stitching fell back to the overlay.
+enum class StitchFallback { kNone, kIcpResidual, kIcpRotation, kFoldovers, kWarpEnergy };
+const char* ToString(StitchFallback fallback);  // "none", "icp_residual", ...
+
+// What happened to one selected image (report.json: stitch.images[]).
+struct StitchImageReport {
+  std::string view;
+  size_t segments = 0, lol0 = 0;  // §5.1: segments inside the photo, LoL0 lines
+  IcpResult icp;
+  std::optional<ReferenceRegistration> reference;  // tried against the refined photos
+  std::optional<EdgeRegistration> edges;           // tried against B_i's edges
+  std::string registration;                        // what moved it: pose | reference | edges | icp
+  size_t lol1 = 0, lol1_boundary = 0, lol2_clusters = 0, reference_pairs = 0;
+  size_t matched_before_refinement = 0, dropped_tiny = 0, merged = 0, extended = 0, connected = 0;
+  size_t mesh_vertices = 0, mesh_triangles = 0;
+  WarpReport warp;
+  nlohmann::json ToJson() const;
+};
+
+// A plane's stitching, for report.json's "stitch".
+struct StitchReport {
+  double texel_px_scale = 0;
+  std::string detector;
+  int margin = 0;
+  PlaneRaster raster;  // the stitching frame, margin included
+  std::vector<StitchImageReport> images;
+  // The composite (absent after a fallback).
+  bool composed = false;
+  bool illumination_enabled = false;
+  IlluminationReport illumination;
+  double seam_step_unadjusted = 0;
+  SeamBrightness brightness_unadjusted, brightness_adjusted;
+  double cut_cost = 0;
+  BlendReport blend;
+  StitchFallback fallback = StitchFallback::kNone;
+  std::string fallback_detail;  // the image and the figure that failed
+  nlohmann::json ToJson() const;
+};
+
+// The stitched texture (margin cropped), or nothing when a check fails (report->fallback says
+// which). Debug pictures go to `debug_dir` when it is not empty.
 std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidates& candidates,
                                         const Selection& selection, const StitchOptions& options,
-                                        nlohmann::json* report,
+                                        StitchReport* report,
                                         const std::filesystem::path& debug_dir = {});
 
 }  // namespace twintex

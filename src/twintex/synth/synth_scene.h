@@ -29,14 +29,14 @@ struct SynthOptions {
   // "ground" (every photo 1.5-2 m above the ground; building and block presets).
   std::string capture = "mixed";
   bool occluders = true;
-  int buildings = 8;                // block preset
-  double facade_texel = 0.02;       // metres per texel of true facades and gt plane textures
+  int buildings = 8;           // block preset
+  double facade_texel = 0.02;  // metres per texel of true facades and gt plane textures
   int supersampling = 2;
   double holdout_fraction = 0.1;
-  double exposure_range = 0.3;      // exposure gain in [1 - r, 1 + r]
-  double white_balance_range = 0.1; // per-channel gain in [1 - r, 1 + r]
-  double vignetting = 0.25;         // brightness falls by this fraction at the image corners
-  double noise_sigma = 1.5;         // Gaussian sensor noise, digital numbers
+  double exposure_range = 0.3;       // exposure gain in [1 - r, 1 + r]
+  double white_balance_range = 0.1;  // per-channel gain in [1 - r, 1 + r]
+  double vignetting = 0.25;          // brightness falls by this fraction at the image corners
+  double noise_sigma = 1.5;          // Gaussian sensor noise, digital numbers
   int jpeg_quality = 95;
 
   // The preset's defaults (facade: 12 views 1600x1200; building: 40 views 2000x1500; block:

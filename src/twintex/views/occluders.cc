@@ -153,7 +153,8 @@ size_t FindPairOutliers(const std::vector<CellColours>& cells,
   const float kernel = static_cast<float>(-0.5 / (0.25 * o.threshold * o.threshold));
   auto density = [&](const Eigen::Vector3f& q) {
     double d = 0;
-    for (size_t j = 0; j < agreed.size(); j += step) d += std::exp(kernel * (q - agreed[j]).squaredNorm());
+    for (size_t j = 0; j < agreed.size(); j += step)
+      d += std::exp(kernel * (q - agreed[j]).squaredNorm());
     return d;
   };
   size_t flagged = 0;

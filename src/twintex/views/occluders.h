@@ -23,9 +23,9 @@ struct OccluderOptions {
 };
 
 struct OccluderReport {
-  size_t cells = 0;             // cells where a consensus was reached
-  size_t flagged_cells = 0;     // (candidate, cell) pairs far from the consensus, after the opening
-  size_t pair_cells = 0;        // cells two candidates see and disagree on, decided by colour rarity
+  size_t cells = 0;          // cells where a consensus was reached
+  size_t flagged_cells = 0;  // (candidate, cell) pairs far from the consensus, after the opening
+  size_t pair_cells = 0;     // cells two candidates see and disagree on, decided by colour rarity
   double removed_fraction = 0;  // texels taken from the candidates' masks, of their total
 };
 

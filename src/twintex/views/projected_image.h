@@ -17,8 +17,8 @@
 namespace twintex {
 
 struct ViewOptions {
-  double max_view_angle_deg = 85;          // views.max_angle_deg (filtering)
-  double max_texel_angle_deg = 75;         // views.max_angle_deg (per texel)
+  double max_view_angle_deg = 85;   // views.max_angle_deg (filtering)
+  double max_texel_angle_deg = 75;  // views.max_angle_deg (per texel)
   // views.max_grazing_angle_deg: texels seen at up to this angle (beyond max_texel_angle_deg)
   // are kept in ProjectedImage::grazing. View selection (§4) and stitching use only `mask`;
   // what no selected photo saw is then textured from the best grazing view (views/grazing_fill)
@@ -53,15 +53,15 @@ struct ProjectedImage {
   // on the plane, f sqrt(cos angle) / distance (the side of a square of the area one pixel's
   // footprint covers, inverted); 0 where the cell is not visible.
   cv::Mat resolution;
-  int resolution_cell = 1;  // texels per cell of `resolution`
+  int resolution_cell = 1;      // texels per cell of `resolution`
   double visible_fraction = 0;  // of the plane's area
   // Unit viewing direction, camera centre to where the view looks at the plane (the mean of
   // the plane samples in its frame).
   Eigen::Vector3d direction;
-  // Scene units per pixel where the view looks at the plane, along the viewing direction (the footprint's
-  // longer side): distance / (f cos angle), the angle's cosine at least 0.1.
+  // Scene units per pixel where the view looks at the plane, along the viewing direction (the
+  // footprint's longer side): distance / (f cos angle), the angle's cosine at least 0.1.
   double gsd = 0;
-  bool pose_refined = false;    // the photo's pose was refined to the proxy's edges (stitch/)
+  bool pose_refined = false;  // the photo's pose was refined to the proxy's edges (stitch/)
 };
 
 struct PlaneCandidates {

@@ -42,7 +42,8 @@ std::vector<double> PhotoConsistency(const PlaneCandidates& c, int cell) {
   std::vector<int> count(n, 0);
   for (int gy = 0; gy < gh; ++gy)
     for (int gx = 0; gx < gw; ++gx) {
-      const cv::Rect rect = cv::Rect(gx * cell, gy * cell, cell, cell) & cv::Rect(0, 0, c.raster.width, c.raster.height);
+      const cv::Rect rect = cv::Rect(gx * cell, gy * cell, cell, cell) &
+                            cv::Rect(0, 0, c.raster.width, c.raster.height);
       std::vector<Eigen::Vector3d> colours;
       std::vector<size_t> who;
       for (size_t i = 0; i < n; ++i) {
@@ -83,7 +84,8 @@ std::vector<double> PhotoConsistency(const PlaneCandidates& c, int cell) {
 }
 
 // D_c: mean normalised colour difference on the overlap with the selected views' composite.
-double ColourDifference(const ProjectedImage& p, const cv::Mat& composite, const cv::Mat& composite_mask) {
+double ColourDifference(const ProjectedImage& p, const cv::Mat& composite,
+                        const cv::Mat& composite_mask) {
   const cv::Mat overlap = p.mask & composite_mask;
   if (cv::countNonZero(overlap) == 0) return -1;  // no overlap
   cv::Mat diff;
@@ -112,7 +114,8 @@ Selection SelectViews(const PlaneCandidates& c, const SelectOptions& o) {
     // its shadows, things in front), so the oblique photos won (docs/view_selection.md).
     for (size_t i = 0; i < n; ++i) G[i] = c.images[i].gsd > 0 ? 1 / c.images[i].gsd : 0;
   }
-  const double gmax = *std::max_element(G.begin(), G.end()), cmax = *std::max_element(C.begin(), C.end());
+  const double gmax = *std::max_element(G.begin(), G.end()),
+               cmax = *std::max_element(C.begin(), C.end());
   for (size_t i = 0; i < n; ++i) {
     G[i] = gmax > 0 ? G[i] / gmax : 0;
     C[i] = cmax > 0 ? C[i] / cmax : 0;
@@ -137,14 +140,16 @@ Selection SelectViews(const PlaneCandidates& c, const SelectOptions& o) {
       st.gradient = G[i];
       st.consistency = C[i];
       st.incremental = inc / unobserved;
-      const double dc = selected_dirs.empty() ? -1 : ColourDifference(c.images[i], composite, observed);
+      const double dc =
+          selected_dirs.empty() ? -1 : ColourDifference(c.images[i], composite, observed);
       st.q_smooth = dc < 0 ? 1.0 : 1.0 - dc;
       st.q_photo = (o.lambda_gradient * G[i] + o.lambda_consistency * C[i]) * st.incremental +
                    o.lambda_smooth * st.q_smooth;
       // Q_persp (Eq. 4): against the inverse normal, then the selected directions.
       const Eigen::Vector3d& v = c.images[i].direction;
       double dsum = 2 / M_PI * std::acos(std::clamp(v.dot(-c.raster.normal), -1.0, 1.0));
-      for (const auto& u : selected_dirs) dsum += 1 / M_PI * std::acos(std::clamp(v.dot(u), -1.0, 1.0));
+      for (const auto& u : selected_dirs)
+        dsum += 1 / M_PI * std::acos(std::clamp(v.dot(u), -1.0, 1.0));
       st.q_persp = 1 - dsum / (selected_dirs.size() + 1);
       st.q = st.q_photo + o.lambda_persp * st.q_persp;
       if (best < 0 || st.q > best_step.q) {
