@@ -58,11 +58,14 @@ struct Refined {
   size_t views = 0;
 };
 
-Refined RefineSynthetic(double noise_deg, double noise_dist) {
+Refined RefineSynthetic(double noise_deg, double noise_dist, double proxy_error = 0,
+                        bool tie_points = true) {
   test::TempDir tmp;
   synth::SynthOptions o = test::SmallPreset("building", 800, 600, 12);
   o.pose_noise_deg = noise_deg;
   o.pose_noise_dist = noise_dist;
+  o.proxy_error = proxy_error;
+  o.proxy_tilt_deg = proxy_error > 0 ? 1 : 0;
   o.supersampling = 1;
   synth::WriteSynthScene(o, tmp.path());
   Scene scene = LoadScene(ResolveSceneFolder(tmp.path()));
@@ -73,8 +76,10 @@ Refined RefineSynthetic(double noise_deg, double noise_dist) {
   PhotoCache photos(scene, 1 << 30);
   Refined r;
   r.views = scene.views.size();
+  PoseRefinementOptions options;
+  options.check_tie_points = tie_points;
   r.results = RefinePoses(&scene, planes, occluders, std::vector<bool>(scene.views.size(), false),
-                          &photos, EdgeRegistrationOptions(), PoseRefinementOptions());
+                          &photos, EdgeRegistrationOptions(), options);
   for (const PoseRefinement& p : r.results) {
     const View& refined = scene.views[p.view_index];
     const View& original = input.views[p.view_index];
@@ -118,6 +123,24 @@ TEST(PoseRefinementTest, KeepsCorrectPoses) {
     if (p.accepted) {
       EXPECT_LT(p.shift_px, 0.6) << p.view;
     }
+}
+
+// Exact photos and a proxy 0.15 m off (a modelled proxy): a photo pulled onto the proxy's
+// edges would leave where its own tie points put it; every such refinement is refused.
+TEST(PoseRefinementTest, TiePointsRefuseAPullOntoAProxyThatIsOff) {
+  const Refined r = RefineSynthetic(0, 0, 0.15);
+  // The photos the edge criteria alone would move (checked against their tie points): all of
+  // them, exact as they are, refused.
+  size_t checked = 0;
+  for (const PoseRefinement& p : r.results) {
+    if (p.tie_points == 0) continue;
+    ++checked;
+    EXPECT_TRUE(p.refused_by_tie_points) << p.view;
+    EXPECT_FALSE(p.accepted) << p.view;
+    EXPECT_GT(p.tie_error_after_px, p.tie_error_before_px + 0.5) << p.view;
+  }
+  EXPECT_GE(checked, 1u);
+  EXPECT_TRUE(r.after.empty());
 }
 
 TEST(PoseRefinementTest, OptionsCheck) {

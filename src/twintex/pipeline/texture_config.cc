@@ -164,12 +164,15 @@ TextureConfig ParseTextureConfig(std::string_view yaml, const fs::path& path) {
     get("stitch", "guard", &c.stitch.guard.enabled);
     get("stitch", "guard_window", &c.stitch.guard.window);
     get("stitch", "guard_min_texels", &c.stitch.guard.min_texels);
+    get("stitch", "guard_min_gain", &c.stitch.guard.min_gain);
     get("registration", "max_shift", &c.stitch.edges.max_shift);
     get("registration", "max_rotation_deg", &c.stitch.edges.max_rotation_deg);
     get("registration", "shift_prior", &c.stitch.edges.shift_prior);
     get("registration", "min_contrast", &c.stitch.edges.min_contrast);
     get("registration", "single_edge_max_shift", &c.stitch.edges.single_edge_max_shift);
     get("registration", "refine_poses", &c.poses.enabled);
+    get("registration", "pose_tie_points", &c.poses.check_tie_points);
+    get("registration", "pose_min_tie_points", &c.poses.min_tie_points);
     get("registration", "refined_max_shift", &c.stitch.refined_max_shift);
     get("registration", "pose_max_shift", &c.poses.max_shift);
     get("registration", "pose_max_side", &c.poses.max_side);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <set>
+#include <unordered_map>
 
 #include "twintex/core/progress.h"
 #include "twintex/core/subpixel.h"
@@ -22,6 +23,7 @@ std::string PoseRefinementOptions::Check() const {
   if (min_edges < 1) return "registration.pose_min_edges must be >= 1";
   if (!(min_agreement >= 0 && min_agreement <= 1) || !(min_agreement_gain >= 0))
     return "registration.pose_min_agreement must be in [0, 1], pose_min_agreement_gain >= 0";
+  if (min_tie_points < 1) return "registration.pose_min_tie_points must be >= 1";
   return {};
 }
 
@@ -42,6 +44,10 @@ nlohmann::json ToJson(const PoseRefinement& r) {
           {"informative_fraction", r.informative_fraction},
           {"agreement_before", r.agreement_before},
           {"agreement_after", r.agreement_after},
+          {"tie_points", r.tie_points},
+          {"tie_error_before_px", r.tie_error_before_px},
+          {"tie_error_after_px", r.tie_error_after_px},
+          {"refused_by_tie_points", r.refused_by_tie_points},
           {"accepted", r.accepted},
           // The refined pose in COLMAP's convention (images.txt: world to camera).
           {"qvec", {q.w(), q.x(), q.y(), q.z()}},
@@ -251,10 +257,32 @@ void FitPose(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vec
   *dt = q.tail<3>();
 }
 
+// Median reprojection error (px) of the view's tie points with rotation R and translation t.
+double MedianTieError(const View& view, const Camera& camera, const Eigen::Matrix3d& R,
+                      const Eigen::Vector3d& t,
+                      const std::unordered_map<int64_t, Eigen::Vector3d>& points, size_t* count) {
+  View posed = view;
+  posed.R = R;
+  posed.t = t;
+  std::vector<double> errors;
+  for (const View::Point2D& ob : view.points2d) {
+    if (ob.point3d_id < 0) continue;
+    const auto it = points.find(ob.point3d_id);
+    if (it == points.end()) continue;
+    const auto px = posed.Project(camera, it->second);
+    if (px) errors.push_back((*px - ob.xy).norm());
+  }
+  *count = errors.size();
+  if (errors.empty()) return 0;
+  std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
+  return errors[errors.size() / 2];
+}
+
 PoseRefinement RefineView(View* view, const Camera& full, const std::vector<Edge3>& edges,
                           const RayCaster& occluders, PhotoCache* photos, size_t index,
                           const EdgeRegistrationOptions& registration,
-                          const PoseRefinementOptions& o) {
+                          const PoseRefinementOptions& o,
+                          const std::unordered_map<int64_t, Eigen::Vector3d>& points) {
   PoseRefinement out;
   out.view = view->name;
   out.R = view->R, out.t = view->t;
@@ -376,6 +404,18 @@ PoseRefinement RefineView(View* view, const Camera& full, const std::vector<Edge
     for (const Eigen::Vector3d& X : run) moved += (project(X) - before[k++]).norm();
   out.shift_px = moved / std::max<size_t>(1, k) * out.reduction;
   out.rotation_deg = Eigen::AngleAxisd(R * view->R.transpose()).angle() * 180 / M_PI;
+  if (out.accepted && o.check_tie_points) {
+    size_t n = 0;
+    const double before = MedianTieError(*view, full, view->R, view->t, points, &n);
+    const double after = MedianTieError(*view, full, R, t, points, &n);
+    if (static_cast<int>(n) >= o.min_tie_points) {
+      out.tie_points = n;
+      out.tie_error_before_px = before;
+      out.tie_error_after_px = after;
+      out.refused_by_tie_points = after > before;
+      out.accepted = !out.refused_by_tie_points;
+    }
+  }
   if (!out.accepted) return out;
   view->R = out.R = R;
   view->t = out.t = t;
@@ -395,12 +435,14 @@ std::vector<PoseRefinement> RefinePoses(Scene* scene, const std::vector<Plane>& 
   std::vector<size_t> todo;
   for (size_t i = 0; i < scene->views.size(); ++i)
     if (!excluded[i] && !scene->views[i].image_path.empty()) todo.push_back(i);
+  std::unordered_map<int64_t, Eigen::Vector3d> points;
+  for (const Point3D& p : scene->points3d) points[static_cast<int64_t>(p.id)] = p.xyz;
   std::vector<PoseRefinement> out(todo.size());
   Progress progress("texture: poses", todo.size(), "photos");
   tbb::parallel_for(size_t(0), todo.size(), [&](size_t k) {
     View& view = scene->views[todo[k]];
     out[k] = RefineView(&view, scene->CameraOf(view), edges, occluders, photos, todo[k],
-                        registration, o);
+                        registration, o, points);
     out[k].view_index = todo[k];
     out[k].t = scene->WorldTranslation(view);
     progress.Step();

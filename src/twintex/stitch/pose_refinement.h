@@ -42,6 +42,14 @@ struct PoseRefinementOptions {
   double min_agreement = 0.5;
   int min_edges = 6;  // registration.pose_min_edges: edges with a clear peak, at least
   double min_agreement_gain = 0.1;
+  // registration.pose_tie_points: a refined pose is also refused where the photo's own tie
+  // points (COLMAP points3D observed in it) reproject worse with it than with the original
+  // pose: the proxy's edges then pull the photo away from where the other photos put it (a
+  // modelled proxy is off by decimetres; the photos are calibrated to each other). Needs at
+  // least pose_min_tie_points observations; with fewer (or a calibration without points) only
+  // the edge criteria decide.
+  bool check_tie_points = true;
+  int min_tie_points = 20;
   std::string Check() const;
 };
 
@@ -62,6 +70,11 @@ struct PoseRefinement {
   // pose puts the edge.
   int informative_edges = 0;
   double informative_fraction = 0, agreement_before = 0, agreement_after = 0;
+  // The photo's tie points: how many, and their median reprojection error (px) with the
+  // original and the refined pose (0 observations: not checked).
+  size_t tie_points = 0;
+  double tie_error_before_px = 0, tie_error_after_px = 0;
+  bool refused_by_tie_points = false;
   bool accepted = false;                            // the refined pose was taken
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  // the refined pose, world to camera
   Eigen::Vector3d t = Eigen::Vector3d::Zero();

@@ -9,6 +9,7 @@ namespace twintex {
 std::string StitchGuardOptions::Check() const {
   if (window < 3 || window > 63) return "stitch.guard_window must be 3..63";
   if (min_texels < 0) return "stitch.guard_min_texels must be >= 0";
+  if (!(min_gain >= 0 && min_gain < 1)) return "stitch.guard_min_gain must be in [0, 1)";
   return {};
 }
 
@@ -91,10 +92,10 @@ StitchGuardResult GuardStitching(const PlaneCandidates& c, int margin, const Pla
         r.texels);
     return r;
   }
-  r.keep_stitched = r.stitched > r.overlay;
+  r.keep_stitched = r.stitched > r.overlay + o.min_gain;
   r.reason = r.keep_stitched ? "agrees better with the photos that did not give the texels"
-                             : "the overlay agrees better with the photos that did not give the "
-                               "texels";
+                             : "does not agree clearly better than the overlay with the photos "
+                               "that did not give the texels";
   return r;
 }
 

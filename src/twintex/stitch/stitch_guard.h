@@ -21,6 +21,10 @@ struct StitchGuardOptions {
   // stitch.guard_min_texels: compared texels (summed over the photos) below which there is no
   // evidence either way and the overlay is kept.
   int min_texels = 2000;
+  // stitch.guard_min_gain: the stitched texture is kept only when its mean correlation beats
+  // the overlay's by at least this much (smaller differences are within the measure's noise
+  // across photos; the overlay moves nothing the photos did not put there).
+  double min_gain = 0.01;
   std::string Check() const;
 };
 
