@@ -30,19 +30,31 @@ ProjectedImage Candidate(const cv::Mat& truth, const cv::Rect& seen, const cv::R
   return p;
 }
 
+// A plane all inside its region, and its texture with nothing observed yet.
+PlaneCandidates WholePlane(cv::Size size) {
+  PlaneCandidates c;
+  c.region = cv::Mat(size, CV_8UC1, cv::Scalar(255));
+  return c;
+}
+
+PlaneTexture Unobserved(const PlaneCandidates& c) {
+  PlaneTexture t;
+  t.region = c.region.clone();
+  t.image = cv::Mat(c.region.size(), CV_8UC3, cv::Scalar::all(0));
+  t.observed = cv::Mat(c.region.size(), CV_8UC1, cv::Scalar(0));
+  return t;
+}
+
 TEST(GrazingFillTest, UnseenTexelsComeFromTheBestResolvingCandidateAtTheTexturesColours) {
   const cv::Size size(120, 80);
   const cv::Mat truth = Facade(size, 3);
-  PlaneCandidates c;
-  c.region = cv::Mat(size, CV_8UC1, cv::Scalar(255));
+  PlaneCandidates c = WholePlane(size);
   // The selected view saw the left half; two others see the right part at grazing angles,
   // the second more finely but 20 % darker (another exposure).
   c.images.push_back(Candidate(truth, {0, 0, 60, 80}, {0, 0, 60, 80}, 100, 1.0));
   c.images.push_back(Candidate(truth, {0, 0, 0, 0}, {40, 0, 80, 80}, 50, 1.0));
   c.images.push_back(Candidate(truth, {0, 0, 0, 0}, {40, 0, 70, 80}, 80, 0.8));
-  PlaneTexture t;
-  t.region = c.region.clone();
-  t.image = cv::Mat(size, CV_8UC3, cv::Scalar::all(0));
+  PlaneTexture t = Unobserved(c);
   t.observed = c.images[0].mask.clone();
   truth.copyTo(t.image, t.observed);
   t.source = cv::Mat(size, CV_16S, cv::Scalar(-1));
@@ -66,15 +78,11 @@ TEST(GrazingFillTest, UnseenTexelsComeFromTheBestResolvingCandidateAtTheTextures
 TEST(GrazingFillTest, OccludedTexelsAreNotTakenAndAFullTextureIsLeftAlone) {
   const cv::Size size(64, 64);
   const cv::Mat truth = Facade(size, 5);
-  PlaneCandidates c;
-  c.region = cv::Mat(size, CV_8UC1, cv::Scalar(255));
+  PlaneCandidates c = WholePlane(size);
   c.images.push_back(Candidate(truth, {0, 0, 0, 0}, {0, 0, 64, 64}, 10, 1.0));
   c.images[0].occluded = cv::Mat(size, CV_8UC1, cv::Scalar(0));
   c.images[0].occluded(cv::Rect(0, 0, 32, 64)).setTo(255);
-  PlaneTexture t;
-  t.region = c.region.clone();
-  t.image = cv::Mat(size, CV_8UC3, cv::Scalar::all(0));
-  t.observed = cv::Mat(size, CV_8UC1, cv::Scalar(0));
+  PlaneTexture t = Unobserved(c);
   const GrazingFillReport r = FillFromGrazingViews(&t, c, 0);
   EXPECT_NEAR(r.filled_fraction, 0.5, 1e-9);
   EXPECT_EQ(cv::countNonZero(t.observed(cv::Rect(0, 0, 32, 64))), 0);
