@@ -271,7 +271,7 @@ LineMatching MatchLines(const ImageLines& lines, const Registration& reg, const 
                              f.th.cluster_min_length),
                   reg.T);
   // D_l: the paper's 10 px allows for ICP's residual; after the edge registration a line more
-  // than a few px from B_i or from a stitched line is another line (measured: #5 note).
+  // than a few px from B_i or from a stitched line is another line (bench/RESULTS.md, stitching).
   const double match_distance =
       reg.fixed || reg.by_edges ? o.registered_match_distance : f.th.match_distance;
   m.lol1 = MatchBoundary(registered, f.boundary, o.lines.match_angle_deg, match_distance,

@@ -25,7 +25,7 @@
 namespace twintex {
 
 struct StitchOptions {
-  bool enabled = true;            // stitch.enabled: false gives the overlay of §4 (issue #4)
+  bool enabled = true;            // stitch.enabled: false gives the overlay of §4
   double margin_fraction = 0.05;  // stitch.margin_fraction: of B_i's bounding-box diagonal
   double blend_strip = 20;        // blend.strip_width (px, scaled like the line thresholds)
   double max_icp_rms_fraction =
