@@ -175,7 +175,9 @@ TEST_F(HardeningTest, ImageHeadersBeyondTheLimitAndTruncatedImages) {
     test::CopyTree(scene_, copy);
     WriteText(copy / "images/0001.jpg", bytes);
     const auto r = RunCli("texture " + copy.string() + " --out " + (tmp_ / ("t_" + name)).string());
-    ExpectError(r, "0001.jpg");
+    // A truncated photo is found when it is decoded, during the run: progress lines may come
+    // first on a slow machine (seen under the sanitizers).
+    ExpectError(r, "0001.jpg", /*after_progress=*/name == "cut");
     EXPECT_FALSE(fs::exists(tmp_ / ("t_" + name)));
   }
   // Another format OpenCV could guess (a DICOM header: its reader crashed on this one).
