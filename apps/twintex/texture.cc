@@ -353,10 +353,12 @@ void RegisterTexture(CLI::App* app) {
               coverage = st.coverage_after;
             }
             r["coverage_selected"] = coverage;
+            // The polygon's texels (the margin lies outside it): the denominator of the
+            // fractions below.
+            const double region_texels = std::max(1, cv::countNonZero(candidates.region));
             for (size_t j = 0; j < candidates.images.size(); ++j) {
               const ProjectedImage& p = candidates.images[j];
               const double strict = cv::countNonZero(p.mask);
-              const double region_texels = std::max(1, cv::countNonZero(candidates.region));
               r["candidate_views"].push_back(
                   {{"view", p.name},
                    {"angle_deg",
@@ -390,7 +392,6 @@ void RegisterTexture(CLI::App* app) {
             // views.max_grazing_angle_deg): photo texture, not inpainting.
             const GrazingFillReport fill =
                 FillFromGrazingViews(&texture, candidates, candidates.margin);
-            const double region_texels = std::max(1, cv::countNonZero(texture.region));
             r["grazing_fill"] = {{"filled_fraction", fill.filled_fraction},
                                  {"photos", fill.photos}};
             r["photo_textured_fraction"] =
