@@ -63,9 +63,9 @@ std::string CacheKey(const TextureConfig& c, const Scene& scene, const std::vect
 }
 
 void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCandidates& c,
-                        const Selection& s, const PlaneTexture& t) {
+                        const Selection& s, const SelectOptions& o, const PlaneTexture& t) {
   const PlaneTexture overlay =
-      ComposeOverlay(plane, c, s);  // the candidates' raster (margin included)
+      ComposeOverlay(plane, c, s, o);  // the candidates' raster (margin included)
   fs::create_directories(dir);
   // Candidate coverage: how many candidates see each texel.
   cv::Mat count(c.region.size(), CV_32F, cv::Scalar(0));
@@ -370,8 +370,8 @@ void RegisterTexture(CLI::App* app) {
             }
             // §4's overlay, and §5.2's stitching where it agrees better with the photos that
             // did not give the texels (stitch/stitch_guard).
-            PlaneTexture texture =
-                CropMargin(ComposeOverlay(plane, candidates, selection), candidates.margin);
+            PlaneTexture texture = CropMargin(
+                ComposeOverlay(plane, candidates, selection, config.select), candidates.margin);
             bool stitched_kept = false;
             if (!selection.steps.empty() && config.stitch.enabled) {
               StitchReport stitch_report;
@@ -404,7 +404,8 @@ void RegisterTexture(CLI::App* app) {
               if (config.inpaint_enabled)
                 r["inpaint"] = InpaintPlaneTexture(&textures[k], config.inpaint);
               if (a->debug)
-                WriteDebugPictures(a->out / "debug", plane, candidates, selection, textures[k]);
+                WriteDebugPictures(a->out / "debug", plane, candidates, selection, config.select,
+                                   textures[k]);
             } else {
               spdlog::debug("plane {}: no view sees it", plane.id);
             }

@@ -78,6 +78,24 @@ TEST_F(StitchGuardTest, APhotoIsNeverItsOwnWitness) {
   EXPECT_FALSE(r.keep_stitched);
 }
 
+TEST_F(StitchGuardTest, OnlyTexelsBothTookFromTheSamePhotoAreCompared) {
+  // A third candidate gave the overlay's left half: there the two textures differ by which
+  // photo was taken, not by the stitching's warp, and the witnesses left are biased.
+  c_.images.push_back(c_.images[0]);
+  PlaneTexture overlay = Texture(truth_, 0);
+  overlay.source(cv::Rect(0, 0, 80, 120)).setTo(2);
+  const StitchGuardResult r =
+      GuardStitching(c_, 0, Texture(Shifted(truth_, 2.5), 0), overlay, StitchGuardOptions());
+  const StitchGuardResult whole = GuardStitching(c_, 0, Texture(Shifted(truth_, 2.5), 0),
+                                                 Texture(truth_, 0), StitchGuardOptions());
+  EXPECT_FALSE(r.keep_stitched);
+  EXPECT_GT(r.texels, 3000u);
+  // Both witnesses judge the right half only.
+  EXPECT_LT(r.texels, 0.6 * whole.texels);
+  EXPECT_GT(r.texels, 0.4 * whole.texels);
+  EXPECT_EQ(r.photos, 2);
+}
+
 TEST_F(StitchGuardTest, MarginIsCroppedFromTheCandidates) {
   // Candidates with a 10-texel margin around the textures.
   PlaneCandidates wide;

@@ -13,10 +13,13 @@
 
 namespace twintex {
 
-
-// Overlays the selected projections in reverse selection order (the first selected ends on top).
+// The plane's texture from its candidates' projections. select.compose "order": the selected
+// ones in reverse selection order (the first selected ends on top, the paper's overlay, §4);
+// "frontal": each texel from the candidate that sees it most frontally among those whose
+// resolution there is at least select.compose_min_resolution of the finest's, the selected
+// ones first on ties, no candidate giving less than select.compose_min_share of the plane.
 PlaneTexture ComposeOverlay(const Plane& plane, const PlaneCandidates& candidates,
-                            const Selection& selection);
+                            const Selection& selection, const SelectOptions& options = {});
 
 struct AtlasOptions {
   int max_texture_size = 8192;  // atlas page size limit

@@ -12,7 +12,7 @@ struct PlaneTexture {
   int plane = -1;
   PlaneRaster raster;  // local frame
   cv::Mat image;       // CV_8UC3
-  cv::Mat observed;    // CV_8UC1, texels some selected view saw
+  cv::Mat observed;    // CV_8UC1, texels a photo gave
   cv::Mat region;      // CV_8UC1, texels inside the plane polygon
   cv::Mat inpainted;   // CV_8UC1, texels filled by inpainting (§5.3); empty: none
   // CV_16S: the candidate (index into PlaneCandidates::images) whose photo gave the texel, -1

@@ -46,7 +46,12 @@ StitchGuardResult GuardStitching(const PlaneCandidates& c, int margin, const Pla
   StitchGuardResult r;
   const cv::Rect inner(margin, margin, stitched.image.cols, stitched.image.rows);
   const cv::Mat ls = Luminance(stitched.image), lo = Luminance(overlay.image);
-  const cv::Mat both = stitched.observed & overlay.observed & stitched.region;
+  // Only texels both textures took from the same photo: there the two differ by the stitching's
+  // warp alone. Where they took different photos, the witnesses left are the views neither
+  // chose (the more oblique ones), and their verdict on which photo is better is biased.
+  cv::Mat both = stitched.observed & overlay.observed & stitched.region;
+  if (!stitched.source.empty() && !overlay.source.empty())
+    both &= stitched.source == overlay.source;
   const double min_var = 2.0 * 2.0, full = 0.5 * o.window * o.window;
   double sum_s = 0, sum_o = 0;
   for (size_t j = 0; j < c.images.size(); ++j) {

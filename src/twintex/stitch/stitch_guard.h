@@ -39,8 +39,8 @@ struct StitchGuardResult {
 
 // Compares `stitched` and `overlay` (both cropped by `margin` texels from the candidates'
 // raster, with PlaneTexture::source) against every candidate over the texels that it sees, that
-// both textures observed and that it gave to neither, in local windows of texture detail
-// (the candidate's local standard deviation at least 2 grey levels).
+// both textures observed from the same photo and that it gave to neither, in local windows of
+// texture detail (the candidate's local standard deviation at least 2 grey levels).
 StitchGuardResult GuardStitching(const PlaneCandidates& candidates, int margin,
                                  const PlaneTexture& stitched, const PlaneTexture& overlay,
                                  const StitchGuardOptions& options);

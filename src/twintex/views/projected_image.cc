@@ -238,7 +238,7 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     const Camera cam = scene.CameraOf(v).UndistortedPinhole();
     const Eigen::Vector3d C = v.Center();
     cv::Mat grid(gh, gw, CV_8UC1, cv::Scalar(0)), wide_grid(gh, gw, CV_8UC1, cv::Scalar(0));
-    cv::Mat resolution(gh, gw, CV_32F, cv::Scalar(0));
+    cv::Mat resolution(gh, gw, CV_32F, cv::Scalar(0)), cos_angle(gh, gw, CV_32F, cv::Scalar(0));
     for (int gy = 0; gy < gh; ++gy)
       for (int gx = 0; gx < gw; ++gx) {
         const int c = std::min(gx * cell + cell / 2, R.width - 1),
@@ -260,6 +260,7 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
         if (cos_ray >= cos_texel) grid.at<uchar>(gy, gx) = 255;
         resolution.at<float>(gy, gx) =
             static_cast<float>(views[k].focal * std::sqrt(cos_ray) / dist);
+        cos_angle.at<float>(gy, gx) = static_cast<float>(cos_ray);
       }
     auto to_texels = [&](const cv::Mat& g) {
       cv::Mat m;
@@ -327,6 +328,7 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     p.mask = mask;
     p.grazing = wide;
     p.resolution = resolution;
+    p.cos_angle = cos_angle;
     p.resolution_cell = cell;
     p.visible_fraction = fraction;
     p.direction = (views[k].looked_at - C).normalized();

@@ -53,7 +53,10 @@ struct ProjectedImage {
   // on the plane, f sqrt(cos angle) / distance (the side of a square of the area one pixel's
   // footprint covers, inverted); 0 where the cell is not visible.
   cv::Mat resolution;
-  int resolution_cell = 1;      // texels per cell of `resolution`
+  // CV_32F, per visibility cell: the cosine of the angle between the ray to the cell and the
+  // plane's normal (how frontally the photo sees it); 0 where the cell is not visible.
+  cv::Mat cos_angle;
+  int resolution_cell = 1;      // texels per cell of `resolution` and `cos_angle`
   double visible_fraction = 0;  // of the plane's area
   // Unit viewing direction, camera centre to where the view looks at the plane (the mean of
   // the plane samples in its frame).

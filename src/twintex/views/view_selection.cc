@@ -13,6 +13,11 @@ std::string SelectOptions::Check() const {
   if (consistency_cell < 1) return "select.consistency_cell must be >= 1";
   if (resolution != "sampling" && resolution != "gradient")
     return "select.resolution must be sampling or gradient";
+  if (compose != "frontal" && compose != "order") return "select.compose must be frontal or order";
+  if (!(compose_min_resolution >= 0 && compose_min_resolution <= 1))
+    return "select.compose_min_resolution must be in [0, 1]";
+  if (!(compose_min_share >= 0 && compose_min_share < 1))
+    return "select.compose_min_share must be in [0, 1)";
   return {};
 }
 

@@ -19,6 +19,17 @@ struct SelectOptions {
   // per metre on the plane, 1 / ProjectedImage::gsd) or "gradient" (the paper's: the mean
   // gradient magnitude of the projected region).
   std::string resolution = "sampling";
+  // select.compose, which view gives a texel that several see: "frontal" (ours: of all the
+  // candidates, the one that sees it most frontally among those within compose_min_resolution
+  // of the finest there) or "order" (the paper's overlay of the selected views, the first
+  // selected on top, §4). The proxy flattens
+  // relief and is off by decimetres; a texel's misplacement in other views grows with the
+  // tangent of the angle its photo saw it at (docs/view_selection.md).
+  std::string compose = "frontal";
+  double compose_min_resolution = 0.5;  // of the finest view's pixels per metre at the texel
+  // A view that would give less than this share of the plane's texels gives none (a seam costs
+  // more than such a sliver gains); its texels go to the next best view.
+  double compose_min_share = 0.01;
   std::string Check() const;
 };
 

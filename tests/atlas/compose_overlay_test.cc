@@ -1,0 +1,128 @@
+// atlas/ComposeOverlay: which candidate's photo gives each texel of a plane.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "twintex/atlas/atlas.h"
+
+namespace twintex {
+namespace {
+
+constexpr int kCell = 4;
+
+// A candidate that sees `seen` of a 120 x 80 plane in one flat colour (so that the texture
+// shows which photo gave a texel), at `resolution` pixels per metre and `cos_angle`.
+ProjectedImage Candidate(const cv::Rect& seen, float resolution, float cos_angle, uchar colour) {
+  const cv::Size size(120, 80), cells(size.width / kCell, size.height / kCell);
+  ProjectedImage p;
+  p.image = cv::Mat(size, CV_8UC3, cv::Scalar::all(colour));
+  p.mask = cv::Mat(size, CV_8UC1, cv::Scalar(0));
+  p.mask(seen).setTo(255);
+  p.resolution_cell = kCell;
+  p.resolution = cv::Mat(cells, CV_32F, cv::Scalar(resolution));
+  p.cos_angle = cv::Mat(cells, CV_32F, cv::Scalar(cos_angle));
+  return p;
+}
+
+Selection Selected(std::initializer_list<size_t> candidates) {
+  Selection s;
+  for (size_t j : candidates) s.steps.push_back({.candidate = j});
+  return s;
+}
+
+int TexelsFrom(const PlaneTexture& t, int candidate) {
+  return cv::countNonZero(t.source == candidate);
+}
+
+class ComposeOverlayTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    c_.region = cv::Mat(80, 120, CV_8UC1, cv::Scalar(255));
+    plane_.id = 7;
+  }
+  Plane plane_;
+  PlaneCandidates c_;
+  const cv::Rect whole_{0, 0, 120, 80};
+};
+
+TEST_F(ComposeOverlayTest, OrderPutsTheFirstSelectedOnTop) {
+  c_.images = {Candidate(whole_, 100, 0.6f, 50), Candidate(whole_, 100, 0.95f, 200)};
+  SelectOptions o;
+  o.compose = "order";
+  const PlaneTexture t = ComposeOverlay(plane_, c_, Selected({0, 1}), o);
+  EXPECT_EQ(t.plane, 7);
+  EXPECT_EQ(TexelsFrom(t, 0), 120 * 80);
+  EXPECT_EQ(t.image.at<cv::Vec3b>(40, 60)[0], 50);
+}
+
+TEST_F(ComposeOverlayTest, FrontalTakesTheMostFrontalViewOfAsFineAResolution) {
+  // Candidate 0 was selected first but sees the plane at 53 degrees; candidate 1 sees the
+  // right two thirds at 18 degrees and as finely; candidate 2, not selected, sees the left
+  // third frontally but at a third of the resolution.
+  c_.images = {Candidate(whole_, 100, 0.6f, 50), Candidate({40, 0, 80, 80}, 100, 0.95f, 200),
+               Candidate({0, 0, 40, 80}, 33, 1.0f, 120)};
+  const PlaneTexture t = ComposeOverlay(plane_, c_, Selected({0, 1}), SelectOptions());
+  EXPECT_EQ(TexelsFrom(t, 1), 80 * 80);
+  EXPECT_EQ(TexelsFrom(t, 0), 40 * 80);  // candidate 2 is below half the finest resolution
+  EXPECT_EQ(TexelsFrom(t, 2), 0);
+  EXPECT_EQ(t.image.at<cv::Vec3b>(40, 100)[0], 200);
+  EXPECT_EQ(t.image.at<cv::Vec3b>(40, 10)[0], 50);
+  EXPECT_EQ(cv::countNonZero(t.observed), 120 * 80);
+  // With no resolution bound, the frontal one wins the left third.
+  SelectOptions any;
+  any.compose_min_resolution = 0;
+  EXPECT_EQ(TexelsFrom(ComposeOverlay(plane_, c_, Selected({0, 1}), any), 2), 40 * 80);
+}
+
+TEST_F(ComposeOverlayTest, AnUnselectedCandidateGivesWhatItSeesBest) {
+  c_.images = {Candidate(whole_, 100, 0.6f, 50), Candidate({60, 0, 60, 80}, 120, 0.9f, 200)};
+  const PlaneTexture t = ComposeOverlay(plane_, c_, Selected({0}), SelectOptions());
+  // One selected view: the overlay is that view (selection decides what is seen).
+  EXPECT_EQ(TexelsFrom(t, 0), 120 * 80);
+  // Two selected (the same photo twice), the third seen finer and more frontally on the right.
+  PlaneCandidates three = c_;
+  three.images = {c_.images[0], c_.images[0], c_.images[1]};
+  const PlaneTexture two = ComposeOverlay(plane_, three, Selected({0, 1}), SelectOptions());
+  EXPECT_EQ(TexelsFrom(two, 2), 60 * 80);
+}
+
+TEST_F(ComposeOverlayTest, ASliverBelowTheMinimumShareGoesToTheNextBest) {
+  // Candidate 2 is the most frontal over one column of texels (0.8 % of the plane).
+  c_.images = {Candidate(whole_, 100, 0.8f, 50), Candidate({0, 0, 60, 80}, 100, 0.7f, 120),
+               Candidate({119, 0, 1, 80}, 100, 0.99f, 200)};
+  const PlaneTexture t = ComposeOverlay(plane_, c_, Selected({0, 1, 2}), SelectOptions());
+  EXPECT_EQ(TexelsFrom(t, 2), 0);
+  EXPECT_EQ(TexelsFrom(t, 0), 120 * 80);
+  SelectOptions keep;
+  keep.compose_min_share = 0;
+  EXPECT_EQ(TexelsFrom(ComposeOverlay(plane_, c_, Selected({0, 1, 2}), keep), 2), 80);
+}
+
+TEST_F(ComposeOverlayTest, ATexelOnlyADroppedSliverSawStaysPhotoTextured) {
+  // Candidate 1 alone sees the last column (0.8 % of the plane): it is dropped, and gives that
+  // column still.
+  c_.images = {Candidate({0, 0, 119, 80}, 100, 0.8f, 50),
+               Candidate({118, 0, 2, 80}, 100, 0.7f, 200)};
+  const PlaneTexture t = ComposeOverlay(plane_, c_, Selected({0, 1}), SelectOptions());
+  EXPECT_EQ(TexelsFrom(t, 1), 80);
+  EXPECT_EQ(t.image.at<cv::Vec3b>(40, 119)[0], 200);
+  EXPECT_EQ(t.image.at<cv::Vec3b>(40, 118)[0], 50);
+  EXPECT_EQ(TexelsFrom(t, -1), 0);
+  EXPECT_EQ(cv::countNonZero(t.observed), 120 * 80);
+}
+
+TEST(ComposeOptionsTest, CheckRejectsUnknownModesAndOutOfRangeBounds) {
+  SelectOptions o;
+  EXPECT_EQ(o.Check(), "");
+  o.compose = "front";
+  EXPECT_NE(o.Check(), "");
+  o = SelectOptions();
+  o.compose_min_resolution = 1.5;
+  EXPECT_NE(o.Check(), "");
+  o = SelectOptions();
+  o.compose_min_share = -0.1;
+  EXPECT_NE(o.Check(), "");
+}
+
+}  // namespace
+}  // namespace twintex
