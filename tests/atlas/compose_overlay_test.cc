@@ -86,29 +86,12 @@ TEST_F(ComposeOverlayTest, AnUnselectedCandidateGivesWhatItSeesBest) {
   EXPECT_EQ(TexelsFrom(two, 2), 60 * 80);
 }
 
-TEST_F(ComposeOverlayTest, ASliverBelowTheMinimumShareGoesToTheNextBest) {
-  // Candidate 2 is the most frontal over one column of texels (0.8 % of the plane).
-  c_.images = {Candidate(whole_, 100, 0.8f, 50), Candidate({0, 0, 60, 80}, 100, 0.7f, 120),
-               Candidate({119, 0, 1, 80}, 100, 0.99f, 200)};
-  const PlaneTexture t = ComposeOverlay(plane_, c_, Selected({0, 1, 2}), SelectOptions());
-  EXPECT_EQ(TexelsFrom(t, 2), 0);
-  EXPECT_EQ(TexelsFrom(t, 0), 120 * 80);
-  SelectOptions keep;
-  keep.compose_min_share = 0;
-  EXPECT_EQ(TexelsFrom(ComposeOverlay(plane_, c_, Selected({0, 1, 2}), keep), 2), 80);
-}
-
-TEST_F(ComposeOverlayTest, ATexelOnlyADroppedSliverSawStaysPhotoTextured) {
-  // Candidate 1 alone sees the last column (0.8 % of the plane): it is dropped, and gives that
-  // column still.
-  c_.images = {Candidate({0, 0, 119, 80}, 100, 0.8f, 50),
-               Candidate({118, 0, 2, 80}, 100, 0.7f, 200)};
-  const PlaneTexture t = ComposeOverlay(plane_, c_, Selected({0, 1}), SelectOptions());
-  EXPECT_EQ(TexelsFrom(t, 1), 80);
-  EXPECT_EQ(t.image.at<cv::Vec3b>(40, 119)[0], 200);
-  EXPECT_EQ(t.image.at<cv::Vec3b>(40, 118)[0], 50);
-  EXPECT_EQ(TexelsFrom(t, -1), 0);
-  EXPECT_EQ(cv::countNonZero(t.observed), 120 * 80);
+TEST_F(ComposeOverlayTest, TiesGoToTheEarlierSelected) {
+  // Two views alike in resolution and angle: the first selected gives the texel, whatever the
+  // candidates' order.
+  c_.images = {Candidate(whole_, 100, 0.8f, 50), Candidate(whole_, 100, 0.8f, 200)};
+  EXPECT_EQ(TexelsFrom(ComposeOverlay(plane_, c_, Selected({1, 0}), SelectOptions()), 1), 120 * 80);
+  EXPECT_EQ(TexelsFrom(ComposeOverlay(plane_, c_, Selected({0, 1}), SelectOptions()), 0), 120 * 80);
 }
 
 TEST(ComposeOptionsTest, CheckRejectsUnknownModesAndOutOfRangeBounds) {
@@ -118,9 +101,6 @@ TEST(ComposeOptionsTest, CheckRejectsUnknownModesAndOutOfRangeBounds) {
   EXPECT_NE(o.Check(), "");
   o = SelectOptions();
   o.compose_min_resolution = 1.5;
-  EXPECT_NE(o.Check(), "");
-  o = SelectOptions();
-  o.compose_min_share = -0.1;
   EXPECT_NE(o.Check(), "");
 }
 

@@ -5,6 +5,8 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "twintex/views/texel_source.h"
+
 #define STB_RECT_PACK_IMPLEMENTATION
 #include <stb/stb_rect_pack.h>
 
@@ -35,85 +37,18 @@ PlaneTexture ComposeOverlay(const Plane& plane, const PlaneCandidates& c, const 
     }
     return t;
   }
-  // Per texel, among all candidates (the selected ones first, in selection order, so that they
-  // win ties): the finest resolution of those that see it, then the most frontal of those
-  // within compose_min_resolution of it. A candidate that would give less than
-  // compose_min_share of the plane gives nothing (a seam costs more than such a sliver gains)
-  // and its texels go to the next best.
+  // Among all candidates, the selected ones first (in selection order) so that they win ties
+  // (views/texel_source).
   std::vector<size_t> order;
   for (const SelectionStep& st : s.steps) order.push_back(st.candidate);
   for (size_t j = 0; j < c.images.size(); ++j)
     if (std::find(order.begin(), order.end(), j) == order.end()) order.push_back(j);
-  const cv::Size size = c.region.size();
-  auto cell_value = [](const cv::Mat& grid, int cell, int x, int y) {
-    if (grid.empty()) return 0.0f;
-    return grid.at<float>(std::min(y / cell, grid.rows - 1), std::min(x / cell, grid.cols - 1));
-  };
-  cv::Mat finest(size, CV_32F, cv::Scalar(0));
-  for (size_t j : order) {
-    const ProjectedImage& p = c.images[j];
-    const int cell = std::max(1, p.resolution_cell);
-    for (int y = 0; y < size.height; ++y) {
-      const uchar* m = p.mask.ptr<uchar>(y);
-      float* f = finest.ptr<float>(y);
-      for (int x = 0; x < size.width; ++x)
-        if (m[x]) f[x] = std::max(f[x], cell_value(p.resolution, cell, x, y));
-    }
+  std::vector<cv::Mat> usable;
+  for (const ProjectedImage& p : c.images) {
+    usable.push_back(p.mask);
     t.observed |= p.mask;
   }
-  const double min_texels = o.compose_min_share * cv::countNonZero(c.region);
-  std::vector<bool> excluded(c.images.size(), false);
-  for (int round = 0; round < 4; ++round) {
-    cv::Mat best_cos(size, CV_32F, cv::Scalar(-1));
-    t.source.setTo(-1);
-    for (size_t j : order) {
-      if (excluded[j]) continue;
-      const ProjectedImage& p = c.images[j];
-      const int cell = std::max(1, p.resolution_cell);
-      for (int y = 0; y < size.height; ++y) {
-        const uchar* m = p.mask.ptr<uchar>(y);
-        const float* f = finest.ptr<float>(y);
-        float* b = best_cos.ptr<float>(y);
-        int16_t* src = t.source.ptr<int16_t>(y);
-        for (int x = 0; x < size.width; ++x) {
-          if (!m[x] || cell_value(p.resolution, cell, x, y) < o.compose_min_resolution * f[x])
-            continue;
-          const float cos_angle = cell_value(p.cos_angle, cell, x, y);
-          if (cos_angle > b[x]) b[x] = cos_angle, src[x] = static_cast<int16_t>(j);
-        }
-      }
-    }
-    // Drop the smallest contributor (one a round, so that the texels it frees can make another
-    // one large enough); stop when none is below the share.
-    int smallest = -1, smallest_count = 0;
-    for (size_t j : order) {
-      if (excluded[j]) continue;
-      const int n = cv::countNonZero(t.source == static_cast<int>(j));
-      if (n > 0 && n < min_texels && (smallest < 0 || n < smallest_count))
-        smallest = static_cast<int>(j), smallest_count = n;
-    }
-    if (smallest < 0) break;
-    excluded[smallest] = true;
-  }
-  // A texel only excluded candidates saw takes the finest of them (it stays photo-textured).
-  const cv::Mat orphan = t.observed & (t.source < 0);
-  if (cv::countNonZero(orphan) > 0) {
-    cv::Mat best(size, CV_32F, cv::Scalar(-1));
-    for (size_t j : order) {
-      const ProjectedImage& p = c.images[j];
-      const int cell = std::max(1, p.resolution_cell);
-      for (int y = 0; y < size.height; ++y) {
-        const uchar *m = p.mask.ptr<uchar>(y), *lost = orphan.ptr<uchar>(y);
-        float* b = best.ptr<float>(y);
-        int16_t* src = t.source.ptr<int16_t>(y);
-        for (int x = 0; x < size.width; ++x) {
-          if (!m[x] || !lost[x]) continue;
-          const float r = cell_value(p.resolution, cell, x, y);
-          if (r > b[x]) b[x] = r, src[x] = static_cast<int16_t>(j);
-        }
-      }
-    }
-  }
+  t.source = ChooseTexelSources(c, usable, order, o.compose_min_resolution);
   for (size_t j = 0; j < c.images.size(); ++j) {
     const cv::Mat from = t.source == static_cast<int>(j);
     if (cv::countNonZero(from) > 0) c.images[j].image.copyTo(t.image, from);

@@ -17,7 +17,7 @@ namespace twintex {
 // ones in reverse selection order (the first selected ends on top, the paper's overlay, §4);
 // "frontal": each texel from the candidate that sees it most frontally among those whose
 // resolution there is at least select.compose_min_resolution of the finest's, the selected
-// ones first on ties, no candidate giving less than select.compose_min_share of the plane.
+// ones first on ties (views/texel_source).
 PlaneTexture ComposeOverlay(const Plane& plane, const PlaneCandidates& candidates,
                             const Selection& selection, const SelectOptions& options = {});
 

@@ -158,7 +158,6 @@ TextureConfig ParseTextureConfig(std::string_view yaml, const fs::path& path) {
     get("select", "resolution", &c.select.resolution);
     get("select", "compose", &c.select.compose);
     get("select", "compose_min_resolution", &c.select.compose_min_resolution);
-    get("select", "compose_min_share", &c.select.compose_min_share);
     get("stitch", "enabled", &c.stitch.enabled);
     get("stitch", "margin_fraction", &c.stitch.margin_fraction);
     get("stitch", "max_icp_rms_fraction", &c.stitch.max_icp_rms_fraction);

@@ -16,8 +16,6 @@ std::string SelectOptions::Check() const {
   if (compose != "frontal" && compose != "order") return "select.compose must be frontal or order";
   if (!(compose_min_resolution >= 0 && compose_min_resolution <= 1))
     return "select.compose_min_resolution must be in [0, 1]";
-  if (!(compose_min_share >= 0 && compose_min_share < 1))
-    return "select.compose_min_share must be in [0, 1)";
   return {};
 }
 

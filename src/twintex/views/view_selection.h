@@ -27,9 +27,6 @@ struct SelectOptions {
   // tangent of the angle its photo saw it at (docs/view_selection.md).
   std::string compose = "frontal";
   double compose_min_resolution = 0.5;  // of the finest view's pixels per metre at the texel
-  // A view that would give less than this share of the plane's texels gives none (a seam costs
-  // more than such a sliver gains); its texels go to the next best view.
-  double compose_min_share = 0.01;
   std::string Check() const;
 };
 

@@ -1,0 +1,58 @@
+// views/texel_source: of the views that resolve a texel nearly as finely as the finest, the most
+// frontal one gives it.
+#include "twintex/views/texel_source.h"
+
+#include <gtest/gtest.h>
+
+namespace twintex {
+namespace {
+
+// A candidate over a 64 x 32 raster in 8-texel cells: resolution and cos_angle rise to the right
+// (slope per cell) from `resolution` and `cos_angle` at the left.
+ProjectedImage Candidate(float resolution, float resolution_slope, float cos_angle,
+                         float cos_slope) {
+  ProjectedImage p;
+  p.resolution_cell = 8;
+  p.resolution = cv::Mat(4, 8, CV_32F);
+  p.cos_angle = cv::Mat(4, 8, CV_32F);
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 8; ++x) {
+      p.resolution.at<float>(y, x) = resolution + resolution_slope * x;
+      p.cos_angle.at<float>(y, x) = cos_angle + cos_slope * x;
+    }
+  p.mask = cv::Mat(32, 64, CV_8UC1, cv::Scalar(255));
+  return p;
+}
+
+TEST(TexelSourceTest, TheMostFrontalOfNearlyTheFinestPerCell) {
+  PlaneCandidates c;
+  // 0: fine everywhere (100), oblique (0.5). 1: frontal (0.9), resolution 20 at the left rising
+  // by 10 per cell, so at least half of 100 from the fourth cell on.
+  c.images = {Candidate(100, 0, 0.5f, 0), Candidate(20, 10, 0.9f, 0)};
+  const std::vector<cv::Mat> usable = {c.images[0].mask, c.images[1].mask};
+  const cv::Mat s = ChooseTexelSources(c, usable, {0, 1}, 0.5);
+  ASSERT_EQ(s.type(), CV_16S);
+  for (int cell = 0; cell < 8; ++cell)
+    EXPECT_EQ(s.at<int16_t>(10, cell * 8 + 3), 20 + 10 * cell >= 50 ? 1 : 0) << "cell " << cell;
+  // Ratio 1: the finest alone.
+  EXPECT_EQ(cv::countNonZero(ChooseTexelSources(c, usable, {0, 1}, 1.0) == 0), 64 * 32);
+  // Ratio 0: the most frontal alone.
+  EXPECT_EQ(cv::countNonZero(ChooseTexelSources(c, usable, {0, 1}, 0.0) == 1), 64 * 32);
+}
+
+TEST(TexelSourceTest, OnlyUsableTexelsAndNoneWhereNoViewMay) {
+  PlaneCandidates c;
+  c.images = {Candidate(100, 0, 0.5f, 0), Candidate(100, 0, 0.9f, 0)};
+  cv::Mat left(32, 64, CV_8UC1, cv::Scalar(0)), right = left.clone();
+  left(cv::Rect(0, 0, 40, 32)).setTo(255);
+  right(cv::Rect(48, 0, 16, 32)).setTo(255);
+  const cv::Mat s = ChooseTexelSources(c, {left, right}, {0, 1}, 0.5);
+  EXPECT_EQ(cv::countNonZero(s == 0), 40 * 32);
+  EXPECT_EQ(cv::countNonZero(s == 1), 16 * 32);
+  EXPECT_EQ(cv::countNonZero(s == -1), 8 * 32);
+  // A candidate without usable texels (empty) takes no part.
+  EXPECT_EQ(cv::countNonZero(ChooseTexelSources(c, {left, cv::Mat()}, {0, 1}, 0.5) == 1), 0);
+}
+
+}  // namespace
+}  // namespace twintex
