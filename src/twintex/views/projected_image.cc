@@ -223,11 +223,7 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
         out.texel_limit = "memory";
   if (!out.texel_limit.empty())
     spdlog::debug("plane {}: texel {} (limited by {})", plane.id, texel, out.texel_limit);
-  // A whole number of visibility cells, so that the cells fall on the same texels with a margin
-  // (stitching) as without: a view that sees a plane barely is then a candidate in both.
-  const int cells =
-      static_cast<int>(std::ceil(o.margin_fraction * diagonal / texel / o.visibility_cell));
-  out.margin = cells * o.visibility_cell;
+  out.margin = static_cast<int>(std::ceil(o.margin_fraction * diagonal / texel));
   out.raster = MakePlaneRaster(plane, texel, out.margin);
   const PlaneRaster& R = out.raster;
   out.region = PlaneRegion(plane, R);
