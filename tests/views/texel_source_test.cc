@@ -28,30 +28,33 @@ TEST(TexelSourceTest, TheMostFrontalOfNearlyTheFinestPerCell) {
   PlaneCandidates c;
   // 0: fine everywhere (100), oblique (0.5). 1: frontal (0.9), resolution 20 at the left rising
   // by 10 per cell, so at least half of 100 from the fourth cell on.
+  c.region = cv::Mat(32, 64, CV_8UC1, cv::Scalar(255));
   c.images = {Candidate(100, 0, 0.5f, 0), Candidate(20, 10, 0.9f, 0)};
-  const std::vector<cv::Mat> usable = {c.images[0].mask, c.images[1].mask};
-  const cv::Mat s = ChooseTexelSources(c, usable, {0, 1}, 0.5);
+  const cv::Mat s = ChooseTexelSources(c, {0, 1}, 0.5);
   ASSERT_EQ(s.type(), CV_16S);
   for (int cell = 0; cell < 8; ++cell)
     EXPECT_EQ(s.at<int16_t>(10, cell * 8 + 3), 20 + 10 * cell >= 50 ? 1 : 0) << "cell " << cell;
   // Ratio 1: the finest alone.
-  EXPECT_EQ(cv::countNonZero(ChooseTexelSources(c, usable, {0, 1}, 1.0) == 0), 64 * 32);
+  EXPECT_EQ(cv::countNonZero(ChooseTexelSources(c, {0, 1}, 1.0) == 0), 64 * 32);
   // Ratio 0: the most frontal alone.
-  EXPECT_EQ(cv::countNonZero(ChooseTexelSources(c, usable, {0, 1}, 0.0) == 1), 64 * 32);
+  EXPECT_EQ(cv::countNonZero(ChooseTexelSources(c, {0, 1}, 0.0) == 1), 64 * 32);
 }
 
-TEST(TexelSourceTest, OnlyUsableTexelsAndNoneWhereNoViewMay) {
+TEST(TexelSourceTest, OnlySeenTexelsAndNoneWhereNoViewSees) {
   PlaneCandidates c;
+  c.region = cv::Mat(32, 64, CV_8UC1, cv::Scalar(255));
   c.images = {Candidate(100, 0, 0.5f, 0), Candidate(100, 0, 0.9f, 0)};
-  cv::Mat left(32, 64, CV_8UC1, cv::Scalar(0)), right = left.clone();
-  left(cv::Rect(0, 0, 40, 32)).setTo(255);
-  right(cv::Rect(48, 0, 16, 32)).setTo(255);
-  const cv::Mat s = ChooseTexelSources(c, {left, right}, {0, 1}, 0.5);
+  c.images[0].mask.setTo(0);
+  c.images[0].mask(cv::Rect(0, 0, 40, 32)).setTo(255);
+  c.images[1].mask.setTo(0);
+  c.images[1].mask(cv::Rect(48, 0, 16, 32)).setTo(255);
+  const cv::Mat s = ChooseTexelSources(c, {0, 1}, 0.5);
   EXPECT_EQ(cv::countNonZero(s == 0), 40 * 32);
   EXPECT_EQ(cv::countNonZero(s == 1), 16 * 32);
   EXPECT_EQ(cv::countNonZero(s == -1), 8 * 32);
-  // A candidate without usable texels (empty) takes no part.
-  EXPECT_EQ(cv::countNonZero(ChooseTexelSources(c, {left, cv::Mat()}, {0, 1}, 0.5) == 1), 0);
+  // A candidate that sees no texel takes no part.
+  c.images[1].mask.setTo(0);
+  EXPECT_EQ(cv::countNonZero(ChooseTexelSources(c, {0, 1}, 0.5) == 1), 0);
 }
 
 }  // namespace

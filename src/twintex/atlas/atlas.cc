@@ -43,12 +43,8 @@ PlaneTexture ComposeOverlay(const Plane& plane, const PlaneCandidates& c, const 
   for (const SelectionStep& st : s.steps) order.push_back(st.candidate);
   for (size_t j = 0; j < c.images.size(); ++j)
     if (std::find(order.begin(), order.end(), j) == order.end()) order.push_back(j);
-  std::vector<cv::Mat> usable;
-  for (const ProjectedImage& p : c.images) {
-    usable.push_back(p.mask);
-    t.observed |= p.mask;
-  }
-  t.source = ChooseTexelSources(c, usable, order, o.compose_min_resolution);
+  for (const ProjectedImage& p : c.images) t.observed |= p.mask;
+  t.source = ChooseTexelSources(c, order, o.compose_min_resolution);
   for (size_t j = 0; j < c.images.size(); ++j) {
     const cv::Mat from = t.source == static_cast<int>(j);
     if (cv::countNonZero(from) > 0) c.images[j].image.copyTo(t.image, from);

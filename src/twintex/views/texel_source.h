@@ -12,13 +12,12 @@
 
 namespace twintex {
 
-// Per texel, the index of the candidate that gives it (CV_16S, -1 where no candidate may).
-// `usable[j]` (CV_8UC1, the size of the result; empty: candidate j takes no part) holds the
-// texels candidate j may give. Of the usable views at a texel: the
-// finest ProjectedImage::resolution, then the largest ProjectedImage::cos_angle among those
-// at least `min_resolution_ratio` x that finest (select.compose_min_resolution), ties to the
+// Per texel of the candidates' raster, the index of the candidate that gives it (CV_16S, -1
+// where no candidate's mask holds it). Of the candidates that see a texel: the finest
+// ProjectedImage::resolution there, then the largest ProjectedImage::cos_angle among those at
+// least `min_resolution_ratio` x that finest (select.compose_min_resolution), ties to the
 // earlier in `order`.
-cv::Mat ChooseTexelSources(const PlaneCandidates& candidates, const std::vector<cv::Mat>& usable,
-                           const std::vector<size_t>& order, double min_resolution_ratio);
+cv::Mat ChooseTexelSources(const PlaneCandidates& candidates, const std::vector<size_t>& order,
+                           double min_resolution_ratio);
 
 }  // namespace twintex

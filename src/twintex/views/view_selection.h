@@ -22,9 +22,9 @@ struct SelectOptions {
   // select.compose, which view gives a texel that several see: "frontal" (ours: of all the
   // candidates, the one that sees it most frontally among those within compose_min_resolution
   // of the finest there) or "order" (the paper's overlay of the selected views, the first
-  // selected on top, §4). The proxy flattens
-  // relief and is off by decimetres; a texel's misplacement in other views grows with the
-  // tangent of the angle its photo saw it at (docs/view_selection.md).
+  // selected on top, §4). The proxy flattens relief and is off by decimetres; a texel's
+  // misplacement in other views grows with the tangent of the angle its photo saw it at
+  // (docs/view_selection.md).
   std::string compose = "frontal";
   double compose_min_resolution = 0.5;  // of the finest view's pixels per metre at the texel
   std::string Check() const;
