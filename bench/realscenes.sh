@@ -9,7 +9,10 @@
 # = black); cov = texeval coverage; gtPSNR = twintex eval's per-plane gt PSNR where the scene has
 # gt/ (with --proxy-error the gt planes are the truth seen onto planes that are off, a
 # diagnostic: docs/synth.md); truthLines = the truth's long straight lines the texture shows
-# (found/of) and the % of those within 0.5 px of straight (twintex eval, scenes with gt/).
+# (found/of) and the % of those within 0.5 px of straight (twintex eval, scenes with gt/);
+# heldLines = the held-out photos' long single straight edges (>= 200 px) found in the renders
+# (found/of) and the % of those within 0.5 px of straight (twintex eval, every scene: a seam
+# between misaligned photos breaks them).
 # The frontal baseline of a scene is kept in OUT and reused (it depends only on the scene).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -37,8 +40,8 @@ synth() {
   [[ -d "$OUT/scenes/$name" ]] || "$T" -q synth --preset building "$@" --out "$OUT/scenes/$name" >&2
 }
 
-printf "%-15s %-10s %8s %9s %8s %9s %8s %9s %6s %9s %11s\n" scene mode seconds evalPSNR evalSSIM \
-  texPSNR texSSIM gtPSNR cov photoTex truthLines
+printf "%-15s %-10s %8s %9s %8s %9s %8s %9s %6s %9s %11s %11s\n" scene mode seconds evalPSNR \
+  evalSSIM texPSNR texSSIM gtPSNR cov photoTex truthLines heldLines
 for name in "${SCENES[@]}"; do
   dir=$(scene_dir "$name")
   views=$(grep -v '^\s*$' "$dir/holdout.txt" | paste -sd,)
@@ -85,12 +88,13 @@ if os.path.exists(rep):
         photo = "%.3f" % (sum(p["photo_textured_fraction"] * p.get("area", 0) for p in planes) / area)
 f = lambda v, d=2: "n/a" if v is None else f"{v:.{d}f}"
 gt = e.get("planes_mean", {}).get("psnr")
-tl = e.get("truth_lines")
-lines = "n/a" if not tl else "%d/%d %s%%" % (tl["lines"], tl["truth_lines"],
-    f(100 * tl["straight_fraction"], 0) if tl.get("straight_fraction") is not None else "n/a")
+def lines_of(tl):
+    return "n/a" if not tl else "%d/%d %s%%" % (tl["lines"], tl["truth_lines"],
+        f(100 * tl["straight_fraction"], 0) if tl.get("straight_fraction") is not None else "n/a")
+lines, held = lines_of(e.get("truth_lines")), lines_of(e.get("held_out_lines"))
 print(f"{name:<15} {mode:<10} {f(float(secs), 1) if secs else 'n/a':>8} {f(e['mean']['psnr']):>9} "
       f"{f(e['mean']['ssim'], 4):>8} {f(t['psnr']):>9} {f(t['ssim'], 4):>8} {f(gt):>9} "
-      f"{f(t['coverage'], 3):>6} {photo:>9} {lines:>11}")
+      f"{f(t['coverage'], 3):>6} {photo:>9} {lines:>11} {held:>11}")
 PY
   done
   unset secs

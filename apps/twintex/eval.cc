@@ -126,6 +126,9 @@ void RegisterEval(CLI::App* app) {
     }
 
     const LineStraightness straightness = MeasureTextureLines(model);
+    std::vector<LineStraightness> per_view_lines;
+    for (const ViewMetrics& m : view_metrics) per_view_lines.push_back(m.lines);
+    const LineStraightness held_out_lines = CombineLineStraightness(per_view_lines);
     std::vector<LineStraightness> per_plane_lines;
     for (const PlaneMetrics& m : plane_metrics) per_plane_lines.push_back(m.truth_lines);
     const LineStraightness truth_lines = CombineLineStraightness(per_plane_lines);
@@ -216,6 +219,12 @@ void RegisterEval(CLI::App* app) {
         "within 0.5 px\n",
         straightness.lines, Fmt(straightness.rms_mean, 3), Fmt(straightness.rms_max, 3),
         Fmt(100 * straightness.straight_fraction, 1));
+    fmt::print(
+        "the held-out photos' straight long lines (>= {} px) in the renders: {} of {} found, RMS "
+        "from straight {} px (max {}), {}% within {} px\n",
+        kHeldOutLineScale * kHeldOutMinLineLength, held_out_lines.lines, held_out_lines.truth_lines,
+        Fmt(held_out_lines.rms_mean, 3), Fmt(held_out_lines.rms_max, 3),
+        Fmt(100 * held_out_lines.straight_fraction, 1), kHeldOutStraightPx);
     if (!plane_metrics.empty())
       fmt::print(
           "the truth's straight long lines in the output: {} of {} found, RMS from straight {} px "
@@ -232,6 +241,8 @@ void RegisterEval(CLI::App* app) {
                    {"ssim", num(mean(view_metrics, &ViewMetrics::ssim))},
                    {"textured_fraction", num(mean(view_metrics, &ViewMetrics::textured_fraction))}};
       j["texture_lines"] = ToJson(straightness, false);
+      j["held_out_lines"] = ToJson(held_out_lines, true, kHeldOutLineScale * kHeldOutMinLineLength);
+      j["held_out_lines"]["straight_within_px"] = kHeldOutStraightPx;
       if (!plane_metrics.empty()) j["truth_lines"] = ToJson(truth_lines, true);
       for (const auto& m : plane_metrics) j["planes"].push_back(ToJson(m));
       if (!plane_metrics.empty()) j["planes_mean"] = means_json(all_planes);

@@ -2,7 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "test_util.h"
 #include "twintex/eval/evaluate.h"
@@ -180,7 +182,33 @@ TEST(GroundCaptureTest, GroundSeenAtGrazingAnglesIsPhotoTextured) {
   }
   // The ground texels a training photo sees unoccluded by the true geometry (gt/truth.obj, which
   // the proxy lacks: trees, cars, recesses) at up to 88 degrees, in m^2 (every other texel of the
-  // gt seen mask, each counting for four).
+  // gt seen mask, each counting for four); and how many of those points fall on a texel of the
+  // ground's texture that is photo-textured (its observed mask in OUT/work, in the stitching
+  // frame of report.json less the margin). The point count does not depend on how the coarse
+  // ground texels (0.86 m) fall on the seen area's edges, as the area does.
+  const auto out_report = nlohmann::json::parse(test::ReadText(dir / "out" / "report.json"));
+  const nlohmann::json* ground = nullptr;
+  for (const auto& p : out_report["planes"])
+    if (std::abs(p["normal"][2].get<double>()) > 0.99 &&
+        (!ground || p["area"].get<double>() > (*ground)["area"].get<double>()))
+      ground = &p;
+  ASSERT_NE(ground, nullptr);
+  ASSERT_TRUE((*ground)["stitch"].contains("raster"));
+  const auto& frame = (*ground)["stitch"]["raster"];
+  const int margin = (*ground)["stitch"]["margin_texels"];
+  auto vec3 = [](const nlohmann::json& a) {
+    return Eigen::Vector3d(a[0].get<double>(), a[1].get<double>(), a[2].get<double>());
+  };
+  const Eigen::Vector3d corner = vec3(frame["corner"]), frame_u = vec3(frame["u"]),
+                        frame_v = vec3(frame["v"]);
+  const double texel = frame["texel"];
+  char observed_name[64];
+  std::snprintf(observed_name, sizeof observed_name, "plane_%04d_observed.png",
+                (*ground)["id"].get<int>());
+  const cv::Mat observed =
+      cv::imread((dir / "out" / "work" / observed_name).string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(observed.empty());
+  int seen_points = 0, photo_points = 0;
   const Scene s = LoadScene(ResolveSceneFolder(scene));
   const RayCaster truth(ReadMesh(scene / "gt" / "truth.obj"));
   const double cos88 = std::cos(88 * M_PI / 180);
@@ -202,11 +230,21 @@ TEST(GroundCaptureTest, GroundSeenAtGrazingAnglesIsPhotoTextured) {
                                            static_cast<float>(d))))
             continue;
           seen88 += 4 * g.raster.texel * g.raster.texel;
+          ++seen_points;
+          const int col = static_cast<int>(std::floor((X - corner).dot(frame_u) / texel)) - margin,
+                    row = static_cast<int>(std::floor(-(X - corner).dot(frame_v) / texel)) - margin;
+          if (col >= 0 && row >= 0 && col < observed.cols && row < observed.rows &&
+              observed.at<uchar>(row, col))
+            ++photo_points;
           break;
         }
       }
   }
   ASSERT_GT(seen88, 100.0);
+  EXPECT_GE(photo_points, 0.95 * seen_points)
+      << photo_points << " of " << seen_points << " seen ground points are photo-textured";
+  std::cerr << "ground: " << photo_points << " of " << seen_points
+            << " points seen at up to 88 degrees are photo-textured\n";
   auto ground_photo_area = [&](const char* run) {
     const auto report = nlohmann::json::parse(test::ReadText(dir / run / "report.json"));
     double best_area = 0, photo = 0;

@@ -167,3 +167,48 @@ TEST(EdgeDisplacementTest, PooledShiftWeightsPlanesByTheirEdges) {
 
 }  // namespace
 }  // namespace twintex
+
+namespace twintex {
+namespace {
+
+// The held-out photos' long straight edges in the render: the oracle's lines are found and
+// straight; breaking every chart of the texture with a step of a few texels half way across
+// (what a seam between two misaligned photos does) leaves fewer of them straight.
+TEST(HeldOutLinesTest, AStepInTheTextureBreaksThePhotosLines) {
+  test::TempDir dir, out;
+  synth::SynthOptions o = test::SmallPreset("facade", 800, 600, 6);
+  o.holdout_fraction = 0.34;
+  WriteSynthScene(o, dir.path());
+  auto eval = [&](const fs::path& model) {
+    const auto r =
+        test::RunCli("eval " + dir.path().string() + " --model " + model.string() + " --holdout " +
+                     (dir / "holdout.txt").string() + " --out " + (out / "m.json").string());
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("held-out photos' straight long lines"), std::string::npos) << r.out;
+    return nlohmann::json::parse(test::ReadText(out / "m.json"))["held_out_lines"];
+  };
+  const fs::path oracle = dir / "gt" / "oracle.glb";
+  const nlohmann::json best = eval(oracle);
+  ASSERT_GE(best["truth_lines"].get<int>(), 3) << best.dump();
+  EXPECT_GE(best["lines"].get<int>(), best["truth_lines"].get<int>() / 2) << best.dump();
+  EXPECT_GT(best["straight_fraction"].get<double>(), 0.8) << best.dump();
+  EXPECT_DOUBLE_EQ(best["straight_within_px"].get<double>(), 0.5);
+
+  TexturedModel stepped = ReadGlb(oracle);
+  for (cv::Mat& atlas : stepped.atlases) {
+    const int half = atlas.cols / 2, step = 8;
+    const cv::Mat right = atlas(cv::Rect(half, 0, atlas.cols - half, atlas.rows)).clone();
+    right(cv::Rect(0, 0, right.cols, right.rows - step))
+        .copyTo(atlas(cv::Rect(half, step, right.cols, right.rows - step)));
+  }
+  WriteGlb(dir / "stepped.glb", stepped);
+  const nlohmann::json worse = eval(dir / "stepped.glb");
+  EXPECT_EQ(worse["truth_lines"], best["truth_lines"]);  // the photos' lines, not the model's
+  EXPECT_LT(worse["lines"].get<double>() * worse["straight_fraction"].get<double>(),
+            0.8 * best["lines"].get<double>() * best["straight_fraction"].get<double>())
+      << best.dump() << "\n"
+      << worse.dump();
+}
+
+}  // namespace
+}  // namespace twintex

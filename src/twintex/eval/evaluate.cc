@@ -34,6 +34,9 @@ ViewMetrics EvaluateView(const Renderer& model, const Renderer* proxy, const Sce
   m.psnr = Psnr(render, photo, mask);
   m.ssim = Ssim(render, photo, mask);
   m.textured_fraction = cv::mean(r.textured, mask)[0];
+  m.lines = MeasureTruthLines(photo, render, mask & (r.textured >= 0.5f), kHeldOutLineScale,
+                              kHeldOutMinLineLength, kHeldOutStraightPx / kHeldOutLineScale);
+  m.lines.rms_mean *= kHeldOutLineScale, m.lines.rms_max *= kHeldOutLineScale;  // photo px
   if (!picture.empty()) {
     cv::Mat diff, masked_render = render.clone();
     cv::absdiff(render, photo, diff);
@@ -305,9 +308,9 @@ nlohmann::json MetricJson(double v) {
   return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
 }
 
-nlohmann::json ToJson(const LineStraightness& s, bool against_truth) {
+nlohmann::json ToJson(const LineStraightness& s, bool against_truth, double min_length_px) {
   const auto num = MetricJson;
-  nlohmann::json j = {{"min_length_px", 200},
+  nlohmann::json j = {{"min_length_px", min_length_px},
                       {"lines", s.lines},
                       {"rms_mean_px", num(s.rms_mean)},
                       {"rms_max_px", num(s.rms_max)},
@@ -323,6 +326,7 @@ nlohmann::json ToJson(const ViewMetrics& m) {
           {"ssim", num(m.ssim)},
           {"textured_fraction", num(m.textured_fraction)},
           {"mask_pixels", m.mask_pixels},
+          {"lines", ToJson(m.lines, true, kHeldOutLineScale * kHeldOutMinLineLength)},
           {"lpips", nullptr}};
 }
 

@@ -23,7 +23,19 @@ struct ViewMetrics {
   double psnr = 0, ssim = 0;
   double textured_fraction = 0;  // of the mask where the proxy is visible
   size_t mask_pixels = 0;
+  // The photo's long single straight edges and the same edges in the render
+  // (MeasureTruthLines with kHeldOutLineScale): the held-out photo is the truth, so this is
+  // defined on real scenes and where the proxy is off, and a step at a seam shows as a line
+  // that is not straight. RMS in photo pixels.
+  LineStraightness lines;
 };
+
+// MeasureTruthLines on a held-out photo: photo pixels per "output px" (so that the search
+// reaches +-6 px: a proxy off by decimetres moves a line by a few pixels between the photo and
+// any texture of it), the shortest line in those units, and the RMS (photo px) of a straight
+// line (a step of about 2 px half way is not).
+inline constexpr double kHeldOutLineScale = 2, kHeldOutMinLineLength = 100,
+                        kHeldOutStraightPx = 0.5;
 
 // Renders `model` from `view` and compares with its photo inside the mask where `proxy` (or the
 // model itself when null) is visible; untextured pixels count as black. Writes a side-by-side
@@ -108,7 +120,7 @@ nlohmann::json MetricJson(double value);
 
 nlohmann::json ToJson(const ViewMetrics& m);
 // `against_truth`: MeasureTruthLines figures (with the truth's line count and those missing).
-nlohmann::json ToJson(const LineStraightness& s, bool against_truth);
+nlohmann::json ToJson(const LineStraightness& s, bool against_truth, double min_length_px = 200);
 nlohmann::json ToJson(const PlaneMetrics& m);
 
 }  // namespace twintex

@@ -19,8 +19,8 @@ constexpr int kCell = 16, kBins = 9;
 
 }  // namespace
 
-double HogStructureSimilarity(const cv::Mat& result, const cv::Mat& truth, const cv::Mat& hole, double min_inside,
-                              size_t* cells) {
+double HogStructureSimilarity(const cv::Mat& result, const cv::Mat& truth, const cv::Mat& hole,
+                              double min_inside, size_t* cells) {
   cv::Mat ax, ay, bx, by;
   Gradients(result, &ax, &ay);
   Gradients(truth, &bx, &by);
@@ -45,7 +45,8 @@ double HogStructureSimilarity(const cv::Mat& result, const cv::Mat& truth, const
           vote(bx, by, hb);
         }
       double dot = 0, na = 0, nb = 0;
-      for (int k = 0; k < kBins; ++k) dot += ha[k] * hb[k], na += ha[k] * ha[k], nb += hb[k] * hb[k];
+      for (int k = 0; k < kBins; ++k)
+        dot += ha[k] * hb[k], na += ha[k] * ha[k], nb += hb[k] * hb[k];
       sum += (na == 0 && nb == 0) ? 1.0 : (na == 0 || nb == 0) ? 0.0 : dot / std::sqrt(na * nb);
       ++n;
     }
@@ -63,7 +64,8 @@ double SharpnessRatio(const cv::Mat& result, const cv::Mat& truth, const cv::Mat
   return t > 0 ? cv::mean(ma, hole)[0] / t : std::numeric_limits<double>::quiet_NaN();
 }
 
-InpaintMetrics MeasureInpainting(const cv::Mat& result, const cv::Mat& truth, const cv::Mat& hole_in) {
+InpaintMetrics MeasureInpainting(const cv::Mat& result, const cv::Mat& truth,
+                                 const cv::Mat& hole_in) {
   const cv::Mat hole = hole_in != 0;
   InpaintMetrics m;
   m.psnr = Psnr(result, truth, hole);

@@ -11,7 +11,8 @@ struct InpaintMetrics {
   double ssim = 0;       // luminance, Gaussian window sigma 1.5, mean inside the hole
   double structure = 0;  // mean cosine similarity of 9-bin HOG over 16x16 cells >= 75 % in the hole
   size_t cells = 0;      // cells counted in `structure`
-  double sharpness = 0;  // mean gradient magnitude of the result over that of the truth, in the hole
+  double sharpness =
+      0;  // mean gradient magnitude of the result over that of the truth, in the hole
 };
 
 // Unsigned orientation (0-180°) histograms of 9 bins, Sobel, magnitude-weighted, of the 16x16

@@ -143,13 +143,14 @@ cv::Mat ErodedUse(const cv::Mat& mask) {
 }
 
 // Adds one line's RMS to the running figures (finished by Finish).
-void AddLine(LineStraightness& s, double rms, double& sum, double& straight) {
+void AddLine(LineStraightness& s, double rms, double& sum, double& straight,
+             double straight_rms = 0.5) {
   ++s.lines;
   sum += rms;
   s.rms_max = std::max(s.rms_max, rms);
-  straight += rms <= 0.5;
+  straight += rms <= straight_rms;
 }
-// `sum`: of the lines' RMS; `straight`: how many are within 0.5 px.
+// `sum`: of the lines' RMS; `straight`: how many are within the straight limit.
 void Finish(LineStraightness& s, double sum, double straight) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   s.rms_mean = s.lines ? sum / s.lines : nan;
@@ -178,7 +179,7 @@ LineStraightness MeasureLineStraightness(const cv::Mat& image, const cv::Mat& ma
 }
 
 LineStraightness MeasureTruthLines(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
-                                   double texels_per_px, double min_length) {
+                                   double texels_per_px, double min_length, double straight_rms) {
   LineStraightness out;
   const double k = texels_per_px, band = 2.5 * k, search = 3 * k;
   const cv::Mat use = ErodedUse(mask), truth_gray = Gray(truth);
@@ -230,7 +231,7 @@ LineStraightness MeasureTruthLines(const cv::Mat& truth, const cv::Mat& output, 
       ++out.missing;
       continue;
     }
-    AddLine(out, RmsFromStraight(found) / k, sum, straight);
+    AddLine(out, RmsFromStraight(found) / k, sum, straight, straight_rms);
   }
   Finish(out, sum, straight);
   return out;

@@ -41,8 +41,10 @@ LineStraightness MeasureLineStraightness(const cv::Mat& image, const cv::Mat& ma
 // gives an RMS of h / 4. An edge the output shows along less than half the line is counted in
 // `missing`. `texels_per_px`: raster texels per output texel (the RMS and `min_length` are in
 // output texels). This measure has no floor of its own: on the truth itself every line is straight.
+// `straight_rms`: the RMS (output px) up to which a line counts as straight.
 LineStraightness MeasureTruthLines(const cv::Mat& truth, const cv::Mat& output, const cv::Mat& mask,
-                                   double texels_per_px, double min_length = 200);
+                                   double texels_per_px, double min_length = 200,
+                                   double straight_rms = 0.5);
 
 // Lines counted, their RMS weighted by count, the larger maximum.
 LineStraightness CombineLineStraightness(const std::vector<LineStraightness>& parts);

@@ -144,6 +144,7 @@ TextureConfig ParseTextureConfig(std::string_view yaml, const fs::path& path) {
     get("views", "texel_size", &c.views.texel_size);
     get("views", "max_texture_size", &c.views.max_texture_size);
     get("views", "visibility_cell", &c.views.visibility_cell);
+    get("views", "visibility_min_cells", &c.views.visibility_min_cells);
     get("views", "max_plane_memory_mb", &c.views.max_plane_memory_mb);
     get("views", "occluders", &c.occluders.enabled);
     get("views", "occluder_cell", &c.occluders.cell);

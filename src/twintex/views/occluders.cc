@@ -25,14 +25,14 @@ struct CellColours {
   std::vector<uint8_t> valid;
 };
 
-CellColours MeanPerCell(const ProjectedImage& p, int cell, int gw, int gh) {
+CellColours MeanPerCell(const cv::Mat& image, const cv::Mat& mask, int cell, int gw, int gh) {
   std::vector<Eigen::Vector3f> sum(static_cast<size_t>(gw) * gh, Eigen::Vector3f::Zero());
   std::vector<int> count(sum.size(), 0);
-  for (int r = 0; r < p.mask.rows; ++r) {
-    const uchar* m = p.mask.ptr<uchar>(r);
-    const cv::Vec3b* px = p.image.ptr<cv::Vec3b>(r);
+  for (int r = 0; r < mask.rows; ++r) {
+    const uchar* m = mask.ptr<uchar>(r);
+    const cv::Vec3b* px = image.ptr<cv::Vec3b>(r);
     const size_t row = static_cast<size_t>(r / cell) * gw;
-    for (int c = 0; c < p.mask.cols; ++c)
+    for (int c = 0; c < mask.cols; ++c)
       if (m[c]) {
         sum[row + c / cell] += Eigen::Vector3f(px[c][0], px[c][1], px[c][2]);
         ++count[row + c / cell];
@@ -44,8 +44,8 @@ CellColours MeanPerCell(const ProjectedImage& p, int cell, int gw, int gh) {
   for (int gy = 0; gy < gh; ++gy)
     for (int gx = 0; gx < gw; ++gx) {
       const size_t k = static_cast<size_t>(gy) * gw + gx;
-      const int area = (std::min((gx + 1) * cell, p.mask.cols) - gx * cell) *
-                       (std::min((gy + 1) * cell, p.mask.rows) - gy * cell);
+      const int area = (std::min((gx + 1) * cell, mask.cols) - gx * cell) *
+                       (std::min((gy + 1) * cell, mask.rows) - gy * cell);
       if (count[k] == 0 || 2 * count[k] < area) continue;
       out.colour[k] = sum[k] / static_cast<float>(count[k]);
       out.valid[k] = 1;
@@ -177,11 +177,13 @@ OccluderReport MaskOccluders(PlaneCandidates* c, const OccluderOptions& o) {
   OccluderReport report;
   const size_t n = c->images.size();
   if (!o.enabled || n < 2) return report;
-  const int W = c->raster.width, H = c->raster.height, s = o.cell;
+  const cv::Rect inner = c->Inner();  // cells from its corner
+  const int W = inner.width, H = inner.height, s = o.cell;
   const int gw = (W + s - 1) / s, gh = (H + s - 1) / s;
   std::vector<CellColours> cells(n);
-  tbb::parallel_for(size_t(0), n,
-                    [&](size_t i) { cells[i] = MeanPerCell(c->images[i], s, gw, gh); });
+  tbb::parallel_for(size_t(0), n, [&](size_t i) {
+    cells[i] = MeanPerCell(c->images[i].image(inner), c->images[i].mask(inner), s, gw, gh);
+  });
 
   // Exposure and white balance differ between photos: a first consensus on the raw colours,
   // then each candidate's gain per channel (median ratio over its agreeing cells), then again.
@@ -209,7 +211,7 @@ OccluderReport MaskOccluders(PlaneCandidates* c, const OccluderOptions& o) {
   // Texels: the outlier cells, grown by half a cell (an occluder's fringe shifts a cell's mean
   // less than the threshold), inside each candidate's mask.
   std::vector<cv::Mat> occluded(n);
-  cv::Mat unoccluded(H, W, CV_8UC1, cv::Scalar(0));
+  cv::Mat unoccluded(c->raster.height, c->raster.width, CV_8UC1, cv::Scalar(0));
   const cv::Mat grow = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(s | 1, s | 1));
   for (size_t i = 0; i < n; ++i) {
     cv::Mat grid(gh, gw, CV_8UC1, outlier[i].data()), texels;
@@ -219,7 +221,8 @@ OccluderReport MaskOccluders(PlaneCandidates* c, const OccluderOptions& o) {
           cv::getStructuringElement(cv::MORPH_RECT, cv::Size(o.min_cells, o.min_cells)));
     report.flagged_cells += cv::countNonZero(grid);
     cv::resize(grid * 255, texels, cv::Size(gw * s, gh * s), 0, 0, cv::INTER_NEAREST);
-    cv::dilate(texels(cv::Rect(0, 0, W, H)), occluded[i], grow);
+    occluded[i] = cv::Mat::zeros(unoccluded.size(), CV_8UC1);
+    cv::dilate(texels(cv::Rect(0, 0, W, H)), occluded[i](inner), grow);
     occluded[i] &= c->images[i].mask;
     unoccluded |= c->images[i].mask & ~occluded[i];
   }

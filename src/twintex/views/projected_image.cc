@@ -25,6 +25,7 @@ std::string ViewOptions::Check() const {
   if (max_texture_size < 16 || max_texture_size > 32768)
     return "views.max_texture_size must be 16..32768";
   if (visibility_cell < 1 || visibility_cell > 64) return "views.visibility_cell must be 1..64";
+  if (visibility_min_cells < 0) return "views.visibility_min_cells must be >= 0";
   if (max_plane_memory_mb < 64) return "views.max_plane_memory_mb must be at least 64";
   if (!(margin_fraction >= 0 && margin_fraction <= 0.5))
     return "views.margin_fraction must be in [0, 0.5]";
@@ -223,13 +224,20 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
         out.texel_limit = "memory";
   if (!out.texel_limit.empty())
     spdlog::debug("plane {}: texel {} (limited by {})", plane.id, texel, out.texel_limit);
-  out.margin = static_cast<int>(std::ceil(o.margin_fraction * diagonal / texel));
+  // Per-texel visibility on a grid of cells (sized on the raster without margin), then
+  // projection. The margin (stitching) is a whole number of cells, so that the cells fall on
+  // the same texels with it as without: a view that sees a plane barely is then a candidate
+  // in both (it was not, and stitching lost to its own overlay on a proxy 0.15 m off).
+  const PlaneRaster bare = MakePlaneRaster(plane, texel);
+  const int cell = std::clamp(static_cast<int>(std::sqrt(double(bare.width) * bare.height /
+                                                         std::max(1, o.visibility_min_cells))),
+                              1, o.visibility_cell);
+  out.margin =
+      cell * static_cast<int>(std::ceil(o.margin_fraction * diagonal / texel / double(cell)));
   out.raster = MakePlaneRaster(plane, texel, out.margin);
   const PlaneRaster& R = out.raster;
   out.region = PlaneRegion(plane, R);
   const double region_texels = std::max(1, cv::countNonZero(out.region));
-  // Per-texel visibility on a coarse grid of cells, then projection.
-  const int cell = o.visibility_cell;
   const int gw = (R.width + cell - 1) / cell, gh = (R.height + cell - 1) / cell;
   std::vector<ProjectedImage> images(views.size());
   std::vector<bool> keep(views.size(), false);
@@ -311,15 +319,18 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     ProjectedImage& p = images[k];
     cv::warpPerspective(source, p.image, Mcv, cv::Size(R.width, R.height),
                         cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT);
-    // The texels the photo covers, less the one-texel fringe where bilinear sampling mixes in
-    // the black outside the frame. The visibility grid is tested at cell centres, so without
-    // this a cell straddling the frame's edge brings dark texels into the mask (and into seams).
+    // The texels whose bilinear sample lies wholly inside the photo: warping a white frame the
+    // same way (same fixed-point weights) keeps 255 exactly there and less where the black
+    // outside is mixed in. The visibility grid is tested at cell centres, so without this a
+    // cell straddling the frame's edge brings dark texels into the mask (and into seams).
+    // Eroding a nearest-neighbour frame by a texel instead dropped a band along every frame
+    // edge, wide on coarse rasters: with 0.86 m texels on a ground seen from the ground, 13 %
+    // of the ground points the photos see.
     {
-      cv::Mat ones(source.size(), CV_8UC1, cv::Scalar(255));
-      cv::warpPerspective(ones, p.frame, Mcv, cv::Size(R.width, R.height),
-                          cv::INTER_NEAREST | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT);
-      cv::erode(p.frame, p.frame, cv::Mat(), cv::Point(-1, -1), 1, cv::BORDER_CONSTANT,
-                cv::Scalar(255));
+      cv::Mat white(source.size(), CV_8UC1, cv::Scalar(255)), inside;
+      cv::warpPerspective(white, inside, Mcv, cv::Size(R.width, R.height),
+                          cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT);
+      p.frame = inside == 255;
       mask &= p.frame;
       wide &= p.frame;
     }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
@@ -30,7 +31,11 @@ struct ViewOptions {
   double min_visible_fraction = 0.001;     // views.min_visible_fraction
   double texel_size = 0;                   // scene units; 0: median ground sampling distance
   int max_texture_size = 8192;             // texels along the longer side of a plane texture
-  int visibility_cell = 4;                 // visibility is ray cast once per cell x cell texels
+  // Visibility is ray cast once per cell x cell texels, at most visibility_cell a side and
+  // finer where that leaves under visibility_min_cells cells: a coarse raster's cells would
+  // be metres wide (0.86 m texels on a ground seen from the ground made 3.4 m cells).
+  int visibility_cell = 4;
+  int visibility_min_cells = 65536;
   // Bounded memory: a plane's raster times its candidates (about 6 bytes a texel each) stays
   // under this; a finer texel is coarsened to fit.
   int max_plane_memory_mb = 4096;
@@ -75,6 +80,13 @@ struct PlaneCandidates {
   std::string texel_limit;
   cv::Mat region;  // CV_8UC1, 255 inside the plane's polygon
   std::vector<ProjectedImage> images;
+  // The raster less its margin (where no mask reaches). Per-cell statistics (occluders, photo
+  // consistency) lay their cells from its corner, so that they fall on the same texels with a
+  // stitching margin as without, and a plane's views are chosen the same way in both.
+  cv::Rect Inner() const {
+    const int m = std::clamp(margin, 0, std::min(raster.width, raster.height) / 2);
+    return cv::Rect(m, m, raster.width - 2 * m, raster.height - 2 * m);
+  }
 };
 
 // The raster of a plane: texels of `texel` scene units over its bounding box, `margin` texels

@@ -40,13 +40,13 @@ double MeanGradient(const ProjectedImage& p) {
 // candidate's value is the Gaussian of its colour, averaged over its cells.
 std::vector<double> PhotoConsistency(const PlaneCandidates& c, int cell) {
   const size_t n = c.images.size();
-  const int gw = (c.raster.width + cell - 1) / cell, gh = (c.raster.height + cell - 1) / cell;
+  const cv::Rect inner = c.Inner();  // cells from its corner
+  const int gw = (inner.width + cell - 1) / cell, gh = (inner.height + cell - 1) / cell;
   std::vector<double> sum(n, 0.0);
   std::vector<int> count(n, 0);
   for (int gy = 0; gy < gh; ++gy)
     for (int gx = 0; gx < gw; ++gx) {
-      const cv::Rect rect = cv::Rect(gx * cell, gy * cell, cell, cell) &
-                            cv::Rect(0, 0, c.raster.width, c.raster.height);
+      const cv::Rect rect = cv::Rect(inner.x + gx * cell, inner.y + gy * cell, cell, cell) & inner;
       std::vector<Eigen::Vector3d> colours;
       std::vector<size_t> who;
       for (size_t i = 0; i < n; ++i) {
