@@ -41,6 +41,8 @@ find_package(embree 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 # zlib: PNG chunk CRCs, checked before decoding (io/image_io).
 find_package(ZLIB REQUIRED)
+# SHA-256 of the resume cache's keys (io/content_key): stable across builds, unlike std::hash.
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 # libmaxflow-dev (graph-cut seams, §5.2) ships no CMake package.
 find_library(MAXFLOW_LIBRARY maxflow REQUIRED)
 find_path(MAXFLOW_INCLUDE_DIR maxflow/graph.h PATHS /usr/include/maxflow-3.0 REQUIRED)

@@ -11,7 +11,7 @@ PACKAGES=(
   libembree-dev libtbb-dev libmaxflow-dev
   libtinygltf-dev libstb-dev
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
-  libspdlog-dev libfmt-dev zlib1g-dev
+  libspdlog-dev libfmt-dev zlib1g-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
   nodejs npm

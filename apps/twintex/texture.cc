@@ -19,6 +19,7 @@
 #include "twintex/core/progress.h"
 #include "twintex/inpaint/inpaint_plane.h"
 #include "twintex/inpaint/unseen_plane.h"
+#include "twintex/io/content_key.h"
 #include "twintex/io/file_util.h"
 #include "twintex/io/mesh_io.h"
 #include "twintex/io/model_io.h"
@@ -50,16 +51,23 @@ std::vector<bool> ExcludedViews(const Scene& scene, const fs::path& file) {
   return excluded;
 }
 
-// What the per-plane results depend on: configuration, excluded views, scene files.
-std::string CacheKey(const TextureConfig& c, const Scene& scene, const std::vector<bool>& excluded,
+// What the per-plane results depend on: the twintex build, the configuration, the excluded
+// views and every input file (calibration, each photo, proxy, occluder mesh) by path, size
+// and modification time.
+std::string CacheKey(const Scene& scene, const SceneInput& input, const std::vector<bool>& excluded,
                      const fs::path& config_file) {
-  std::string s = fmt::format("{}|{}|{}|{}|{}|", scene.cameras_path.string(),
-                              scene.images_dir.string(), scene.mesh_path.string(),
-                              scene.views.size(), scene.mesh ? scene.mesh->NumFaces() : 0);
-  s += config_file.empty() ? std::string("defaults") : ReadFileBytes(config_file, true);
-  s += fmt::format("|{}|{}|", c.views.max_texture_size, c.atlas.padding);
-  for (bool e : excluded) s += e ? '1' : '0';
-  return fmt::format("{:016x}", std::hash<std::string>{}(s));
+  ContentKey key;
+  key.AddExecutable();
+  key.Add(config_file.empty() ? std::string("defaults") : ReadFileBytes(config_file, true));
+  std::string views;
+  for (bool e : excluded) views += e ? '1' : '0';
+  key.Add(views);
+  key.AddFile(scene.cameras_path);
+  for (const View& v : scene.views) key.AddFile(v.image_path);
+  key.AddFile(scene.mesh_path);
+  key.Add("occluders");
+  if (!input.occluder_mesh.empty()) key.AddFile(input.occluder_mesh);
+  return key.Hex();
 }
 
 void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCandidates& c,
@@ -284,7 +292,7 @@ void RegisterTexture(CLI::App* app) {
         fmt::format("per-plane results so far are kept in {}: the same command "
                     "resumes from them",
                     work.string()));
-    const std::string key = CacheKey(config, scene, excluded, a->config);
+    const std::string key = CacheKey(scene, input, excluded, a->config);
     std::vector<PlaneTexture> textures(todo.size());
     std::vector<nlohmann::json> reports(todo.size());
     std::vector<bool> textured(todo.size(), false), photo_textured(todo.size(), false);

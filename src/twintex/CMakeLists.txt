@@ -19,5 +19,7 @@ target_include_directories(twintex PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(twintex PRIVATE /usr/include/stb)
 target_link_libraries(twintex
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS} TBB::tbb nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt
-  PRIVATE CGAL::CGAL TinyGLTF::TinyGLTF embree yaml-cpp ZLIB::ZLIB ${MAXFLOW_LIBRARY})
+  PRIVATE CGAL::CGAL TinyGLTF::TinyGLTF embree yaml-cpp ZLIB::ZLIB OpenSSL::Crypto
+          ${MAXFLOW_LIBRARY})
+target_compile_definitions(twintex PRIVATE TWINTEX_VERSION="${PROJECT_VERSION}")
 target_include_directories(twintex PRIVATE ${MAXFLOW_INCLUDE_DIR})

@@ -111,6 +111,57 @@ TEST_F(TextureCliTest, StagesRunSeparatelyAndResume) {
   EXPECT_NE(r.err.find("run --stages views first"), std::string::npos) << r.err;
 }
 
+// The resume cache's key covers every input: another occluder mesh recomputes every plane.
+TEST_F(TextureCliTest, AnotherOccluderMeshIsNotServedFromTheCache) {
+  const fs::path scene = *dir_ / "scene", out = *dir_ / "occluders";
+  test::WriteText(*dir_ / "fast.yaml", "stitch:\n  enabled: false\n");
+  const std::string base = "texture " + scene.string() + " --config " +
+                           (*dir_ / "fast.yaml").string() + " --out " + out.string();
+  auto reused = [&] {
+    return nlohmann::json::parse(test::ReadText(out / "report.json"))["planes_reused_from_work"]
+        .get<size_t>();
+  };
+  auto r = test::RunCli(base);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string occluders = " --occluder-mesh " + (scene / "gt" / "truth.obj").string();
+  r = test::RunCli(base + occluders + " --overwrite");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(reused(), 0u);
+  r = test::RunCli(base + occluders + " --overwrite");  // the same command again: all reused
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_GT(reused(), 0u);
+  EXPECT_EQ(reused(), nlohmann::json::parse(test::ReadText(out / "report.json"))["planes"].size());
+}
+
+// Inpainting off and another texel size, views then atlas: the atlas stage reads the new
+// entries only (a stale inpainted mask of the old size was read with them, and OpenCV threw).
+TEST_F(TextureCliTest, AtlasStageAfterAnotherConfigurationReadsNoStaleEntry) {
+  const fs::path scene = *dir_ / "scene", out = *dir_ / "restaged";
+  test::WriteText(*dir_ / "fast.yaml", "stitch:\n  enabled: false\n");
+  test::WriteText(*dir_ / "other.yaml",
+                  "stitch:\n  enabled: false\ninpaint:\n  enabled: false\nviews:\n"
+                  "  texel_size: 0.3\n");
+  auto r = test::RunCli("texture " + scene.string() + " --config " +
+                        (*dir_ / "fast.yaml").string() + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  bool any_inpainted = false;
+  for (const auto& e : fs::directory_iterator(out / "work"))
+    any_inpainted |= e.path().filename().string().find("_inpainted.png") != std::string::npos;
+  ASSERT_TRUE(any_inpainted);
+  const std::string other =
+      " --config " + (*dir_ / "other.yaml").string() + " --out " + out.string() + " --overwrite";
+  r = test::RunCli("texture " + scene.string() + " --stages views" + other);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const auto& e : fs::directory_iterator(out / "work"))
+    EXPECT_EQ(e.path().filename().string().find("_inpainted.png"), std::string::npos) << e.path();
+  r = test::RunCli("texture " + scene.string() + " --stages atlas" + other);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto report = nlohmann::json::parse(test::ReadText(out / "report.json"));
+  EXPECT_EQ(report["planes_reused_from_work"], report["planes"].size());
+  for (const auto& p : report["planes"])
+    if (p.contains("texel_size")) EXPECT_NEAR(p["texel_size"].get<double>(), 0.3, 1e-9);
+}
+
 }  // namespace
 }  // namespace twintex
 

@@ -28,32 +28,42 @@ Eigen::Vector3d FromJson(const nlohmann::json& j) {
   return Eigen::Vector3d(j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>());
 }
 
+// The pictures of an entry, in the order they are written.
+constexpr const char* kPictures[] = {"texture.png", "observed.png", "region.png", "inpainted.png"};
+
 }  // namespace
 
 void WriteCachedPlane(const fs::path& work, int id, const std::string& key, const CachedPlane& p) {
   fs::create_directories(work);
+  // An entry is written and removed whole: first the old one stops being an entry (its JSON
+  // goes), then every picture of it goes, then the new pictures and last the new JSON. A
+  // picture the new entry does not have (an inpainted mask, with inpainting now off) can
+  // then never be read with it.
+  std::error_code ec;
+  fs::remove(File(work, id, "result.json"), ec);
+  for (const char* what : kPictures) fs::remove(File(work, id, what), ec);
   const bool textured = !p.texture.image.empty();
+  nlohmann::json files = nlohmann::json::object();
   if (textured) {
-    for (const auto& entry :
-         {std::pair<const char*, const cv::Mat*>{"texture.png", &p.texture.image},
-          {"observed.png", &p.texture.observed},
-          {"region.png", &p.texture.region},
-          {"inpainted.png", &p.texture.inpainted}}) {
-      // Not a structured binding: clang 14 (the sanitizer build) cannot capture those.
-      const char* what = entry.first;
-      const cv::Mat* image = entry.second;
-      if (image->empty()) continue;
-      WriteAtomically(File(work, id, what), [&](const fs::path& tmp) {
-        if (!cv::imwrite(tmp.string() + ".png", *image))
+    const cv::Mat* images[] = {&p.texture.image, &p.texture.observed, &p.texture.region,
+                               &p.texture.inpainted};
+    for (size_t i = 0; i < std::size(kPictures); ++i) {
+      const cv::Mat& image = *images[i];
+      if (image.empty()) continue;
+      const fs::path path = File(work, id, kPictures[i]);
+      WriteAtomically(path, [&](const fs::path& tmp) {
+        if (!cv::imwrite(tmp.string() + ".png", image))
           throw std::runtime_error("cannot write " + tmp.string());
         fs::rename(tmp.string() + ".png", tmp);
       });
+      files[kPictures[i]] = fs::file_size(path);
     }
   }
   const PlaneRaster& r = p.texture.raster;
   const nlohmann::json meta = {{"key", key},
                                {"plane", id},
                                {"textured", textured},
+                               {"files", files},  // each picture's size in bytes
                                {"report", p.report},
                                {"raster",
                                 {{"corner", ToJson(r.corner)},
@@ -90,15 +100,24 @@ std::optional<CachedPlane> ReadCachedPlane(const fs::path& work, int id, const s
     p.texture.raster.width = r.at("width");
     p.texture.raster.height = r.at("height");
     if (meta.at("textured")) {
-      p.texture.image = cv::imread(File(work, id, "texture.png").string(), cv::IMREAD_COLOR);
-      p.texture.observed =
-          cv::imread(File(work, id, "observed.png").string(), cv::IMREAD_GRAYSCALE);
-      p.texture.region = cv::imread(File(work, id, "region.png").string(), cv::IMREAD_GRAYSCALE);
-      if (p.texture.image.empty() || p.texture.observed.empty() || p.texture.region.empty())
-        return std::nullopt;
-      if (fs::exists(File(work, id, "inpainted.png")))
-        p.texture.inpainted =
-            cv::imread(File(work, id, "inpainted.png").string(), cv::IMREAD_GRAYSCALE);
+      // Only the entry's own pictures, each as large as when written and of the raster's size.
+      const nlohmann::json& files = meta.at("files");
+      cv::Mat* images[] = {&p.texture.image, &p.texture.observed, &p.texture.region,
+                           &p.texture.inpainted};
+      for (size_t i = 0; i < std::size(kPictures); ++i) {
+        const bool required = i < 3;
+        if (!files.contains(kPictures[i])) {
+          if (required) return std::nullopt;
+          continue;
+        }
+        const fs::path path = File(work, id, kPictures[i]);
+        std::error_code ec;
+        if (fs::file_size(path, ec) != files.at(kPictures[i]).get<uintmax_t>() || ec)
+          return std::nullopt;
+        *images[i] = cv::imread(path.string(), i == 0 ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE);
+        if (images[i]->cols != p.texture.raster.width || images[i]->rows != p.texture.raster.height)
+          return std::nullopt;
+      }
     }
     return p;
   } catch (const nlohmann::json::exception&) {
