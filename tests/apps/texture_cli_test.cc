@@ -1,5 +1,8 @@
 // twintex texture end to end on a small synthetic building.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -131,6 +134,49 @@ TEST_F(TextureCliTest, AnotherOccluderMeshIsNotServedFromTheCache) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_GT(reused(), 0u);
   EXPECT_EQ(reused(), nlohmann::json::parse(test::ReadText(out / "report.json"))["planes"].size());
+}
+
+// kill -9 during the plane stage, then the same command: the planes already in OUT/work are
+// reused, the model is byte-identical to an uninterrupted run's, and the killed run left no
+// model that claims to be complete.
+TEST_F(TextureCliTest, KilledRunResumesToTheSameModel) {
+  const fs::path scene = *dir_ / "scene", whole = *dir_ / "whole", killed = *dir_ / "killed";
+  auto r = test::RunCli("texture " + scene.string() + " --out " + whole.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto results = [&] {
+    size_t n = 0;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(killed / "work", ec))
+      n += e.path().string().ends_with("_result.json");
+    return n;
+  };
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    freopen("/dev/null", "w", stderr);
+    freopen("/dev/null", "w", stdout);
+    execl(TWINTEX_CLI, TWINTEX_CLI, "texture", scene.c_str(), "--out", killed.c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  for (int i = 0; i < 2400 && results() < 3; ++i) usleep(5000);
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the run ended before it was killed";
+  const size_t done = results();
+  ASSERT_GE(done, 3u);
+  for (const char* f : {"model.obj", "model.glb", "report.json"})
+    EXPECT_FALSE(fs::exists(killed / f)) << f;
+  r = test::RunCli("texture " + scene.string() + " --out " + killed.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto report = nlohmann::json::parse(test::ReadText(killed / "report.json"));
+  EXPECT_GE(report["planes_reused_from_work"].get<size_t>(), done);
+  for (const auto& e : fs::directory_iterator(whole)) {
+    const std::string name = e.path().filename().string();
+    if (!name.starts_with("model")) continue;
+    EXPECT_TRUE(test::ReadText(e.path()) == test::ReadText(killed / name)) << name << " differs";
+  }
 }
 
 // Inpainting off and another texel size, views then atlas: the atlas stage reads the new
