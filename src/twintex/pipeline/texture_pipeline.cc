@@ -1,0 +1,210 @@
+#include "twintex/pipeline/texture_pipeline.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+
+#include "twintex/atlas/atlas.h"
+#include "twintex/inpaint/inpaint_plane.h"
+#include "twintex/stitch/stitch_guard.h"
+#include "twintex/stitch/stitch_plane.h"
+#include "twintex/views/grazing_fill.h"
+#include "twintex/views/occluders.h"
+#include "twintex/views/view_selection.h"
+
+namespace twintex {
+namespace fs = std::filesystem;
+namespace {
+
+void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCandidates& c,
+                        const Selection& s, const SelectOptions& o, const PlaneTexture& t) {
+  const PlaneTexture overlay =
+      ComposeOverlay(plane, c, s, o);  // the candidates' raster (margin included)
+  fs::create_directories(dir);
+  // Candidate coverage: how many candidates see each texel.
+  cv::Mat count(c.region.size(), CV_32F, cv::Scalar(0));
+  for (const auto& p : c.images) cv::add(count, 1.0f, count, p.mask);
+  double mx = 1;
+  cv::minMaxLoc(count, nullptr, &mx);
+  cv::Mat heat;
+  count.convertTo(heat, CV_8U, 255.0 / std::max(mx, 1.0));
+  cv::applyColorMap(heat, heat, cv::COLORMAP_VIRIDIS);
+  heat.setTo(cv::Scalar::all(0), c.region == 0);
+  cv::imwrite((dir / fmt::format("plane_{:03d}_candidates.png", plane.id)).string(), heat);
+  // Selection order (like the paper's Fig. 7): the texture tinted by the view that gave it.
+  cv::Mat order = overlay.image.clone();
+  const cv::Scalar colours[] = {{60, 60, 230},  {60, 200, 60},  {230, 120, 40},  {40, 200, 230},
+                                {200, 60, 200}, {200, 200, 60}, {120, 120, 120}, {20, 120, 250}};
+  cv::Mat done(c.region.size(), CV_8UC1, cv::Scalar(0));
+  for (size_t k = 0; k < s.steps.size(); ++k) {
+    const cv::Mat m = c.images[s.steps[k].candidate].mask & ~done;
+    cv::Mat tint(order.size(), CV_8UC3, colours[k % 8]);
+    cv::Mat blended;
+    cv::addWeighted(order, 0.55, tint, 0.45, 0, blended);
+    blended.copyTo(order, m);
+    done |= m;
+    cv::Moments mo = cv::moments(m, true);
+    if (mo.m00 > 0)
+      cv::putText(order, std::to_string(k + 1), {int(mo.m10 / mo.m00), int(mo.m01 / mo.m00)},
+                  cv::FONT_HERSHEY_SIMPLEX, std::max(0.6, order.cols / 400.0), cv::Scalar::all(255),
+                  2);
+  }
+  cv::imwrite((dir / fmt::format("plane_{:03d}_selection.png", plane.id)).string(), order);
+  // The occluder check (views/occluders): where a selected view lost texels to it, what that
+  // view saw there (tinted magenta) over the composite the others give.
+  cv::Mat hidden = overlay.image.clone(), shown(c.region.size(), CV_8UC1, cv::Scalar(0));
+  for (const SelectionStep& st : s.steps) {
+    const ProjectedImage& p = c.images[st.candidate];
+    if (p.occluded.empty()) continue;
+    const cv::Mat m = p.occluded & ~shown;
+    cv::Mat blended;
+    cv::addWeighted(p.image, 0.5, cv::Mat(p.image.size(), CV_8UC3, cv::Scalar(255, 0, 255)), 0.5, 0,
+                    blended);
+    blended.copyTo(hidden, m);
+    shown |= m;
+  }
+  cv::imwrite((dir / fmt::format("plane_{:03d}_occluders.png", plane.id)).string(), hidden);
+  cv::imwrite((dir / fmt::format("plane_{:03d}_texture.png", plane.id)).string(), t.image);
+}
+
+}  // namespace
+
+PreparedScene PrepareScene(const Scene& scene, const PolygonMesh* occluder_mesh,
+                           std::vector<bool> excluded, const TextureConfig& config) {
+  PreparedScene p;
+  p.scene = &scene;
+  p.planes = SegmentPlanes(*scene.mesh, EstimateUp(scene), config.planes);
+  PolygonMesh occluding = *scene.mesh;
+  if (occluder_mesh) {
+    const uint32_t base = static_cast<uint32_t>(occluding.vertices.size());
+    for (const Eigen::Vector3d& x : occluder_mesh->vertices)
+      occluding.vertices.push_back(x - scene.origin);
+    for (size_t f = 0; f < occluder_mesh->NumFaces(); ++f) {
+      std::vector<uint32_t> ids;
+      for (uint32_t v : occluder_mesh->Face(f)) ids.push_back(base + v);
+      occluding.AddFace(ids);
+    }
+  }
+  p.occluders = std::make_unique<RayCaster>(occluding);
+  p.scene_scale = scene.mesh->Bounds().Diagonal();
+  p.excluded = std::move(excluded);
+  p.refined.assign(scene.views.size(), false);
+  p.view_options = config.views;
+  p.view_options.margin_fraction = config.stitch.enabled ? config.stitch.margin_fraction : 0;
+  p.view_options.max_texture_size =
+      std::min(p.view_options.max_texture_size, config.atlas.max_texture_size) -
+      2 * config.atlas.padding;
+  return p;
+}
+
+void RefineScenePoses(Scene* scene, PreparedScene* prepared, PhotoCache* photos,
+                      const TextureConfig& config) {
+  if (!config.stitch.enabled || !config.poses.enabled) return;
+  prepared->poses = RefinePoses(scene, prepared->planes, *prepared->occluders, prepared->excluded,
+                                photos, config.stitch.edges, config.poses);
+  for (const PoseRefinement& p : prepared->poses)
+    if (p.accepted) prepared->refined[p.view_index] = true;
+}
+
+PlaneResult TexturePlane(const PreparedScene& prepared, size_t plane_index,
+                         const TextureConfig& config, PhotoCache* photos,
+                         const fs::path& debug_dir) {
+  const Plane& plane = prepared.planes.at(plane_index);
+  PlaneCandidates candidates =
+      FindCandidates(plane, *prepared.scene, prepared.excluded, *prepared.occluders,
+                     prepared.scene_scale, photos, prepared.view_options);
+  for (ProjectedImage& p : candidates.images) p.pose_refined = prepared.refined[p.view_index];
+  const OccluderReport hidden = MaskOccluders(&candidates, config.occluders);
+  const Selection selection = SelectViews(candidates, config.select);
+  nlohmann::json r = {{"id", plane.id},
+                      {"area", plane.area},
+                      {"normal", {plane.normal.x(), plane.normal.y(), plane.normal.z()}},
+                      {"faces", plane.faces.size()},
+                      {"candidates", candidates.images.size()},
+                      {"coverage_candidates", selection.coverage_candidates},
+                      {"occluders",
+                       {{"enabled", config.occluders.enabled},
+                        {"cells", hidden.cells},
+                        {"flagged_cells", hidden.flagged_cells},
+                        {"two_view_cells", hidden.pair_cells},
+                        {"removed_fraction", hidden.removed_fraction}}},
+                      {"texel_size", candidates.raster.texel},
+                      {"texel_limited_by", candidates.texel_limit},
+                      {"texture_size",
+                       {candidates.raster.width - 2 * candidates.margin,
+                        candidates.raster.height - 2 * candidates.margin}}};
+  double coverage = 0;
+  for (const auto& st : selection.steps) {
+    const ProjectedImage& p = candidates.images[st.candidate];
+    r["selected"].push_back({{"view", p.name},
+                             {"Q", st.q},
+                             {"Q_photo", st.q_photo},
+                             {"Q_persp", st.q_persp},
+                             {"Q_smooth", st.q_smooth},
+                             {"G", st.gradient},
+                             {"C", st.consistency},
+                             {"A_inc_over_A_unobs", st.incremental},
+                             {"coverage_after", st.coverage_after}});
+    coverage = st.coverage_after;
+  }
+  r["coverage_selected"] = coverage;
+  // The polygon's texels (the margin lies outside it): the denominator of the
+  // fractions below.
+  const double region_texels = std::max(1, cv::countNonZero(candidates.region));
+  for (size_t j = 0; j < candidates.images.size(); ++j) {
+    const ProjectedImage& p = candidates.images[j];
+    const double strict = cv::countNonZero(p.mask);
+    r["candidate_views"].push_back(
+        {{"view", p.name},
+         {"angle_deg",
+          std::acos(std::clamp(-p.direction.dot(plane.normal), -1.0, 1.0)) * 180 / M_PI},
+         {"gsd", p.gsd},
+         {"seen_fraction", strict / region_texels},
+         {"visible_fraction", p.visible_fraction},
+         {"G", selection.gradient.empty() ? 0.0 : selection.gradient[j]}});
+  }
+  // §4's overlay, and §5.2's stitching where it agrees better with the photos that
+  // did not give the texels (stitch/stitch_guard).
+  PlaneTexture texture =
+      CropMargin(ComposeOverlay(plane, candidates, selection, config.select), candidates.margin);
+  bool stitched_kept = false;
+  if (!selection.steps.empty() && config.stitch.enabled) {
+    StitchReport stitch_report;
+    std::optional<PlaneTexture> stitched =
+        StitchPlane(plane, candidates, selection, config.stitch, &stitch_report, debug_dir);
+    r["stitch"] = stitch_report.ToJson();
+    if (stitched && config.stitch.guard.enabled) {
+      const StitchGuardResult guard =
+          GuardStitching(candidates, candidates.margin, *stitched, texture, config.stitch.guard);
+      r["stitch"]["guard"] = guard.ToJson();
+      if (!guard.keep_stitched) stitched.reset();
+    }
+    if (stitched) texture = std::move(*stitched), stitched_kept = true;
+  }
+  r["stitched"] = stitched_kept;
+  // What no selected photo saw but some candidate sees (up to
+  // views.max_grazing_angle_deg): photo texture, not inpainting.
+  const GrazingFillReport fill = FillFromGrazingViews(&texture, candidates, candidates.margin);
+  r["grazing_fill"] = {{"filled_fraction", fill.filled_fraction}, {"photos", fill.photos}};
+  r["photo_textured_fraction"] =
+      cv::countNonZero(texture.observed & texture.region) / region_texels;
+  PlaneResult result;
+  if (cv::countNonZero(texture.observed) > 0) {
+    result.texture = std::move(texture);
+    // §5.3: the texels no photo saw.
+    if (config.inpaint_enabled) r["inpaint"] = InpaintPlaneTexture(&result.texture, config.inpaint);
+    if (!debug_dir.empty())
+      WriteDebugPictures(debug_dir, plane, candidates, selection, config.select, result.texture);
+  } else {
+    spdlog::debug("plane {}: no view sees it", plane.id);
+  }
+  result.report = std::move(r);
+  return result;
+}
+
+}  // namespace twintex

@@ -1,0 +1,58 @@
+// The pipeline of `twintex texture` as library steps (the CLI keeps argument parsing, the
+// output folder and the recipe): PrepareScene (planes, occlusion structure, resolved view
+// options, refined poses), then TexturePlane per plane, deterministic and callable alone:
+// candidates and view selection (§4), the overlay or line-guided stitching where it agrees
+// better with the photos (§5.1-5.2), photo texture for grazing texels, inpainting (§5.3).
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "twintex/core/plane_texture.h"
+#include "twintex/pipeline/texture_config.h"
+#include "twintex/planes/plane.h"
+#include "twintex/scene/photo_cache.h"
+#include "twintex/scene/ray_caster.h"
+#include "twintex/scene/scene.h"
+#include "twintex/stitch/pose_refinement.h"
+
+namespace twintex {
+
+// What every plane's texturing reads.
+struct PreparedScene {
+  const Scene* scene = nullptr;  // its poses refined in place by RefineScenePoses
+  std::vector<Plane> planes;
+  std::unique_ptr<RayCaster> occluders;  // the proxy, and the occluder mesh when given
+  double scene_scale = 0;                // the proxy's bounding-box diagonal
+  std::vector<bool> excluded;            // per view: never used (held out)
+  std::vector<bool> refined;             // per view: pose refined to the proxy's edges
+  std::vector<PoseRefinement> poses;
+  ViewOptions view_options;  // config.views with the stitching margin and the atlas's limit
+};
+
+// Planes of the proxy, the occlusion structure (proxy plus `occluder_mesh`, world
+// coordinates as the scene's inputs), the view options the planes use. `scene` must have a mesh
+// and outlive the result.
+PreparedScene PrepareScene(const Scene& scene, const PolygonMesh* occluder_mesh,
+                           std::vector<bool> excluded, const TextureConfig& config);
+
+// Each photo's orientation to the proxy's edges where the stitching and pose options ask for it
+// (not in the paper: stitch/pose_refinement); updates `scene`'s poses and `prepared.refined`.
+void RefineScenePoses(Scene* scene, PreparedScene* prepared, PhotoCache* photos,
+                      const TextureConfig& config);
+
+struct PlaneResult {
+  PlaneTexture texture;  // empty image when no photo sees the plane
+  nlohmann::json report;  // the plane's entry of report.json
+  bool photo_textured() const { return !texture.image.empty(); }
+};
+
+// Textures plane `plane_index` of `prepared`. With a `debug_dir`, writes the plane's pictures
+// there (candidates' coverage, selection order, occluders, texture, stitching's figures).
+PlaneResult TexturePlane(const PreparedScene& prepared, size_t plane_index,
+                         const TextureConfig& config, PhotoCache* photos,
+                         const std::filesystem::path& debug_dir = {});
+
+}  // namespace twintex

@@ -1,0 +1,100 @@
+#include "twintex/pipeline/texture_pipeline.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+
+#include "test_util.h"
+#include "twintex/scene/scene_loader.h"
+#include "twintex/synth/synth_scene.h"
+
+namespace twintex {
+namespace {
+namespace fs = std::filesystem;
+
+bool SameBytes(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() &&
+         (a.empty() || cv::countNonZero(cv::Mat(a != b).reshape(1)) == 0);
+}
+
+class TexturePipelineTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    synth::SynthOptions o = test::SmallPreset("building", 320, 240, 12);
+    o.holdout_fraction = 0;
+    WriteSynthScene(o, dir_->path());
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static test::TempDir* dir_;
+};
+test::TempDir* TexturePipelineTest::dir_ = nullptr;
+
+// One plane textured alone, by the library step the CLI runs for each plane: the largest wall
+// is photo-textured with the §4 selection and §5 reports, and the result depends on nothing but
+// the plane (the same bytes alone, again, and after another plane shared the photo cache).
+TEST_F(TexturePipelineTest, APlaneTexturedAloneIsDeterministic) {
+  Scene scene = LoadScene(ResolveSceneFolder(dir_->path()));
+  const TextureConfig config;
+  PreparedScene prepared =
+      PrepareScene(scene, nullptr, std::vector<bool>(scene.views.size(), false), config);
+  ASSERT_GT(prepared.planes.size(), 5u);
+  EXPECT_EQ(prepared.view_options.margin_fraction, config.stitch.margin_fraction);
+  size_t wall = prepared.planes.size();
+  for (size_t i = 0; i < prepared.planes.size(); ++i)
+    if (std::abs(prepared.planes[i].normal.z()) < 0.1 &&
+        (wall == prepared.planes.size() || prepared.planes[i].area > prepared.planes[wall].area))
+      wall = i;
+  ASSERT_LT(wall, prepared.planes.size());
+  PhotoCache photos(scene, size_t(512) << 20);
+  RefineScenePoses(&scene, &prepared, &photos, config);
+  const PlaneResult first = TexturePlane(prepared, wall, config, &photos);
+  ASSERT_TRUE(first.photo_textured());
+  EXPECT_EQ(first.report["id"], prepared.planes[wall].id);
+  ASSERT_TRUE(first.report.contains("selected"));
+  EXPECT_FALSE(first.report["selected"].empty());
+  EXPECT_TRUE(first.report.contains("stitch"));
+  EXPECT_GT(first.report["photo_textured_fraction"].get<double>(), 0.9);
+  EXPECT_EQ(first.texture.image.cols, first.report["texture_size"][0].get<int>());
+  EXPECT_EQ(first.texture.image.rows, first.report["texture_size"][1].get<int>());
+
+  const PlaneResult again = TexturePlane(prepared, wall, config, &photos);
+  EXPECT_TRUE(SameBytes(first.texture.image, again.texture.image));
+  auto without_time = [](nlohmann::json j) {  // the inpainting's seconds differ, nothing else
+    if (j.contains("inpaint")) j["inpaint"].erase("seconds");
+    return j.dump();
+  };
+  EXPECT_EQ(without_time(first.report), without_time(again.report));
+  const size_t other = wall == 0 ? 1 : 0;
+  TexturePlane(prepared, other, config, &photos);
+  PhotoCache fresh(scene, size_t(512) << 20);
+  const PlaneResult after = TexturePlane(prepared, wall, config, &fresh);
+  EXPECT_TRUE(SameBytes(first.texture.image, after.texture.image));
+  EXPECT_TRUE(SameBytes(first.texture.observed, after.texture.observed));
+}
+
+// An excluded view is never a candidate of any plane.
+TEST_F(TexturePipelineTest, ExcludedViewsAreNeverCandidates) {
+  const Scene scene = LoadScene(ResolveSceneFolder(dir_->path()));
+  TextureConfig config;
+  config.stitch.enabled = false;
+  std::vector<bool> excluded(scene.views.size(), false);
+  for (size_t i = 0; i < excluded.size(); i += 2) excluded[i] = true;
+  const PreparedScene prepared = PrepareScene(scene, nullptr, excluded, config);
+  EXPECT_EQ(prepared.view_options.margin_fraction, 0.0);  // no stitching, no margin
+  PhotoCache photos(scene, size_t(512) << 20);
+  size_t candidates = 0;
+  for (size_t i = 0; i < prepared.planes.size(); ++i) {
+    const PlaneResult r = TexturePlane(prepared, i, config, &photos);
+    if (!r.report.contains("candidate_views")) continue;
+    for (const auto& c : r.report.at("candidate_views")) {
+      ++candidates;
+      for (size_t v = 0; v < scene.views.size(); v += 2)
+        EXPECT_NE(c.at("view").get<std::string>(), scene.views[v].name) << "plane " << i;
+    }
+  }
+  EXPECT_GT(candidates, 0u);
+}
+
+}  // namespace
+}  // namespace twintex
