@@ -44,7 +44,7 @@ void RefineScenePoses(Scene* scene, PreparedScene* prepared, PhotoCache* photos,
                       const TextureConfig& config);
 
 struct PlaneResult {
-  PlaneTexture texture;  // empty image when no photo sees the plane
+  PlaneTexture texture;   // empty image when no photo sees the plane
   nlohmann::json report;  // the plane's entry of report.json
   bool photo_textured() const { return !texture.image.empty(); }
 };
