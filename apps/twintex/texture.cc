@@ -101,11 +101,12 @@ void CreateWorkFolder(const fs::path& work) {
 }
 
 // Removes the output folder on failure when this run created it and no plane result is in it.
+// A shard never removes it: another shard may be writing into it.
 class OutputFolderGuard {
  public:
-  explicit OutputFolderGuard(fs::path out) : out_(std::move(out)) {
+  OutputFolderGuard(fs::path out, bool shared) : out_(std::move(out)) {
     std::error_code ec;
-    created_ = !fs::exists(out_, ec);
+    created_ = !shared && !fs::exists(out_, ec);
   }
   // Before an error after which nothing is worth keeping.
   void Discard() {
@@ -127,6 +128,27 @@ class OutputFolderGuard {
   bool created_ = false;
 };
 
+// --shard K/N: this process textures the planes K, K + N, K + 2N, ... of the largest-first order.
+struct Shard {
+  size_t index = 0, count = 1;
+};
+Shard ParseShard(const std::string& text) {
+  Shard s;
+  const size_t slash = text.find('/');
+  auto number = [&](std::string_view part, size_t* value) {
+    if (part.empty() || part.size() > 9 ||
+        part.find_first_not_of("0123456789") != std::string_view::npos)
+      return false;
+    *value = std::stoul(std::string(part));
+    return true;
+  };
+  if (slash == std::string::npos || !number(std::string_view(text).substr(0, slash), &s.index) ||
+      !number(std::string_view(text).substr(slash + 1), &s.count) || s.count == 0 ||
+      s.index >= s.count)
+    throw InputError("--shard", fmt::format("expected K/N with 0 <= K < N, got '{}'", text));
+  return s;
+}
+
 // The input to blame when no photo gave a texel: the exclusion list, or the calibration.
 [[noreturn]] void ThrowNoTexture(const Scene& scene, const std::vector<bool>& excluded,
                                  const fs::path& exclude_file, size_t planes) {
@@ -147,7 +169,7 @@ void RegisterTexture(CLI::App* app) {
   struct Args {
     SceneArgs scene;
     fs::path out, config, exclude, occluder_mesh;
-    std::string stages = "all";
+    std::string stages = "all", shard;
     int plane = -1;
     bool debug = false, overwrite = false;
   };
@@ -165,6 +187,10 @@ void RegisterTexture(CLI::App* app) {
                   "views: per-plane candidates, selection and textures into OUT/work/ (resumable); "
                   "atlas: atlases and model files from OUT/work/; all: both")
       ->check(CLI::IsMember({"all", "views", "atlas"}));
+  cmd->add_option("--shard", a->shard,
+                  "K/N: texture only planes K, K+N, K+2N, ... (largest first) into OUT/work/, as "
+                  "--stages views, for a run spread over N processes or machines sharing OUT; "
+                  "then --stages atlas (docs/scale.md)");
   cmd->add_flag("--debug", a->debug, "Write per-plane pictures to OUT/debug/");
   cmd->add_flag("--overwrite", a->overwrite, "Replace an existing output folder");
   cmd->callback([a] {
@@ -176,11 +202,19 @@ void RegisterTexture(CLI::App* app) {
       t0 = clock::now();
     };
     const TextureConfig config = ReadTextureConfig(a->config);
+    const Shard shard = a->shard.empty() ? Shard{} : ParseShard(a->shard);
+    if (!a->shard.empty()) {
+      if (a->stages == "atlas")
+        throw InputError("--shard",
+                         "a shard textures planes (--stages views); make the model with "
+                         "--stages atlas alone once every shard has finished");
+    }
+    const std::string stages = a->shard.empty() ? a->stages : "views";
     SceneInput input = a->scene.Resolve();
     if (!a->occluder_mesh.empty()) input.occluder_mesh = a->occluder_mesh;
     std::vector<fs::path> inputs = a->scene.InputPaths(input);
     inputs.insert(inputs.end(), {a->config, a->exclude});
-    CheckTextureOutput(a->out, inputs, a->overwrite, a->stages);
+    CheckTextureOutput(a->out, inputs, a->overwrite, stages);
     Scene scene = LoadScene(input);  // poses may be refined below, in memory only
     if (!scene.mesh) throw InputError("--mesh", "texture needs a proxy mesh");
     const std::vector<bool> excluded = ExcludedViews(scene, a->exclude);
@@ -192,7 +226,7 @@ void RegisterTexture(CLI::App* app) {
     const std::vector<Plane>& planes = prepared.planes;
     lap("planes");
     PhotoCache photos(scene, config.cache_mb << 20);
-    if (config.stitch.enabled && config.poses.enabled && a->stages != "atlas") {
+    if (config.stitch.enabled && config.poses.enabled && stages != "atlas") {
       RefineScenePoses(&scene, &prepared, &photos, config);
       lap("poses");
     }
@@ -204,10 +238,21 @@ void RegisterTexture(CLI::App* app) {
     if (a->plane >= 0 && todo.empty())
       throw InputError("--plane",
                        fmt::format("no plane {} (the proxy has {})", a->plane, planes.size()));
+    if (shard.count > 1) {
+      // Largest first, dealt round: each shard gets a like share of the work.
+      std::stable_sort(todo.begin(), todo.end(),
+                       [&](size_t i, size_t j) { return planes[i].area > planes[j].area; });
+      std::vector<size_t> mine;
+      for (size_t i = shard.index; i < todo.size(); i += shard.count) mine.push_back(todo[i]);
+      todo = std::move(mine);
+      std::sort(todo.begin(), todo.end());
+      spdlog::info("shard {}/{}: {} of {} planes", shard.index, shard.count, todo.size(),
+                   planes.size());
+    }
     // The output folder: OUT/work/ holds per-plane results (kept for resuming); the model files
     // appear in OUT only when complete.
     const fs::path work = a->out / "work";
-    OutputFolderGuard out_guard(a->out);
+    OutputFolderGuard out_guard(a->out, /*shared=*/!a->shard.empty());
     CreateWorkFolder(work);
     SetInterruptNote(
         fmt::format("per-plane results so far are kept in {}: the same command "
@@ -241,7 +286,7 @@ void RegisterTexture(CLI::App* app) {
               progress.Step();
               return;
             }
-            if (a->stages == "atlas")
+            if (stages == "atlas")
               throw InputError(work, fmt::format("no result for plane {} (run --stages views "
                                                  "first, with the same inputs and configuration)",
                                                  plane.id));
@@ -277,14 +322,16 @@ void RegisterTexture(CLI::App* app) {
             "inpaint.synthesized_from)",
             unseen.size());
     }
-    if (std::none_of(photo_textured.begin(), photo_textured.end(), [](bool t) { return t; })) {
+    // (A shard may hold only planes no photo sees; the atlas stage then judges the whole.)
+    if (a->shard.empty() &&
+        std::none_of(photo_textured.begin(), photo_textured.end(), [](bool t) { return t; })) {
       out_guard.Discard();
       ThrowNoTexture(scene, excluded, a->exclude, todo.size());
     }
     lap("views");
     if (reused)
       spdlog::info("{} of {} planes reused from {}", reused.load(), todo.size(), work.string());
-    if (a->stages == "views") {
+    if (stages == "views") {
       spdlog::info("per-plane results in {}; run with --stages atlas to make the model",
                    work.string());
       return;

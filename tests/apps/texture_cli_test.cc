@@ -179,6 +179,45 @@ TEST_F(TextureCliTest, KilledRunResumesToTheSameModel) {
   }
 }
 
+// --shard 0/2 and --shard 1/2 (two processes, as on two machines sharing OUT), then --stages
+// atlas: the model files are byte-identical to one process's, each shard textured about half of
+// the planes, and a bad shard is refused.
+TEST_F(TextureCliTest, ShardsThenAtlasGiveTheSameModel) {
+  const fs::path scene = *dir_ / "scene", whole = *dir_ / "unsharded", split = *dir_ / "sharded";
+  auto r = test::RunCli("texture " + scene.string() + " --out " + whole.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const size_t planes =
+      nlohmann::json::parse(test::ReadText(whole / "report.json"))["planes"].size();
+  size_t results = 0;
+  for (const char* shard : {"0/2", "1/2"}) {
+    r = test::RunCli("texture " + scene.string() + " --shard " + shard + " --out " +
+                     split.string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_FALSE(fs::exists(split / "model.glb"));  // a shard makes no model
+    size_t now = 0;
+    for (const auto& e : fs::directory_iterator(split / "work"))
+      now += e.path().string().ends_with("_result.json");
+    EXPECT_GE(now - results, planes / 2 - 1) << shard;
+    EXPECT_LE(now - results, planes / 2 + 1) << shard;
+    results = now;
+  }
+  EXPECT_EQ(results, planes);
+  r = test::RunCli("texture " + scene.string() + " --stages atlas --out " + split.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const auto& e : fs::directory_iterator(whole)) {
+    const std::string name = e.path().filename().string();
+    if (!name.starts_with("model")) continue;
+    EXPECT_TRUE(test::ReadText(e.path()) == test::ReadText(split / name)) << name << " differs";
+  }
+  for (const char* bad : {"2/2", "1", "a/2", "0/0"}) {
+    r = test::RunCli("texture " + scene.string() + " --shard " + bad + " --out " +
+                     (*dir_ / "bad_shard").string());
+    EXPECT_EQ(r.exit_code, 2) << bad;
+    EXPECT_NE(r.err.find("--shard"), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(*dir_ / "bad_shard"));
+}
+
 // Inpainting off and another texel size, views then atlas: the atlas stage reads the new
 // entries only (a stale inpainted mask of the old size was read with them, and OpenCV threw).
 TEST_F(TextureCliTest, AtlasStageAfterAnotherConfigurationReadsNoStaleEntry) {
@@ -204,8 +243,11 @@ TEST_F(TextureCliTest, AtlasStageAfterAnotherConfigurationReadsNoStaleEntry) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto report = nlohmann::json::parse(test::ReadText(out / "report.json"));
   EXPECT_EQ(report["planes_reused_from_work"], report["planes"].size());
-  for (const auto& p : report["planes"])
-    if (p.contains("texel_size")) EXPECT_NEAR(p["texel_size"].get<double>(), 0.3, 1e-9);
+  for (const auto& p : report["planes"]) {
+    if (p.contains("texel_size")) {
+      EXPECT_NEAR(p["texel_size"].get<double>(), 0.3, 1e-9);
+    }
+  }
 }
 
 }  // namespace
