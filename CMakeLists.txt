@@ -41,6 +41,12 @@ find_package(embree 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 # zlib: PNG chunk CRCs, checked before decoding (io/image_io).
 find_package(ZLIB REQUIRED)
+# Scale-out over MPI (pipeline/plane_queue, docs/scale.md): on when an MPI is found (install-deps
+# installs Open MPI); without it `mpirun` runs independent copies and --shard K/N remains.
+option(TWINTEX_WITH_MPI "Build the MPI plane queue when MPI is found" ON)
+if(TWINTEX_WITH_MPI)
+  find_package(MPI COMPONENTS CXX)
+endif()
 # SHA-256 of the resume cache's keys (io/content_key): stable across builds, unlike std::hash.
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 # libmaxflow-dev (graph-cut seams, §5.2) ships no CMake package.

@@ -6,6 +6,9 @@ target_compile_definitions(twintex_tests PRIVATE
   TWINTEX_CLI="$<TARGET_FILE:twintex_cli>"
   TWINTEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TWINTEX_DATASETS="${PROJECT_SOURCE_DIR}/../shared/datasets")
+if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
+  target_compile_definitions(twintex_tests PRIVATE TWINTEX_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()
 add_dependencies(twintex_tests twintex_cli)
 include(GoogleTest)
 gtest_discover_tests(twintex_tests DISCOVERY_TIMEOUT 60)

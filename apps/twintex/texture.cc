@@ -23,6 +23,7 @@
 #include "twintex/io/file_util.h"
 #include "twintex/io/mesh_io.h"
 #include "twintex/io/model_io.h"
+#include "twintex/pipeline/plane_queue.h"
 #include "twintex/pipeline/texture_config.h"
 #include "twintex/pipeline/texture_pipeline.h"
 #include "twintex/planes/plane.h"
@@ -210,11 +211,17 @@ void RegisterTexture(CLI::App* app) {
                          "--stages atlas alone once every shard has finished");
     }
     const std::string stages = a->shard.empty() ? a->stages : "views";
+    // Under mpirun: the ranks share one queue of planes; rank 0 checks the output, refines the
+    // poses, and makes the model from every rank's planes in OUT/work/ (docs/scale.md).
+    PlaneQueue queue;
+    const bool lead = queue.rank() == 0;
+    if (queue.distributed() && !a->shard.empty())
+      throw InputError("--shard", "an MPI job shares its planes itself: leave --shard out");
     SceneInput input = a->scene.Resolve();
     if (!a->occluder_mesh.empty()) input.occluder_mesh = a->occluder_mesh;
     std::vector<fs::path> inputs = a->scene.InputPaths(input);
     inputs.insert(inputs.end(), {a->config, a->exclude});
-    CheckTextureOutput(a->out, inputs, a->overwrite, stages);
+    if (lead) CheckTextureOutput(a->out, inputs, a->overwrite, stages);
     Scene scene = LoadScene(input);  // poses may be refined below, in memory only
     if (!scene.mesh) throw InputError("--mesh", "texture needs a proxy mesh");
     const std::vector<bool> excluded = ExcludedViews(scene, a->exclude);
@@ -227,7 +234,8 @@ void RegisterTexture(CLI::App* app) {
     lap("planes");
     PhotoCache photos(scene, config.cache_mb << 20);
     if (config.stitch.enabled && config.poses.enabled && stages != "atlas") {
-      RefineScenePoses(&scene, &prepared, &photos, config);
+      if (lead) RefineScenePoses(&scene, &prepared, &photos, config);
+      queue.BroadcastPoses(&scene, &prepared.refined);
       lap("poses");
     }
     const std::vector<PoseRefinement>& poses = prepared.poses;
@@ -252,19 +260,24 @@ void RegisterTexture(CLI::App* app) {
     // The output folder: OUT/work/ holds per-plane results (kept for resuming); the model files
     // appear in OUT only when complete.
     const fs::path work = a->out / "work";
-    OutputFolderGuard out_guard(a->out, /*shared=*/!a->shard.empty());
-    CreateWorkFolder(work);
+    OutputFolderGuard out_guard(a->out, /*shared=*/!a->shard.empty() || queue.distributed());
+    if (lead) CreateWorkFolder(work);
+    queue.Barrier();
     SetInterruptNote(
         fmt::format("per-plane results so far are kept in {}: the same command "
                     "resumes from them",
                     work.string()));
     const std::string key = CacheKey(scene, input, excluded, a->config);
+    nlohmann::json mpi_report;  // rank 0 of an MPI job: what each rank did
     std::vector<PlaneTexture> textures(todo.size());
     std::vector<nlohmann::json> reports(todo.size());
     std::vector<bool> textured(todo.size(), false), photo_textured(todo.size(), false);
-    std::atomic<size_t> reused{0};
+    std::atomic<size_t> reused{0}, done_here{0};
+    std::vector<char> handled(todo.size(), 0);
     {
-      Progress progress("texture: planes", todo.size(), "planes");
+      Progress progress(queue.distributed() ? fmt::format("texture: planes (rank {})", queue.rank())
+                                            : std::string("texture: planes"),
+                        todo.size(), "planes");
       // Largest planes first, each task claiming the next: the longest plane then starts at
       // once instead of ending the run alone on one core.
       std::vector<size_t> order(todo.size());
@@ -272,11 +285,15 @@ void RegisterTexture(CLI::App* app) {
       std::stable_sort(order.begin(), order.end(), [&](size_t i, size_t j) {
         return planes[todo[i]].area > planes[todo[j]].area;
       });
-      std::atomic<size_t> next{0};
+      queue.Start(order.size());
       tbb::parallel_for(
           size_t(0), todo.size(),
           [&](size_t) {
-            const size_t k = order[next++];
+            const std::optional<size_t> next = queue.Next();
+            if (!next) return;  // another rank took the rest
+            const size_t k = order[*next];
+            handled[k] = 1;
+            ++done_here;
             const Plane& plane = planes[todo[k]];
             if (auto cached = ReadCachedPlane(work, plane.id, key)) {
               textured[k] = photo_textured[k] = !cached->texture.image.empty();
@@ -299,6 +316,27 @@ void RegisterTexture(CLI::App* app) {
             progress.Step();
           },
           tbb::simple_partitioner());
+    }
+    if (queue.distributed()) {
+      queue.Barrier();
+      const std::vector<double> per_rank_planes = queue.Gather(double(done_here.load())),
+                                per_rank_decodes = queue.Gather(double(photos.decodes()));
+      if (!lead) return;  // rank 0 makes the model
+      // The other ranks' planes, from OUT/work/.
+      for (size_t k = 0; k < todo.size(); ++k) {
+        if (handled[k]) continue;
+        auto cached = ReadCachedPlane(work, planes[todo[k]].id, key);
+        if (!cached)
+          throw InputError(work, fmt::format("no result for plane {} from the other ranks (is "
+                                             "OUT on a file system every rank shares?)",
+                                             planes[todo[k]].id));
+        textured[k] = photo_textured[k] = !cached->texture.image.empty();
+        textures[k] = std::move(cached->texture);
+        reports[k] = std::move(cached->report);
+      }
+      mpi_report = {{"ranks", queue.size()},
+                    {"planes_per_rank", per_rank_planes},
+                    {"photo_decodes_per_rank", per_rank_decodes}};
     }
     // Planes no selected photo sees: synthesised from the most similar textured plane.
     if (config.inpaint_enabled) {
@@ -365,6 +403,7 @@ void RegisterTexture(CLI::App* app) {
     for (const PoseRefinement& p : poses) report["poses"].push_back(ToJson(p));
     report["mean_selected_views"] = with_views ? double(selected) / with_views : 0.0;
     report["planes_reused_from_work"] = reused.load();
+    if (!mpi_report.is_null()) report["mpi"] = mpi_report;
     {
       auto f = fmt::output_file((out.path() / "report.json").string());
       f.print("{}\n", report.dump(2));

@@ -22,4 +22,9 @@ target_link_libraries(twintex
   PRIVATE CGAL::CGAL TinyGLTF::TinyGLTF embree yaml-cpp ZLIB::ZLIB OpenSSL::Crypto
           ${MAXFLOW_LIBRARY})
 target_compile_definitions(twintex PRIVATE TWINTEX_VERSION="${PROJECT_VERSION}")
+if(MPI_CXX_FOUND)
+  target_link_libraries(twintex PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(twintex PUBLIC TWINTEX_HAVE_MPI)
+  message(STATUS "twintex: MPI plane queue on (${MPI_CXX_LIBRARY_VERSION_STRING})")
+endif()
 target_include_directories(twintex PRIVATE ${MAXFLOW_INCLUDE_DIR})

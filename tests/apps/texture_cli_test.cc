@@ -218,6 +218,39 @@ TEST_F(TextureCliTest, ShardsThenAtlasGiveTheSameModel) {
   EXPECT_FALSE(fs::exists(*dir_ / "bad_shard"));
 }
 
+// mpirun -np 2 (ranks sharing one queue of planes and OUT): the model files are byte-identical
+// to one process's, both ranks textured planes, and report.json says so.
+TEST_F(TextureCliTest, MpiRanksGiveTheSameModelAsOneProcess) {
+#ifndef TWINTEX_MPIEXEC
+  GTEST_SKIP() << "built without MPI (install libopenmpi-dev openmpi-bin and reconfigure)";
+#else
+  const fs::path scene = *dir_ / "scene", whole = *dir_ / "one_process", job = *dir_ / "mpi";
+  auto r = test::RunCli("texture " + scene.string() + " --out " + whole.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // As root (CI containers), Open MPI wants to be told; --oversubscribe: 2 ranks on any machine.
+  const std::string command =
+      std::string("OMPI_ALLOW_RUN_AS_ROOT=1 ") +
+      "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 " + TWINTEX_MPIEXEC +
+      " -np 2 --oversubscribe " + TWINTEX_CLI + " texture " + scene.string() + " --out " +
+      job.string() + " > " + (*dir_ / "mpi.log").string() + " 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0) << test::ReadText(*dir_ / "mpi.log");
+  const auto report = nlohmann::json::parse(test::ReadText(job / "report.json"));
+  ASSERT_TRUE(report.contains("mpi")) << report.dump();
+  EXPECT_EQ(report["mpi"]["ranks"], 2);
+  double planes = 0;
+  for (const auto& n : report["mpi"]["planes_per_rank"]) {
+    EXPECT_GT(n.get<double>(), 0) << report["mpi"].dump();
+    planes += n.get<double>();
+  }
+  EXPECT_EQ(planes, double(report["planes"].size()));
+  for (const auto& e : fs::directory_iterator(whole)) {
+    const std::string name = e.path().filename().string();
+    if (!name.starts_with("model")) continue;
+    EXPECT_TRUE(test::ReadText(e.path()) == test::ReadText(job / name)) << name << " differs";
+  }
+#endif
+}
+
 // Inpainting off and another texel size, views then atlas: the atlas stage reads the new
 // entries only (a stale inpainted mask of the old size was read with them, and OpenCV threw).
 TEST_F(TextureCliTest, AtlasStageAfterAnotherConfigurationReadsNoStaleEntry) {
