@@ -78,6 +78,7 @@ TEST_F(TexturePipelineTest, ExcludedViewsAreNeverCandidates) {
   const Scene scene = LoadScene(ResolveSceneFolder(dir_->path()));
   TextureConfig config;
   config.stitch.enabled = false;
+  config.inpaint_enabled = false;  // candidates are what this checks
   std::vector<bool> excluded(scene.views.size(), false);
   for (size_t i = 0; i < excluded.size(); i += 2) excluded[i] = true;
   const PreparedScene prepared = PrepareScene(scene, nullptr, excluded, config);
