@@ -5,6 +5,7 @@
 #include <sys/resource.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <nlohmann/json.hpp>
@@ -129,6 +130,15 @@ class OutputFolderGuard {
   bool created_ = false;
 };
 
+// Positions into `ids` (plane ids), largest plane first; ties keep their order.
+std::vector<size_t> LargestFirst(const std::vector<size_t>& ids, const std::vector<Plane>& planes) {
+  std::vector<size_t> order(ids.size());
+  std::iota(order.begin(), order.end(), size_t(0));
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t i, size_t j) { return planes[ids[i]].area > planes[ids[j]].area; });
+  return order;
+}
+
 // --shard K/N: this process textures the planes K, K + N, K + 2N, ... of the largest-first order.
 struct Shard {
   size_t index = 0, count = 1;
@@ -248,10 +258,10 @@ void RegisterTexture(CLI::App* app) {
                        fmt::format("no plane {} (the proxy has {})", a->plane, planes.size()));
     if (shard.count > 1) {
       // Largest first, dealt round: each shard gets a like share of the work.
-      std::stable_sort(todo.begin(), todo.end(),
-                       [&](size_t i, size_t j) { return planes[i].area > planes[j].area; });
+      const std::vector<size_t> order = LargestFirst(todo, planes);
       std::vector<size_t> mine;
-      for (size_t i = shard.index; i < todo.size(); i += shard.count) mine.push_back(todo[i]);
+      for (size_t i = shard.index; i < order.size(); i += shard.count)
+        mine.push_back(todo[order[i]]);
       todo = std::move(mine);
       std::sort(todo.begin(), todo.end());
       spdlog::info("shard {}/{}: {} of {} planes", shard.index, shard.count, todo.size(),
@@ -272,19 +282,20 @@ void RegisterTexture(CLI::App* app) {
     std::vector<PlaneTexture> textures(todo.size());
     std::vector<nlohmann::json> reports(todo.size());
     std::vector<bool> textured(todo.size(), false), photo_textured(todo.size(), false);
-    std::atomic<size_t> reused{0}, done_here{0};
-    std::vector<char> handled(todo.size(), 0);
+    std::atomic<size_t> reused{0};
+    std::vector<char> handled(todo.size(), 0);  // by this process
+    auto take = [&](size_t k, PlaneTexture&& texture, nlohmann::json&& report) {
+      textured[k] = photo_textured[k] = !texture.image.empty();
+      textures[k] = std::move(texture);
+      reports[k] = std::move(report);
+    };
     {
       Progress progress(queue.distributed() ? fmt::format("texture: planes (rank {})", queue.rank())
                                             : std::string("texture: planes"),
                         todo.size(), "planes");
       // Largest planes first, each task claiming the next: the longest plane then starts at
       // once instead of ending the run alone on one core.
-      std::vector<size_t> order(todo.size());
-      std::iota(order.begin(), order.end(), size_t(0));
-      std::stable_sort(order.begin(), order.end(), [&](size_t i, size_t j) {
-        return planes[todo[i]].area > planes[todo[j]].area;
-      });
+      const std::vector<size_t> order = LargestFirst(todo, planes);
       queue.Start(order.size());
       tbb::parallel_for(
           size_t(0), todo.size(),
@@ -293,12 +304,9 @@ void RegisterTexture(CLI::App* app) {
             if (!next) return;  // another rank took the rest
             const size_t k = order[*next];
             handled[k] = 1;
-            ++done_here;
             const Plane& plane = planes[todo[k]];
             if (auto cached = ReadCachedPlane(work, plane.id, key)) {
-              textured[k] = photo_textured[k] = !cached->texture.image.empty();
-              textures[k] = std::move(cached->texture);
-              reports[k] = std::move(cached->report);
+              take(k, std::move(cached->texture), std::move(cached->report));
               ++reused;
               progress.Step();
               return;
@@ -309,9 +317,7 @@ void RegisterTexture(CLI::App* app) {
                                                  plane.id));
             PlaneResult result = TexturePlane(prepared, todo[k], config, &photos,
                                               a->debug ? a->out / "debug" : fs::path());
-            textured[k] = photo_textured[k] = result.photo_textured();
-            textures[k] = std::move(result.texture);
-            reports[k] = std::move(result.report);
+            take(k, std::move(result.texture), std::move(result.report));
             WriteCachedPlane(work, plane.id, key, CachedPlane{textures[k], reports[k]});
             progress.Step();
           },
@@ -319,7 +325,8 @@ void RegisterTexture(CLI::App* app) {
     }
     if (queue.distributed()) {
       queue.Barrier();
-      const std::vector<double> per_rank_planes = queue.Gather(double(done_here.load())),
+      const std::vector<double> per_rank_planes = queue.Gather(
+                                    double(std::count(handled.begin(), handled.end(), 1))),
                                 per_rank_decodes = queue.Gather(double(photos.decodes()));
       if (!lead) return;  // rank 0 makes the model
       // The other ranks' planes, from OUT/work/.
@@ -330,9 +337,7 @@ void RegisterTexture(CLI::App* app) {
           throw InputError(work, fmt::format("no result for plane {} from the other ranks (is "
                                              "OUT on a file system every rank shares?)",
                                              planes[todo[k]].id));
-        textured[k] = photo_textured[k] = !cached->texture.image.empty();
-        textures[k] = std::move(cached->texture);
-        reports[k] = std::move(cached->report);
+        take(k, std::move(cached->texture), std::move(cached->report));
       }
       mpi_report = {{"ranks", queue.size()},
                     {"planes_per_rank", per_rank_planes},
