@@ -17,10 +17,15 @@
 // glibc hands every image-sized buffer (over 128 KB) back to the kernel when it is freed, so
 // each new cv::Mat page-faults afresh: on castle-P19 that was a third of the run time (perf:
 // 5 s of 11 s in the kernel). Keep freed memory for reuse instead; the peak is unchanged.
+// One arena for all threads: with one per thread, what one thread freed the others could not
+// reuse, and the peak was the sum of the threads' own peaks (synthetic block, --memory 1:
+// 1.67 GB with an arena per thread, 1.83 GB with two, 1.05 GB with one; castle-P19 12.5 s
+// against 13.1 s).
 void KeepFreedMemory() {
   mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest allowed value
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   mallopt(M_TOP_PAD, 256 << 20);
+  mallopt(M_ARENA_MAX, 1);
 }
 
 int main(int argc, char** argv) {

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <opencv2/imgcodecs.hpp>
@@ -18,6 +19,7 @@
 #include "commands.h"
 #include "twintex/atlas/atlas.h"
 #include "twintex/atlas/plane_texture_cache.h"
+#include "twintex/core/memory_budget.h"
 #include "twintex/core/progress.h"
 #include "twintex/inpaint/unseen_plane.h"
 #include "twintex/io/content_key.h"
@@ -182,6 +184,7 @@ void RegisterTexture(CLI::App* app) {
     fs::path out, config, exclude, occluder_mesh;
     std::string stages = "all", shard;
     int plane = -1;
+    double memory_gb = 0;
     bool debug = false, overwrite = false;
   };
   auto a = std::make_shared<Args>();
@@ -202,6 +205,11 @@ void RegisterTexture(CLI::App* app) {
                   "K/N: texture only planes K, K+N, K+2N, ... (largest first) into OUT/work/, as "
                   "--stages views, for a run spread over N processes or machines sharing OUT; "
                   "then --stages atlas (docs/scale.md)");
+  cmd->add_option("--memory", a->memory_gb,
+                  fmt::format("GB: the run's memory budget (decoded photos, the planes in flight; "
+                              "docs/scale.md). Default: a quarter of this machine's memory, 1 to "
+                              "2 GB ({:.1f} here)",
+                              MemoryBudget::DefaultBytes() / double(1 << 30)));
   cmd->add_flag("--debug", a->debug, "Write per-plane pictures to OUT/debug/");
   cmd->add_flag("--overwrite", a->overwrite, "Replace an existing output folder");
   cmd->callback([a] {
@@ -212,7 +220,17 @@ void RegisterTexture(CLI::App* app) {
       timings[stage] = std::chrono::duration<double>(clock::now() - t0).count();
       t0 = clock::now();
     };
-    const TextureConfig config = ReadTextureConfig(a->config);
+    TextureConfig config = ReadTextureConfig(a->config);
+    if (a->memory_gb != 0 && !(a->memory_gb >= 0.25 && a->memory_gb <= 1e6))
+      throw InputError("--memory",
+                       fmt::format("expected at least 0.25 (GB), got {}", a->memory_gb));
+    const MemoryBudget budget{a->memory_gb > 0 ? static_cast<size_t>(a->memory_gb * (1 << 30))
+                                               : MemoryBudget::DefaultBytes()};
+    // A plane's working set stays within the planes' share (its texel is coarsened to fit).
+    config.views.max_plane_memory_mb =
+        std::min<int>(config.views.max_plane_memory_mb, budget.plane_bytes() >> 20);
+    MemoryGate plane_gate(budget.plane_bytes());
+    spdlog::debug("memory budget {}", budget.Describe());
     const Shard shard = a->shard.empty() ? Shard{} : ParseShard(a->shard);
     if (!a->shard.empty()) {
       if (a->stages == "atlas")
@@ -240,9 +258,11 @@ void RegisterTexture(CLI::App* app) {
     std::optional<PolygonMesh> dense;
     if (!input.occluder_mesh.empty()) dense = ReadMesh(input.occluder_mesh);
     PreparedScene prepared = PrepareScene(scene, dense ? &*dense : nullptr, excluded, config);
+    prepared.memory_gate = &plane_gate;
     const std::vector<Plane>& planes = prepared.planes;
     lap("planes");
-    PhotoCache photos(scene, config.cache_mb << 20);
+    std::optional<PhotoCache> photo_cache;  // released before the model is made
+    PhotoCache& photos = photo_cache.emplace(scene, budget.photo_bytes());
     if (config.stitch.enabled && config.poses.enabled && stages != "atlas") {
       if (lead) RefineScenePoses(&scene, &prepared, &photos, config);
       queue.BroadcastPoses(&scene, &prepared.refined);
@@ -279,15 +299,22 @@ void RegisterTexture(CLI::App* app) {
                     work.string()));
     const std::string key = CacheKey(scene, input, excluded, a->config);
     nlohmann::json mpi_report;  // rank 0 of an MPI job: what each rank did
-    std::vector<PlaneTexture> textures(todo.size());
     std::vector<nlohmann::json> reports(todo.size());
     std::vector<bool> textured(todo.size(), false), photo_textured(todo.size(), false);
     std::atomic<size_t> reused{0};
     std::vector<char> handled(todo.size(), 0);  // by this process
+    // Bounded memory: finished planes' textures stay in memory up to the budget's rest; beyond
+    // it they wait in OUT/work/ until the model is made.
+    std::vector<PlaneTexture> textures(todo.size());
+    std::mutex held_mutex;
+    size_t held_bytes = 0;
     auto take = [&](size_t k, PlaneTexture&& texture, nlohmann::json&& report) {
       textured[k] = photo_textured[k] = !texture.image.empty();
-      textures[k] = std::move(texture);
       reports[k] = std::move(report);
+      const size_t bytes = texture.image.total() * 8;  // image, masks, texel sources
+      std::lock_guard lock(held_mutex);
+      if (held_bytes + bytes <= budget.rest_bytes())
+        textures[k] = std::move(texture), held_bytes += bytes;
     };
     {
       Progress progress(queue.distributed() ? fmt::format("texture: planes (rank {})", queue.rank())
@@ -305,7 +332,12 @@ void RegisterTexture(CLI::App* app) {
             const size_t k = order[*next];
             handled[k] = 1;
             const Plane& plane = planes[todo[k]];
-            if (auto cached = ReadCachedPlane(work, plane.id, key)) {
+            auto cached = ReadCachedPlane(work, plane.id, key);
+            // A texel coarsened to fit another memory cap is not this run's.
+            if (cached && cached->report.value("texel_limited_by", "") == "memory" &&
+                cached->report.value("memory_cap_mb", -1) != config.views.max_plane_memory_mb)
+              cached.reset();
+            if (cached) {
               take(k, std::move(cached->texture), std::move(cached->report));
               ++reused;
               progress.Step();
@@ -317,8 +349,8 @@ void RegisterTexture(CLI::App* app) {
                                                  plane.id));
             PlaneResult result = TexturePlane(prepared, todo[k], config, &photos,
                                               a->debug ? a->out / "debug" : fs::path());
+            WriteCachedPlane(work, plane.id, key, CachedPlane{result.texture, result.report});
             take(k, std::move(result.texture), std::move(result.report));
-            WriteCachedPlane(work, plane.id, key, CachedPlane{textures[k], reports[k]});
             progress.Step();
           },
           tbb::simple_partitioner());
@@ -343,6 +375,30 @@ void RegisterTexture(CLI::App* app) {
                     {"planes_per_rank", per_rank_planes},
                     {"photo_decodes_per_rank", per_rank_decodes}};
     }
+    // (A shard may hold only planes no photo sees; the atlas stage then judges the whole.)
+    if (a->shard.empty() &&
+        std::none_of(photo_textured.begin(), photo_textured.end(), [](bool t) { return t; })) {
+      out_guard.Discard();
+      ThrowNoTexture(scene, excluded, a->exclude, todo.size());
+    }
+    lap("views");
+    if (reused)
+      spdlog::info("{} of {} planes reused from {}", reused.load(), todo.size(), work.string());
+    if (stages == "views") {
+      spdlog::info("per-plane results in {}; run with --stages atlas to make the model",
+                   work.string());
+      return;
+    }
+    // The photos are done with; the planes' textures not kept come back from OUT/work/.
+    const size_t photo_decodes = photos.decodes();
+    photo_cache.reset();
+    for (size_t k = 0; k < todo.size(); ++k) {
+      if (!textured[k] || !textures[k].image.empty()) continue;
+      auto cached = ReadCachedPlane(work, planes[todo[k]].id, key);
+      if (!cached)
+        throw InputError(work, fmt::format("plane {}'s result went missing", planes[todo[k]].id));
+      textures[k] = std::move(cached->texture);
+    }
     // Planes no selected photo sees: synthesised from the most similar textured plane.
     if (config.inpaint_enabled) {
       std::vector<const Plane*> seen_planes;
@@ -365,23 +421,10 @@ void RegisterTexture(CLI::App* app) {
             "inpaint.synthesized_from)",
             unseen.size());
     }
-    // (A shard may hold only planes no photo sees; the atlas stage then judges the whole.)
-    if (a->shard.empty() &&
-        std::none_of(photo_textured.begin(), photo_textured.end(), [](bool t) { return t; })) {
-      out_guard.Discard();
-      ThrowNoTexture(scene, excluded, a->exclude, todo.size());
-    }
-    lap("views");
-    if (reused)
-      spdlog::info("{} of {} planes reused from {}", reused.load(), todo.size(), work.string());
-    if (stages == "views") {
-      spdlog::info("per-plane results in {}; run with --stages atlas to make the model",
-                   work.string());
-      return;
-    }
     std::vector<PlaneTexture> kept;
     for (size_t k = 0; k < todo.size(); ++k)
       if (textured[k]) kept.push_back(std::move(textures[k]));
+    textures.clear();
     const TexturedModel model = PackAtlases(*scene.mesh, planes, kept, scene.origin, config.atlas);
     lap("atlas");
     StagedOutputDir out(a->out / ".model", /*overwrite=*/true, /*marker=*/false);
@@ -395,7 +438,12 @@ void RegisterTexture(CLI::App* app) {
         {"planes", reports},
         {"timings_s", timings},
         {"peak_memory_mb", usage.ru_maxrss / 1024.0},
-        {"photo_decodes", photos.decodes()},
+        {"memory_budget",
+         {{"total_mb", budget.total_bytes >> 20},
+          {"photos_mb", budget.photo_bytes() >> 20},
+          {"planes_mb", budget.plane_bytes() >> 20},
+          {"planes_peak_admitted_mb", plane_gate.peak_admitted() >> 20}}},
+        {"photo_decodes", photo_decodes},
         {"stages",
          fmt::format(
              "planes, view selection, {}, {}atlas",
@@ -424,7 +472,7 @@ void RegisterTexture(CLI::App* app) {
     fs::remove(a->out / ".model");
     WriteOutputMarker(a->out);  // last: the folder now holds a complete result
     spdlog::info("textured {} of {} planes ({} photo decodes); model in {}", kept.size(),
-                 todo.size(), photos.decodes(), (a->out / "model.glb").string());
+                 todo.size(), photo_decodes, (a->out / "model.glb").string());
   });
 }
 

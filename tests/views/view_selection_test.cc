@@ -121,14 +121,14 @@ TEST(ProjectedImageTest, RectifiedPhotoMatchesGroundTruthTexture) {
       cv::imread((tmp / "gt" / std::string((*truth)["mask"])).string(), cv::IMREAD_GRAYSCALE);
   double best = 0;
   for (const ProjectedImage& p : c.images) {
-    const cv::Mat both = p.mask & mask;
+    const cv::Mat both = p.mask & mask(p.Roi()), truth = texture(p.Roi());
     if (cv::countNonZero(both) < static_cast<int>(both.total() / 4)) continue;
-    best = std::max(best, Ssim(p.image, texture, both));
+    best = std::max(best, Ssim(p.image, truth, both));
     // A 3-texel shift of the same projection scores lower (the metric sees misalignment).
     cv::Mat shifted;
     cv::Mat M = (cv::Mat_<double>(2, 3) << 1, 0, 3, 0, 1, 0);
     cv::warpAffine(p.image, shifted, M, p.image.size());
-    EXPECT_LT(Ssim(shifted, texture, both), Ssim(p.image, texture, both));
+    EXPECT_LT(Ssim(shifted, truth, both), Ssim(p.image, truth, both));
   }
   EXPECT_GT(best, 0.6);
   EXPECT_EQ(photos.decodes(), c.images.size());  // each photo decoded once
@@ -163,6 +163,50 @@ TEST(ProjectedImageTest, ProjectingLeavesTheCachedPhotosAsTheyWere) {
   for (size_t k = 0; k < first.images.size(); ++k)
     EXPECT_EQ(cv::norm(first.images[k].image, again.images[k].image, cv::NORM_INF), 0)
         << first.images[k].name;
+}
+
+// Bounded memory: a candidate holds the bounding box of what it sees, not the whole raster; the
+// ground of a building, each photo seeing a part of it, shows it. Projected over the whole
+// raster (for stitching), a candidate gives the same texels inside that box, and its masks
+// nothing outside it.
+TEST(ProjectedImageTest, CandidatesHoldWhatTheySeeAndReprojectToTheSame) {
+  test::TempDir tmp;
+  synth::SynthOptions o = test::SmallPreset("building", 400, 300, 16);
+  WriteSynthScene(o, tmp.path());
+  const Scene scene = LoadScene(ResolveSceneFolder(tmp.path()));
+  const auto planes = SegmentPlanes(*scene.mesh, Eigen::Vector3d::UnitZ());
+  const Plane* ground = nullptr;
+  for (const Plane& p : planes)
+    if (p.normal.z() > 0.99 && (!ground || p.area > ground->area)) ground = &p;
+  ASSERT_TRUE(ground);
+  const RayCaster occluders(*scene.mesh);
+  PhotoCache photos(scene, 1 << 30);
+  PlaneCandidates c = FindCandidates(*ground, scene, {}, occluders, scene.mesh->Bounds().Diagonal(),
+                                     &photos, ViewOptions());
+  ASSERT_GE(c.images.size(), 4u);
+  const cv::Rect whole(0, 0, c.raster.width, c.raster.height);
+  double held = 0;
+  for (ProjectedImage& p : c.images) {
+    const cv::Rect roi = p.Roi();
+    ASSERT_EQ((roi & whole), roi) << p.name;
+    ASSERT_EQ(p.image.size(), roi.size());
+    ASSERT_EQ(p.grazing.size(), roi.size());
+    held += double(roi.area()) / whole.area();
+    // The mask reaches no border of the box it is held in, but where the raster ends.
+    const cv::Rect seen = cv::boundingRect(p.grazing) + roi.tl();
+    EXPECT_TRUE(seen.x - roi.x >= 4 || roi.x == 0) << p.name;
+    EXPECT_TRUE(roi.br().x - seen.br().x >= 4 || roi.br().x == whole.width) << p.name;
+    const cv::Mat image = p.image.clone(), mask = p.mask.clone();
+    ProjectOverRaster(&p, c, &photos);
+    ASSERT_EQ(p.image.size(), whole.size());
+    EXPECT_EQ(cv::norm(p.image(roi), image, cv::NORM_INF), 0) << p.name;
+    EXPECT_EQ(cv::countNonZero(p.mask(roi) != mask), 0) << p.name;
+    EXPECT_EQ(cv::countNonZero(p.mask), cv::countNonZero(mask)) << p.name;  // none outside
+    EXPECT_EQ(cv::countNonZero(p.mask & ~p.frame), 0) << p.name;  // seen texels in the photo
+    EXPECT_GE(cv::countNonZero(p.frame), cv::countNonZero(p.mask)) << p.name;
+  }
+  // Together the candidates hold well under a whole raster each.
+  EXPECT_LT(held / c.images.size(), 0.8);
 }
 
 }  // namespace

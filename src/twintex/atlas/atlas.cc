@@ -31,9 +31,9 @@ PlaneTexture ComposeOverlay(const Plane& plane, const PlaneCandidates& c, const 
   if (o.compose == "order" || s.steps.size() < 2) {
     for (auto it = s.steps.rbegin(); it != s.steps.rend(); ++it) {
       const ProjectedImage& p = c.images[it->candidate];
-      p.image.copyTo(t.image, p.mask);
-      t.source.setTo(static_cast<int>(it->candidate), p.mask);
-      t.observed |= p.mask;
+      p.image.copyTo(t.image(p.Roi()), p.mask);
+      t.source(p.Roi()).setTo(static_cast<int>(it->candidate), p.mask);
+      t.observed(p.Roi()) |= p.mask;
     }
     return t;
   }
@@ -43,11 +43,12 @@ PlaneTexture ComposeOverlay(const Plane& plane, const PlaneCandidates& c, const 
   for (const SelectionStep& st : s.steps) order.push_back(st.candidate);
   for (size_t j = 0; j < c.images.size(); ++j)
     if (std::find(order.begin(), order.end(), j) == order.end()) order.push_back(j);
-  for (const ProjectedImage& p : c.images) t.observed |= p.mask;
+  for (const ProjectedImage& p : c.images) t.observed(p.Roi()) |= p.mask;
   t.source = ChooseTexelSources(c, order, o.compose_min_resolution);
   for (size_t j = 0; j < c.images.size(); ++j) {
-    const cv::Mat from = t.source == static_cast<int>(j);
-    if (cv::countNonZero(from) > 0) c.images[j].image.copyTo(t.image, from);
+    const ProjectedImage& p = c.images[j];
+    const cv::Mat from = t.source(p.Roi()) == static_cast<int>(j);
+    if (cv::countNonZero(from) > 0) p.image.copyTo(t.image(p.Roi()), from);
   }
   return t;
 }

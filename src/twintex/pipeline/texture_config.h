@@ -25,7 +25,6 @@ struct TextureConfig {
   AtlasOptions atlas;
   bool inpaint_enabled = true;  // inpaint.enabled
   InpaintOptions inpaint;
-  size_t cache_mb = 2048;
 };
 
 // Parses YAML text whose sections and keys map one to one onto the options structs. InputError

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -28,7 +29,11 @@ void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCand
   fs::create_directories(dir);
   // Candidate coverage: how many candidates see each texel.
   cv::Mat count(c.region.size(), CV_32F, cv::Scalar(0));
-  for (const auto& p : c.images) cv::add(count, 1.0f, count, p.mask);
+  for (const auto& p : c.images) {
+    cv::Mat part = count(p.Roi());
+    cv::add(part, 1.0f, part, p.mask);
+  }
+  const cv::Rect whole(0, 0, c.raster.width, c.raster.height);
   double mx = 1;
   cv::minMaxLoc(count, nullptr, &mx);
   cv::Mat heat;
@@ -42,7 +47,8 @@ void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCand
                                 {200, 60, 200}, {200, 200, 60}, {120, 120, 120}, {20, 120, 250}};
   cv::Mat done(c.region.size(), CV_8UC1, cv::Scalar(0));
   for (size_t k = 0; k < s.steps.size(); ++k) {
-    const cv::Mat m = c.images[s.steps[k].candidate].mask & ~done;
+    const ProjectedImage& p = c.images[s.steps[k].candidate];
+    const cv::Mat m = PlacedOn(p.mask, p.offset, whole) & ~done;
     cv::Mat tint(order.size(), CV_8UC3, colours[k % 8]);
     cv::Mat blended;
     cv::addWeighted(order, 0.55, tint, 0.45, 0, blended);
@@ -61,10 +67,10 @@ void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCand
   for (const SelectionStep& st : s.steps) {
     const ProjectedImage& p = c.images[st.candidate];
     if (p.occluded.empty()) continue;
-    const cv::Mat m = p.occluded & ~shown;
+    const cv::Mat m = PlacedOn(p.occluded, p.offset, whole) & ~shown;
     cv::Mat blended;
-    cv::addWeighted(p.image, 0.5, cv::Mat(p.image.size(), CV_8UC3, cv::Scalar(255, 0, 255)), 0.5, 0,
-                    blended);
+    cv::addWeighted(PlacedOn(p.image, p.offset, whole), 0.5,
+                    cv::Mat(hidden.size(), CV_8UC3, cv::Scalar(255, 0, 255)), 0.5, 0, blended);
     blended.copyTo(hidden, m);
     shown |= m;
   }
@@ -111,13 +117,12 @@ void RefineScenePoses(Scene* scene, PreparedScene* prepared, PhotoCache* photos,
     if (p.accepted) prepared->refined[p.view_index] = true;
 }
 
-PlaneResult TexturePlane(const PreparedScene& prepared, size_t plane_index,
-                         const TextureConfig& config, PhotoCache* photos,
-                         const fs::path& debug_dir) {
-  const Plane& plane = prepared.planes.at(plane_index);
-  PlaneCandidates candidates =
-      FindCandidates(plane, *prepared.scene, prepared.excluded, *prepared.occluders,
-                     prepared.scene_scale, photos, prepared.view_options);
+namespace {
+
+// TexturePlane once the plane's candidates are projected.
+PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& plane,
+                                  PlaneCandidates& candidates, const TextureConfig& config,
+                                  PhotoCache* photos, const fs::path& debug_dir) {
   for (ProjectedImage& p : candidates.images) p.pose_refined = prepared.refined[p.view_index];
   const OccluderReport hidden = MaskOccluders(&candidates, config.occluders);
   const Selection selection = SelectViews(candidates, config.select);
@@ -138,6 +143,10 @@ PlaneResult TexturePlane(const PreparedScene& prepared, size_t plane_index,
                       {"texture_size",
                        {candidates.raster.width - 2 * candidates.margin,
                         candidates.raster.height - 2 * candidates.margin}}};
+  r["estimated_memory_mb"] = double(candidates.estimated_bytes) / (1 << 20);
+  // A texel coarsened to fit depends on the cap (the resume cache checks it).
+  if (candidates.texel_limit == "memory")
+    r["memory_cap_mb"] = prepared.view_options.max_plane_memory_mb;
   double coverage = 0;
   for (const auto& st : selection.steps) {
     const ProjectedImage& p = candidates.images[st.candidate];
@@ -174,6 +183,10 @@ PlaneResult TexturePlane(const PreparedScene& prepared, size_t plane_index,
       CropMargin(ComposeOverlay(plane, candidates, selection, config.select), candidates.margin);
   bool stitched_kept = false;
   if (!selection.steps.empty() && config.stitch.enabled) {
+    // Stitching warps the selected views beyond what they see (into the margin, across their
+    // frame): they are projected over the whole raster.
+    for (const SelectionStep& st : selection.steps)
+      ProjectOverRaster(&candidates.images[st.candidate], candidates, photos);
     StitchReport stitch_report;
     std::optional<PlaneTexture> stitched =
         StitchPlane(plane, candidates, selection, config.stitch, &stitch_report, debug_dir);
@@ -204,6 +217,25 @@ PlaneResult TexturePlane(const PreparedScene& prepared, size_t plane_index,
     spdlog::debug("plane {}: no view sees it", plane.id);
   }
   result.report = std::move(r);
+  return result;
+}
+
+}  // namespace
+
+PlaneResult TexturePlane(const PreparedScene& prepared, size_t plane_index,
+                         const TextureConfig& config, PhotoCache* photos,
+                         const fs::path& debug_dir) {
+  const Plane& plane = prepared.planes.at(plane_index);
+  PlaneCandidates candidates =
+      FindCandidates(plane, *prepared.scene, prepared.excluded, *prepared.occluders,
+                     prepared.scene_scale, photos, prepared.view_options, prepared.memory_gate);
+  // Admitted by the memory gate (FindCandidates isolates its work from there on): while this
+  // plane waits for its own parallel work, its thread must not start another plane, which
+  // could wait at the gate for this one.
+  PlaneResult result;
+  tbb::this_task_arena::isolate([&] {
+    result = TextureFromCandidates(prepared, plane, candidates, config, photos, debug_dir);
+  });
   return result;
 }
 

@@ -30,6 +30,9 @@ struct PreparedScene {
   std::vector<bool> refined;             // per view: pose refined to the proxy's edges
   std::vector<PoseRefinement> poses;
   ViewOptions view_options;  // config.views with the stitching margin and the atlas's limit
+  // Admits planes side by side while their working sets fit (the run's memory budget); none:
+  // no gate.
+  MemoryGate* memory_gate = nullptr;
 };
 
 // Planes of the proxy, the occlusion structure (proxy plus `occluder_mesh`, world
@@ -51,6 +54,8 @@ struct PlaneResult {
 
 // Textures plane `plane_index` of `prepared`. With a `debug_dir`, writes the plane's pictures
 // there (candidates' coverage, selection order, occluders, texture, stitching's figures).
+// Safe to call from parallel tasks: waiting for the memory gate, a thread runs only this
+// plane's own parallel work (never another plane that would wait behind it).
 PlaneResult TexturePlane(const PreparedScene& prepared, size_t plane_index,
                          const TextureConfig& config, PhotoCache* photos,
                          const std::filesystem::path& debug_dir = {});

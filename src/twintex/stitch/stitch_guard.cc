@@ -56,14 +56,19 @@ StitchGuardResult GuardStitching(const PlaneCandidates& c, int margin, const Pla
   double sum_s = 0, sum_o = 0;
   for (size_t j = 0; j < c.images.size(); ++j) {
     const ProjectedImage& p = c.images[j];
-    cv::Mat valid = p.mask(inner) & both;
-    if (!p.occluded.empty()) valid &= ~p.occluded(inner);
-    if (!stitched.source.empty()) valid &= stitched.source != static_cast<int>(j);
-    if (!overlay.source.empty()) valid &= overlay.source != static_cast<int>(j);
+    // Over the raster rect the candidate sees (its mask is 0 elsewhere, and so are the windows'
+    // weights): at part - offset in its matrices, at part - inner.tl() in the textures'.
+    const cv::Rect part = p.Roi() & inner;
+    if (part.area() < o.window * o.window) continue;
+    const cv::Rect in_p = part - p.offset, in_t = part - inner.tl();
+    cv::Mat valid = p.mask(in_p) & both(in_t);
+    if (!p.occluded.empty()) valid &= ~p.occluded(in_p);
+    if (!stitched.source.empty()) valid &= stitched.source(in_t) != static_cast<int>(j);
+    if (!overlay.source.empty()) valid &= overlay.source(in_t) != static_cast<int>(j);
     if (cv::countNonZero(valid) < o.window * o.window) continue;
     cv::Mat w;
     valid.convertTo(w, CV_32F, 1.0 / 255);
-    const cv::Mat lc = Luminance(p.image(inner));
+    const cv::Mat lc = Luminance(p.image(in_p));
     const cv::Mat n = Box(w, o.window);
     const cv::Mat inv_n = 1.0 / cv::max(n, 1e-6);
     auto mean = [&](const cv::Mat& x) { return cv::Mat(Box(w.mul(x), o.window).mul(inv_n)); };
@@ -76,7 +81,7 @@ StitchGuardResult GuardStitching(const PlaneCandidates& c, int margin, const Pla
       cv::sqrt(cv::max(vt, 1e-6).mul(cv::max(vc, 1e-6)), den);
       return cv::Mat(cov / den);
     };
-    const cv::Mat ns = ncc(ls), no = ncc(lo);
+    const cv::Mat ns = ncc(ls(in_t)), no = ncc(lo(in_t));
     size_t count = 0;
     for (int y = 0; y < valid.rows; ++y) {
       const uchar* v = valid.ptr<uchar>(y);

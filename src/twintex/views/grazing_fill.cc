@@ -17,44 +17,54 @@ GrazingFillReport FillFromGrazingViews(PlaneTexture* t, const PlaneCandidates& c
   for (size_t j = 0; j < c.images.size(); ++j) {
     const ProjectedImage& p = c.images[j];
     if (p.grazing.empty() || p.resolution.empty()) continue;
-    cv::Mat usable = p.grazing(inner) & todo;
-    if (!p.occluded.empty()) usable &= ~p.occluded(inner);
+    // Raster rect `part`: in the candidate's matrices at part - offset, in the texture's at
+    // part - inner.tl().
+    const cv::Rect part = p.Roi() & inner;
+    if (part.area() == 0) continue;
+    const cv::Rect in_p = part - p.offset, in_t = part - inner.tl();
+    cv::Mat usable = p.grazing(in_p) & todo(in_t);
+    if (!p.occluded.empty()) usable &= ~p.occluded(in_p);
     const int cell = std::max(1, p.resolution_cell);
     for (int y = 0; y < usable.rows; ++y) {
       const uchar* u = usable.ptr<uchar>(y);
-      const float* res = p.resolution.ptr<float>((y + margin) / cell);
-      float* br = best_resolution.ptr<float>(y);
-      int16_t* b = best.ptr<int16_t>(y);
-      for (int x = 0; x < usable.cols; ++x)
-        if (u[x] && res[(x + margin) / cell] > br[x])
-          br[x] = res[(x + margin) / cell], b[x] = static_cast<int16_t>(j);
+      const float* res = p.resolution.ptr<float>((y + part.y) / cell);
+      float* br = best_resolution.ptr<float>(y + in_t.y);
+      int16_t* b = best.ptr<int16_t>(y + in_t.y);
+      for (int x = 0; x < usable.cols; ++x) {
+        const int xr = x + part.x, xt = x + in_t.x;  // raster, texture
+        if (u[x] && res[xr / cell] > br[xt])
+          br[xt] = res[xr / cell], b[xt] = static_cast<int16_t>(j);
+      }
     }
   }
   if (t->source.empty()) t->source = cv::Mat(todo.size(), CV_16S, cv::Scalar(-1));
   const cv::Mat textured = t->observed.clone();
   int filled = 0;
   for (size_t j = 0; j < c.images.size(); ++j) {
-    const cv::Mat take = best == static_cast<int>(j);
+    const ProjectedImage& p = c.images[j];
+    const cv::Rect part = p.Roi() & inner;  // as above
+    if (part.area() == 0) continue;
+    const cv::Rect in_p = part - p.offset, in_t = part - inner.tl();
+    const cv::Mat take = best(in_t) == static_cast<int>(j);
     const int n = cv::countNonZero(take);
     if (n == 0) continue;
-    const ProjectedImage& p = c.images[j];
-    const cv::Mat photo = p.image(inner);
+    const cv::Mat photo = p.image(in_p);
     // The gain that brings this photo to the texture's colours where both exist (exposure and
     // white balance differ between photos; §5.3's adjustment ran on the selected ones only).
-    cv::Mat overlap = p.grazing(inner) & textured;
-    if (!p.occluded.empty()) overlap &= ~p.occluded(inner);
+    cv::Mat overlap = p.grazing(in_p) & textured(in_t);
+    if (!p.occluded.empty()) overlap &= ~p.occluded(in_p);
     cv::Vec3d gain(1, 1, 1);
     if (cv::countNonZero(overlap) >= 64) {
-      const cv::Scalar a = cv::mean(t->image, overlap), b = cv::mean(photo, overlap);
+      const cv::Scalar a = cv::mean(t->image(in_t), overlap), b = cv::mean(photo, overlap);
       for (int k = 0; k < 3; ++k) gain[k] = std::clamp(b[k] > 1 ? a[k] / b[k] : 1.0, 2 / 3.0, 1.5);
     }
     cv::Mat adjusted;
     photo.convertTo(adjusted, CV_32FC3);
     cv::multiply(adjusted, cv::Scalar(gain[0], gain[1], gain[2]), adjusted);
     adjusted.convertTo(adjusted, CV_8UC3);
-    adjusted.copyTo(t->image, take);
-    t->source.setTo(static_cast<int>(j), take);
-    t->observed |= take;
+    adjusted.copyTo(t->image(in_t), take);
+    t->source(in_t).setTo(static_cast<int>(j), take);
+    t->observed(in_t) |= take;
     filled += n;
     ++report.photos;
   }

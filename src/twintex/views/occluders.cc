@@ -25,18 +25,22 @@ struct CellColours {
   std::vector<uint8_t> valid;
 };
 
-CellColours MeanPerCell(const cv::Mat& image, const cv::Mat& mask, int cell, int gw, int gh) {
+// Cells of `cell` texels laid from the corner of `inner` (a rect of the raster).
+CellColours MeanPerCell(const ProjectedImage& p, const cv::Rect& inner, int cell, int gw, int gh) {
   std::vector<Eigen::Vector3f> sum(static_cast<size_t>(gw) * gh, Eigen::Vector3f::Zero());
   std::vector<int> count(sum.size(), 0);
-  for (int r = 0; r < mask.rows; ++r) {
-    const uchar* m = mask.ptr<uchar>(r);
-    const cv::Vec3b* px = image.ptr<cv::Vec3b>(r);
-    const size_t row = static_cast<size_t>(r / cell) * gw;
-    for (int c = 0; c < mask.cols; ++c)
-      if (m[c]) {
-        sum[row + c / cell] += Eigen::Vector3f(px[c][0], px[c][1], px[c][2]);
-        ++count[row + c / cell];
+  const cv::Rect part = p.Roi() & inner;  // the mask is 0 elsewhere
+  for (int r = part.y; r < part.y + part.height; ++r) {
+    const uchar* m = p.mask.ptr<uchar>(r - p.offset.y);
+    const cv::Vec3b* px = p.image.ptr<cv::Vec3b>(r - p.offset.y);
+    const size_t row = static_cast<size_t>((r - inner.y) / cell) * gw;
+    for (int c = part.x; c < part.x + part.width; ++c) {
+      const int x = c - p.offset.x;
+      if (m[x]) {
+        sum[row + (c - inner.x) / cell] += Eigen::Vector3f(px[x][0], px[x][1], px[x][2]);
+        ++count[row + (c - inner.x) / cell];
       }
+    }
   }
   CellColours out;
   out.colour.assign(sum.size(), Eigen::Vector3f::Zero());
@@ -44,8 +48,8 @@ CellColours MeanPerCell(const cv::Mat& image, const cv::Mat& mask, int cell, int
   for (int gy = 0; gy < gh; ++gy)
     for (int gx = 0; gx < gw; ++gx) {
       const size_t k = static_cast<size_t>(gy) * gw + gx;
-      const int area = (std::min((gx + 1) * cell, mask.cols) - gx * cell) *
-                       (std::min((gy + 1) * cell, mask.rows) - gy * cell);
+      const int area = (std::min((gx + 1) * cell, inner.width) - gx * cell) *
+                       (std::min((gy + 1) * cell, inner.height) - gy * cell);
       if (count[k] == 0 || 2 * count[k] < area) continue;
       out.colour[k] = sum[k] / static_cast<float>(count[k]);
       out.valid[k] = 1;
@@ -181,9 +185,8 @@ OccluderReport MaskOccluders(PlaneCandidates* c, const OccluderOptions& o) {
   const int W = inner.width, H = inner.height, s = o.cell;
   const int gw = (W + s - 1) / s, gh = (H + s - 1) / s;
   std::vector<CellColours> cells(n);
-  tbb::parallel_for(size_t(0), n, [&](size_t i) {
-    cells[i] = MeanPerCell(c->images[i].image(inner), c->images[i].mask(inner), s, gw, gh);
-  });
+  tbb::parallel_for(size_t(0), n,
+                    [&](size_t i) { cells[i] = MeanPerCell(c->images[i], inner, s, gw, gh); });
 
   // Exposure and white balance differ between photos: a first consensus on the raw colours,
   // then each candidate's gain per channel (median ratio over its agreeing cells), then again.
@@ -214,17 +217,23 @@ OccluderReport MaskOccluders(PlaneCandidates* c, const OccluderOptions& o) {
   cv::Mat unoccluded(c->raster.height, c->raster.width, CV_8UC1, cv::Scalar(0));
   const cv::Mat grow = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(s | 1, s | 1));
   for (size_t i = 0; i < n; ++i) {
+    const ProjectedImage& p = c->images[i];
     cv::Mat grid(gh, gw, CV_8UC1, outlier[i].data()), texels;
     if (o.min_cells > 1)
       cv::morphologyEx(
           grid, grid, cv::MORPH_OPEN,
           cv::getStructuringElement(cv::MORPH_RECT, cv::Size(o.min_cells, o.min_cells)));
-    report.flagged_cells += cv::countNonZero(grid);
-    cv::resize(grid * 255, texels, cv::Size(gw * s, gh * s), 0, 0, cv::INTER_NEAREST);
-    occluded[i] = cv::Mat::zeros(unoccluded.size(), CV_8UC1);
-    cv::dilate(texels(cv::Rect(0, 0, W, H)), occluded[i](inner), grow);
-    occluded[i] &= c->images[i].mask;
-    unoccluded |= c->images[i].mask & ~occluded[i];
+    const int flagged = cv::countNonZero(grid);
+    report.flagged_cells += flagged;
+    // Over the candidate's Roi() (what lies outside it is not in its mask).
+    occluded[i] = cv::Mat::zeros(p.mask.size(), CV_8UC1);
+    if (flagged > 0) {
+      cv::resize(grid * 255, texels, cv::Size(gw * s, gh * s), 0, 0, cv::INTER_NEAREST);
+      cv::Mat grown(c->raster.height, c->raster.width, CV_8UC1, cv::Scalar(0));
+      cv::dilate(texels(cv::Rect(0, 0, W, H)), grown(inner), grow);
+      occluded[i] = grown(p.Roi()) & p.mask;
+    }
+    unoccluded(p.Roi()) |= p.mask & ~occluded[i];
   }
   // Only where another candidate sees the texel unoccluded: nothing becomes unobserved.
   double removed = 0, total = 0;
@@ -232,11 +241,12 @@ OccluderReport MaskOccluders(PlaneCandidates* c, const OccluderOptions& o) {
   for (size_t i = 0; i < n; ++i) {
     ProjectedImage& p = c->images[i];
     total += cv::countNonZero(p.mask);
-    occluded[i] &= unoccluded;
-    removed += cv::countNonZero(occluded[i]);
+    occluded[i] &= unoccluded(p.Roi());
+    const int hidden = cv::countNonZero(occluded[i]);
+    removed += hidden;
     p.mask &= ~occluded[i];
-    p.occluded = occluded[i];
-    p.visible_fraction = cv::countNonZero(p.mask & c->region) / region;
+    if (hidden > 0) p.occluded = occluded[i];  // empty: nothing hidden
+    p.visible_fraction = cv::countNonZero(p.mask & c->region(p.Roi())) / region;
   }
   report.removed_fraction = total > 0 ? removed / total : 0;
   return report;

@@ -3,9 +3,11 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 
 namespace twintex {
@@ -42,7 +44,54 @@ struct ViewGeometry {
   double seen = 0;            // fraction of the plane samples in its frame
 };
 
+// Samples the photo over `rect` of the raster as `p` asks (its blur and homography) into
+// `image`, and into `inside` the texels whose bilinear sample lies wholly inside the photo:
+// warping a white frame the same way (same fixed-point weights) keeps 255 exactly there and
+// less where the black outside is mixed in. The visibility grid is tested at cell centres, so
+// without this a cell straddling the frame's edge brings dark texels into the mask (and into
+// seams). Eroding a nearest-neighbour frame by a texel instead dropped a band along every
+// frame edge, wide on coarse rasters: with 0.86 m texels on a ground seen from the ground, 13 %
+// of the ground points the photos see.
+void Warp(const PhotoCache::Photo& photo, const ProjectedImage& p, const cv::Rect& rect,
+          cv::Mat* image, cv::Mat* inside) {
+  // Into a new buffer: the cached photo is shared with the other planes' threads (blurring it
+  // in place made every plane's result depend on which planes ran before it).
+  cv::Mat source = photo.image;
+  if (p.blur_sigma > 0) {
+    cv::Mat blurred;
+    cv::GaussianBlur(photo.image, blurred, cv::Size(), p.blur_sigma);
+    source = blurred;
+  }
+  // The rect's texel (x, y) is the raster's (x + rect.x, y + rect.y).
+  const cv::Matx33d M = p.texel_to_pixel * cv::Matx33d(1, 0, rect.x, 0, 1, rect.y, 0, 0, 1);
+  cv::warpPerspective(source, *image, M, rect.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                      cv::BORDER_CONSTANT);
+  cv::Mat white(source.size(), CV_8UC1, cv::Scalar(255)), warped;
+  cv::warpPerspective(white, warped, M, rect.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                      cv::BORDER_CONSTANT);
+  *inside = warped == 255;
+}
+
 }  // namespace
+
+cv::Mat PlacedOn(const cv::Mat& part, cv::Point part_offset, const cv::Rect& rect) {
+  cv::Mat out(rect.size(), part.type(), cv::Scalar::all(0));
+  const cv::Rect common = cv::Rect(part_offset, part.size()) & rect;
+  if (common.area() > 0) part(common - part_offset).copyTo(out(common - rect.tl()));
+  return out;
+}
+
+void ProjectOverRaster(ProjectedImage* p, const PlaneCandidates& c, PhotoCache* photos) {
+  const cv::Rect whole(0, 0, c.raster.width, c.raster.height);
+  const auto photo = photos->Get(p->view_index, p->reduction);
+  cv::Mat image;
+  Warp(*photo, *p, whole, &image, &p->frame);
+  p->mask = PlacedOn(p->mask, p->offset, whole);
+  p->grazing = PlacedOn(p->grazing, p->offset, whole);
+  if (!p->occluded.empty()) p->occluded = PlacedOn(p->occluded, p->offset, whole);
+  p->image = image;
+  p->offset = {0, 0};
+}
 
 PlaneRaster MakePlaneRaster(const Plane& plane, double texel, int margin) {
   PlaneRaster r;
@@ -117,7 +166,8 @@ cv::Mat PlaneRegion(const Plane& plane, const PlaneRaster& R) {
 
 PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
                                const std::vector<bool>& excluded, const RayCaster& occluders,
-                               double scene_scale, PhotoCache* photos, const ViewOptions& o) {
+                               double scene_scale, PhotoCache* photos, const ViewOptions& o,
+                               MemoryGate* gate) {
   PlaneCandidates out;
   const Eigen::Vector3d centre = plane.ToWorld(0.5 * (plane.min + plane.max));
   const double cos_view = std::cos(o.max_view_angle_deg * M_PI / 180);
@@ -210,142 +260,175 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
   const double extent = std::max(plane.max.x() - plane.min.x(), plane.max.y() - plane.min.y());
   if (texel < extent / o.max_texture_size)
     texel = extent / o.max_texture_size, out.texel_limit = "max_texture_size";
-  // Bounded memory: raster (margin included) times candidates.
-  const double diagonal = (plane.max - plane.min).norm();
-  const double budget_texels = double(o.max_plane_memory_mb) * (1 << 20) / 6;
-  const double candidates = std::max<size_t>(1, views.size());
-  auto raster_texels = [&](double t) {
-    const double m = 2 * std::ceil(o.margin_fraction * diagonal / t);
-    return (std::ceil((plane.max.x() - plane.min.x()) / t) + m) *
-           (std::ceil((plane.max.y() - plane.min.y()) / t) + m);
-  };
-  for (int i = 0; i < 64 && raster_texels(texel) * candidates > budget_texels; ++i)
-    texel *= std::max(1.01, std::sqrt(raster_texels(texel) * candidates / budget_texels)),
-        out.texel_limit = "memory";
-  if (!out.texel_limit.empty())
-    spdlog::debug("plane {}: texel {} (limited by {})", plane.id, texel, out.texel_limit);
   // Per-texel visibility on a grid of cells (sized on the raster without margin), then
   // projection. The margin (stitching) is a whole number of cells, so that the cells fall on
   // the same texels with it as without: a view that sees a plane barely is then a candidate
   // in both (it was not, and stitching lost to its own overlay on a proxy 0.15 m off).
-  const PlaneRaster bare = MakePlaneRaster(plane, texel);
-  const int cell = std::clamp(static_cast<int>(std::sqrt(double(bare.width) * bare.height /
-                                                         std::max(1, o.visibility_min_cells))),
-                              1, o.visibility_cell);
-  out.margin =
-      cell * static_cast<int>(std::ceil(o.margin_fraction * diagonal / texel / double(cell)));
-  out.raster = MakePlaneRaster(plane, texel, out.margin);
+  // Bounded memory: the plane's estimated working set (each candidate over the bounding box of
+  // what it sees, and the whole raster's own buffers) stays under max_plane_memory_mb, and
+  // under what `gate` can admit; a finer texel is coarsened to fit.
+  const double diagonal = (plane.max - plane.min).norm();
+  const double max_bytes =
+      std::min(double(o.max_plane_memory_mb) * (1 << 20),
+               gate ? double(gate->limit()) : std::numeric_limits<double>::infinity());
+  struct Visibility {
+    cv::Mat grid, wide_grid, resolution, cos_angle;
+    cv::Rect cells;  // bounding box of the cells seen (wide_grid)
+  };
+  std::vector<Visibility> seen(views.size());
+  int cell = 1, gw = 1, gh = 1;
+  auto lay_raster = [&] {
+    const PlaneRaster bare = MakePlaneRaster(plane, texel);
+    cell = std::clamp(static_cast<int>(std::sqrt(double(bare.width) * bare.height /
+                                                 std::max(1, o.visibility_min_cells))),
+                      1, o.visibility_cell);
+    out.margin =
+        cell * static_cast<int>(std::ceil(o.margin_fraction * diagonal / texel / double(cell)));
+    out.raster = MakePlaneRaster(plane, texel, out.margin);
+    gw = (out.raster.width + cell - 1) / cell, gh = (out.raster.height + cell - 1) / cell;
+    // The raster's own buffers and every view's visibility grids, before any projection.
+    return double(out.raster.width) * out.raster.height * PlaneCandidates::kRasterBytesPerTexel +
+           double(views.size()) * gw * gh * PlaneCandidates::kGridBytesPerCell;
+  };
+  // First what is known without ray casting, then with each view's footprint.
+  for (int i = 0; i < 64; ++i) {
+    const double fixed = lay_raster();
+    if (fixed <= max_bytes) break;
+    texel *= std::max(1.01, std::sqrt(fixed / max_bytes));
+    out.texel_limit = "memory";
+  }
+  for (int attempt = 0;; ++attempt) {
+    const double fixed = lay_raster();
+    const PlaneRaster& R = out.raster;
+    tbb::parallel_for(size_t(0), views.size(), [&](size_t k) {
+      const View& v = scene.views[views[k].index];
+      const Camera cam = scene.CameraOf(v).UndistortedPinhole();
+      const Eigen::Vector3d C = v.Center();
+      Visibility& vis = seen[k];
+      vis.grid = cv::Mat(gh, gw, CV_8UC1, cv::Scalar(0));
+      vis.wide_grid = cv::Mat(gh, gw, CV_8UC1, cv::Scalar(0));
+      vis.resolution = cv::Mat(gh, gw, CV_32F, cv::Scalar(0));
+      vis.cos_angle = cv::Mat(gh, gw, CV_32F, cv::Scalar(0));
+      for (int gy = 0; gy < gh; ++gy)
+        for (int gx = 0; gx < gw; ++gx) {
+          const int c = std::min(gx * cell + cell / 2, R.width - 1),
+                    r = std::min(gy * cell + cell / 2, R.height - 1);
+          const Eigen::Vector3d X = R.TexelCenter(c, r);
+          const auto px = v.Project(cam, X);
+          if (!px || px->x() < 0 || px->y() < 0 || px->x() >= cam.width || px->y() >= cam.height)
+            continue;
+          const Eigen::Vector3d ray = X - C;
+          const double dist = ray.norm();
+          const double cos_ray = -ray.dot(R.normal) / dist;
+          if (cos_ray < cos_grazing || dist > o.max_texel_distance_factor * scene_scale) continue;
+          // Occluded when anything is hit before the texel (the plane itself is not reached).
+          const double tol = std::max(1e-3 * dist, 1e-4 * scene_scale);
+          if (std::isfinite(occluders.FirstHit(C.cast<float>(), (ray / dist).cast<float>(), 0,
+                                               static_cast<float>(dist - tol))))
+            continue;
+          vis.wide_grid.at<uchar>(gy, gx) = 255;
+          if (cos_ray >= cos_texel) vis.grid.at<uchar>(gy, gx) = 255;
+          vis.resolution.at<float>(gy, gx) =
+              static_cast<float>(views[k].focal * std::sqrt(cos_ray) / dist);
+          vis.cos_angle.at<float>(gy, gx) = static_cast<float>(cos_ray);
+        }
+      vis.cells = cv::boundingRect(vis.wide_grid);
+    });
+    double bytes = fixed;
+    for (const Visibility& vis : seen)
+      bytes += double(vis.cells.width) * cell * vis.cells.height * cell *
+               PlaneCandidates::kCandidateBytesPerTexel;
+    out.estimated_bytes = static_cast<size_t>(bytes);
+    if (bytes <= max_bytes || attempt >= 8) break;
+    texel *= std::max(1.01, std::sqrt(bytes / max_bytes));
+    out.texel_limit = "memory";
+  }
+  if (!out.texel_limit.empty())
+    spdlog::debug("plane {}: texel {} (limited by {})", plane.id, texel, out.texel_limit);
+  if (gate) out.admitted = gate->Admit(out.estimated_bytes);
   const PlaneRaster& R = out.raster;
   out.region = PlaneRegion(plane, R);
   const double region_texels = std::max(1, cv::countNonZero(out.region));
-  const int gw = (R.width + cell - 1) / cell, gh = (R.height + cell - 1) / cell;
   std::vector<ProjectedImage> images(views.size());
   std::vector<bool> keep(views.size(), false);
-  tbb::parallel_for(size_t(0), views.size(), [&](size_t k) {
-    const View& v = scene.views[views[k].index];
-    const Camera cam = scene.CameraOf(v).UndistortedPinhole();
-    const Eigen::Vector3d C = v.Center();
-    cv::Mat grid(gh, gw, CV_8UC1, cv::Scalar(0)), wide_grid(gh, gw, CV_8UC1, cv::Scalar(0));
-    cv::Mat resolution(gh, gw, CV_32F, cv::Scalar(0)), cos_angle(gh, gw, CV_32F, cv::Scalar(0));
-    for (int gy = 0; gy < gh; ++gy)
-      for (int gx = 0; gx < gw; ++gx) {
-        const int c = std::min(gx * cell + cell / 2, R.width - 1),
-                  r = std::min(gy * cell + cell / 2, R.height - 1);
-        const Eigen::Vector3d X = R.TexelCenter(c, r);
-        const auto px = v.Project(cam, X);
-        if (!px || px->x() < 0 || px->y() < 0 || px->x() >= cam.width || px->y() >= cam.height)
-          continue;
-        const Eigen::Vector3d ray = X - C;
-        const double dist = ray.norm();
-        const double cos_ray = -ray.dot(R.normal) / dist;
-        if (cos_ray < cos_grazing || dist > o.max_texel_distance_factor * scene_scale) continue;
-        // Occluded when anything is hit before the texel (the plane itself is not reached).
-        const double tol = std::max(1e-3 * dist, 1e-4 * scene_scale);
-        if (std::isfinite(occluders.FirstHit(C.cast<float>(), (ray / dist).cast<float>(), 0,
-                                             static_cast<float>(dist - tol))))
-          continue;
-        wide_grid.at<uchar>(gy, gx) = 255;
-        if (cos_ray >= cos_texel) grid.at<uchar>(gy, gx) = 255;
-        resolution.at<float>(gy, gx) =
-            static_cast<float>(views[k].focal * std::sqrt(cos_ray) / dist);
-        cos_angle.at<float>(gy, gx) = static_cast<float>(cos_ray);
+  auto project_views = [&] {
+    tbb::parallel_for(size_t(0), views.size(), [&](size_t k) {
+      const View& v = scene.views[views[k].index];
+      const Eigen::Vector3d C = v.Center();
+      const cv::Mat grid = seen[k].grid, wide_grid = seen[k].wide_grid;
+      const cv::Mat resolution = seen[k].resolution, cos_angle = seen[k].cos_angle;
+      seen[k] = Visibility();
+      auto to_texels = [&](const cv::Mat& g) {
+        cv::Mat m;
+        cv::resize(g, m, cv::Size(gw * cell, gh * cell), 0, 0, cv::INTER_NEAREST);
+        return cv::Mat(m(cv::Rect(0, 0, R.width, R.height)) & out.region);
+      };
+      cv::Mat wide = to_texels(wide_grid);
+      const double fraction = cv::countNonZero(wide) / region_texels;
+      if (fraction < std::max(o.min_visible_fraction, 1e-9)) {
+        spdlog::debug("plane {}: {} sees {:.4f} of it, below views.min_visible_fraction", plane.id,
+                      v.name, fraction);
+        return;
       }
-    auto to_texels = [&](const cv::Mat& g) {
-      cv::Mat m;
-      cv::resize(g, m, cv::Size(gw * cell, gh * cell), 0, 0, cv::INTER_NEAREST);
-      return cv::Mat(m(cv::Rect(0, 0, R.width, R.height)) & out.region);
-    };
-    cv::Mat mask = to_texels(grid), wide = to_texels(wide_grid);
-    const double fraction = cv::countNonZero(wide) / region_texels;
-    if (fraction < std::max(o.min_visible_fraction, 1e-9)) {
-      spdlog::debug("plane {}: {} sees {:.4f} of it, below views.min_visible_fraction", plane.id,
-                    v.name, fraction);
-      return;
-    }
-    // Decode at the reduction that keeps at least one photo pixel per texel along the viewing
-    // direction (where the footprint is longest).
-    const double cos_centre = std::max(views[k].cos_angle, 0.1);
-    const double pixels_per_texel = texel * views[k].focal * cos_centre / views[k].distance;
-    int reduction = 1;
-    while (reduction < 8 && pixels_per_texel / (2 * reduction) >= 1.0) reduction *= 2;
-    const auto photo = photos->Get(views[k].index, reduction);
-    // Homography from continuous texel coordinates to continuous photo pixels (Eq.: x ~ K [R|t] X).
-    Eigen::Matrix3d A;
-    A.col(0) = v.R * (texel * R.u);
-    A.col(1) = v.R * (-texel * R.v);
-    A.col(2) = v.R * R.corner + v.t;
-    const Eigen::Matrix3d H = photo->camera.CalibrationMatrix() * A;
-    Eigen::Matrix3d shift_in = Eigen::Matrix3d::Identity(), shift_out = Eigen::Matrix3d::Identity();
-    shift_in(0, 2) = shift_in(1, 2) = 0.5;     // OpenCV texel index -> continuous
-    shift_out(0, 2) = shift_out(1, 2) = -0.5;  // continuous pixel -> OpenCV index
-    const Eigen::Matrix3d M = shift_out * H * shift_in;
-    cv::Mat Mcv(3, 3, CV_64F);
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) Mcv.at<double>(i, j) = M(i, j);
-    // Area-correct minification: blur by the remaining scale across the viewing direction
-    // (where a texel spans the most pixels) before sampling; along it an oblique photo is
-    // magnified. Blurring by the along scale left oblique photos aliased across, and aliasing
-    // raises G (§4), so view selection favoured oblique photos.
-    // Into a new buffer: the cached photo is shared with the other planes' threads (blurring
-    // it in place made every plane's result depend on which planes ran before it).
-    cv::Mat source = photo->image;
-    const double remaining = pixels_per_texel / cos_centre / reduction;
-    if (remaining > 1.2) {
-      cv::Mat blurred;
-      cv::GaussianBlur(photo->image, blurred, cv::Size(),
-                       0.5 * std::sqrt(remaining * remaining - 1));
-      source = blurred;
-    }
-    ProjectedImage& p = images[k];
-    cv::warpPerspective(source, p.image, Mcv, cv::Size(R.width, R.height),
-                        cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT);
-    // The texels whose bilinear sample lies wholly inside the photo: warping a white frame the
-    // same way (same fixed-point weights) keeps 255 exactly there and less where the black
-    // outside is mixed in. The visibility grid is tested at cell centres, so without this a
-    // cell straddling the frame's edge brings dark texels into the mask (and into seams).
-    // Eroding a nearest-neighbour frame by a texel instead dropped a band along every frame
-    // edge, wide on coarse rasters: with 0.86 m texels on a ground seen from the ground, 13 %
-    // of the ground points the photos see.
-    {
-      cv::Mat white(source.size(), CV_8UC1, cv::Scalar(255)), inside;
-      cv::warpPerspective(white, inside, Mcv, cv::Size(R.width, R.height),
-                          cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT);
-      p.frame = inside == 255;
-      mask &= p.frame;
-      wide &= p.frame;
-    }
-    p.view_index = views[k].index;
-    p.name = v.name;
-    p.mask = mask;
-    p.grazing = wide;
-    p.resolution = resolution;
-    p.cos_angle = cos_angle;
-    p.resolution_cell = cell;
-    p.visible_fraction = fraction;
-    p.direction = (views[k].looked_at - C).normalized();
-    p.gsd = views[k].gsd;
-    keep[k] = true;
-  });
+      // What the candidate keeps: the bounding box of what it sees, grown by kRoiPadding texels
+      // (the erosion and Sobel of view selection's G, the occluders' cell grid read no further).
+      constexpr int kRoiPadding = 4;
+      cv::Rect roi = cv::boundingRect(wide);
+      roi = cv::Rect(roi.x - kRoiPadding, roi.y - kRoiPadding, roi.width + 2 * kRoiPadding,
+                     roi.height + 2 * kRoiPadding) &
+            cv::Rect(0, 0, R.width, R.height);
+      cv::Mat mask = to_texels(grid)(roi).clone();
+      wide = wide(roi).clone();
+      // Decode at the reduction that keeps at least one photo pixel per texel along the viewing
+      // direction (where the footprint is longest).
+      const double cos_centre = std::max(views[k].cos_angle, 0.1);
+      const double pixels_per_texel = texel * views[k].focal * cos_centre / views[k].distance;
+      int reduction = 1;
+      while (reduction < 8 && pixels_per_texel / (2 * reduction) >= 1.0) reduction *= 2;
+      const auto photo = photos->Get(views[k].index, reduction);
+      // Homography from continuous texel coordinates to continuous photo pixels (Eq.: x ~ K [R|t]
+      // X).
+      Eigen::Matrix3d A;
+      A.col(0) = v.R * (texel * R.u);
+      A.col(1) = v.R * (-texel * R.v);
+      A.col(2) = v.R * R.corner + v.t;
+      const Eigen::Matrix3d H = photo->camera.CalibrationMatrix() * A;
+      Eigen::Matrix3d shift_in = Eigen::Matrix3d::Identity(),
+                      shift_out = Eigen::Matrix3d::Identity();
+      shift_in(0, 2) = shift_in(1, 2) = 0.5;     // OpenCV texel index -> continuous
+      shift_out(0, 2) = shift_out(1, 2) = -0.5;  // continuous pixel -> OpenCV index
+      const Eigen::Matrix3d M = shift_out * H * shift_in;
+      ProjectedImage& p = images[k];
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) p.texel_to_pixel(i, j) = M(i, j);
+      p.reduction = reduction;
+      // Area-correct minification: blur by the remaining scale across the viewing direction
+      // (where a texel spans the most pixels) before sampling; along it an oblique photo is
+      // magnified. Blurring by the along scale left oblique photos aliased across, and aliasing
+      // raises G (§4), so view selection favoured oblique photos.
+      const double remaining = pixels_per_texel / cos_centre / reduction;
+      p.blur_sigma = remaining > 1.2 ? 0.5 * std::sqrt(remaining * remaining - 1) : 0.0;
+      cv::Mat inside;
+      Warp(*photo, p, roi, &p.image, &inside);
+      mask &= inside;
+      wide &= inside;
+      p.view_index = views[k].index;
+      p.name = v.name;
+      p.offset = roi.tl();
+      p.mask = mask;
+      p.grazing = wide;
+      p.resolution = resolution;
+      p.cos_angle = cos_angle;
+      p.resolution_cell = cell;
+      p.visible_fraction = fraction;
+      p.direction = (views[k].looked_at - C).normalized();
+      p.gsd = views[k].gsd;
+      keep[k] = true;
+    });
+  };
+  // The plane holds its admission from here on: its thread, waiting for the projections, must
+  // not start another plane, which could wait at the gate for this one.
+  tbb::this_task_arena::isolate(project_views);
   for (size_t k = 0; k < views.size(); ++k)
     if (keep[k]) out.images.push_back(std::move(images[k]));
   return out;

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "twintex/core/memory_budget.h"
 #include "twintex/core/plane_raster.h"
 #include "twintex/planes/plane.h"
 #include "twintex/scene/photo_cache.h"
@@ -45,15 +46,30 @@ struct ViewOptions {
   std::string Check() const;
 };
 
-// R_j: one candidate view rectified onto the plane's raster.
+// R_j: one candidate view rectified onto the plane's raster. Bounded memory: a candidate holds
+// `image`, `mask`, `grazing` and `occluded` over Roi() only, the bounding box of the texels it
+// sees (plus a few texels, so that filters there read what the whole raster would give): a
+// ground seen by a hundred photos, each seeing a street of it, no longer holds a hundred
+// whole rasters. Stitching, which reaches beyond the mask, re-projects the selected ones over
+// the whole raster (ProjectOverRaster).
 struct ProjectedImage {
   size_t view_index = 0;
   std::string name;
-  cv::Mat image;     // CV_8UC3, the plane raster's size
-  cv::Mat mask;      // CV_8UC1, 255 where the texel is visible in this view
-  cv::Mat frame;     // CV_8UC1, 255 where the photo covers the texel (one-texel fringe excluded)
-  cv::Mat occluded;  // CV_8UC1, taken from `mask`: an occluder hides the plane (MaskOccluders)
-  cv::Mat grazing;   // CV_8UC1, 255 where visible at up to max_grazing_angle_deg (mask's superset)
+  cv::Point offset{0, 0};  // the raster texel of the matrices' top-left corner
+  cv::Mat image;           // CV_8UC3, Roi()'s size
+  cv::Mat mask;            // CV_8UC1, 255 where the texel is visible in this view
+  // CV_8UC1, 255 where the photo covers the texel (its bilinear sample lies wholly inside the
+  // photo); over the whole raster, set by ProjectOverRaster only (empty before).
+  cv::Mat frame;
+  // CV_8UC1, taken from `mask`: an occluder hides the plane (MaskOccluders); empty: none.
+  cv::Mat occluded;
+  cv::Mat grazing;  // CV_8UC1, 255 where visible at up to max_grazing_angle_deg (mask's superset)
+  cv::Rect Roi() const { return {offset, mask.size()}; }
+  // How the photo was projected, for ProjectOverRaster: its reduction (PhotoCache), the blur
+  // before sampling, and the raster texel index -> photo pixel index homography of the warp.
+  int reduction = 1;
+  double blur_sigma = 0;
+  cv::Matx33d texel_to_pixel = cv::Matx33d::eye();
   // CV_32F, one value per visibility cell (ViewOptions::visibility_cell): photo pixels per metre
   // on the plane, f sqrt(cos angle) / distance (the side of a square of the area one pixel's
   // footprint covers, inverted); 0 where the cell is not visible.
@@ -73,6 +89,12 @@ struct ProjectedImage {
 };
 
 struct PlaneCandidates {
+  // The working-set estimate behind views.max_plane_memory_mb and the run's memory gate: per
+  // texel of the raster (region, selection's composites, the overlay, the selected views over
+  // the whole raster and stitching's buffers), per texel of a candidate's Roi() (image, mask,
+  // grazing, occluded), per visibility cell of a candidate (grids of FindCandidates).
+  static constexpr double kRasterBytesPerTexel = 96, kCandidateBytesPerTexel = 6,
+                          kGridBytesPerCell = 10;
   PlaneRaster raster;  // local frame, margin included
   int margin = 0;      // texels of margin on every side of the polygon's bounding box
   // What set the texel where it is coarser than asked: "" (as asked, or the median GSD),
@@ -80,6 +102,8 @@ struct PlaneCandidates {
   std::string texel_limit;
   cv::Mat region;  // CV_8UC1, 255 inside the plane's polygon
   std::vector<ProjectedImage> images;
+  size_t estimated_bytes = 0;      // the working-set estimate (above)
+  std::shared_ptr<void> admitted;  // the run's memory gate admitted the plane while this lives
   // The raster less its margin (where no mask reaches). Per-cell statistics (occluders, photo
   // consistency) lay their cells from its corner, so that they fall on the same texels with a
   // stitching margin as without, and a plane's views are chosen the same way in both.
@@ -94,11 +118,22 @@ struct PlaneCandidates {
 PlaneRaster MakePlaneRaster(const Plane& plane, double texel, int margin = 0);
 cv::Mat PlaneRegion(const Plane& plane, const PlaneRaster& raster);
 
-// Finds the candidates of `plane` among the views not in `excluded` and projects them.
+// Finds the candidates of `plane` among the views not in `excluded` and projects them. With a
+// `gate`, waits until it admits the plane's estimated working set (PlaneCandidates::admitted).
 // `scene_scale` is the proxy's bounding-box diagonal; `occluders` ray-casts the proxy (and a
 // dense mesh if given).
 PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
                                const std::vector<bool>& excluded, const RayCaster& occluders,
-                               double scene_scale, PhotoCache* photos, const ViewOptions& options);
+                               double scene_scale, PhotoCache* photos, const ViewOptions& options,
+                               MemoryGate* gate = nullptr);
+
+// Re-projects candidate `p` of `c` over the whole raster (image and frame; its masks padded
+// with zeros): what stitching (§5.2) needs of the selected views, whose warp reaches beyond
+// what they see. The values inside Roi() are those FindCandidates gave.
+void ProjectOverRaster(ProjectedImage* p, const PlaneCandidates& c, PhotoCache* photos);
+
+// `part` (whose top-left is raster texel `part_offset`) placed on a zero matrix covering `rect`
+// of the raster: what lies outside `part` is 0.
+cv::Mat PlacedOn(const cv::Mat& part, cv::Point part_offset, const cv::Rect& rect);
 
 }  // namespace twintex

@@ -18,12 +18,13 @@ cv::Mat ChooseTexelSources(const PlaneCandidates& c, const std::vector<size_t>& 
     const int cell = std::max(1, p.resolution_cell);
     columns[j].resize(size.width);
     for (int x = 0; x < size.width; ++x) columns[j][x] = std::min(x / cell, p.resolution.cols - 1);
-    for (int y = 0; y < size.height; ++y) {
-      const uchar* m = p.mask.ptr<uchar>(y);
+    const cv::Rect roi = p.Roi();  // the mask is 0 outside it
+    for (int y = roi.y; y < roi.y + roi.height; ++y) {
+      const uchar* m = p.mask.ptr<uchar>(y - roi.y);
       const float* r = p.resolution.ptr<float>(std::min(y / cell, p.resolution.rows - 1));
       float* f = finest.ptr<float>(y);
-      for (int x = 0; x < size.width; ++x)
-        if (m[x]) f[x] = std::max(f[x], r[columns[j][x]]);
+      for (int x = roi.x; x < roi.x + roi.width; ++x)
+        if (m[x - roi.x]) f[x] = std::max(f[x], r[columns[j][x]]);
     }
   }
   const cv::Mat floor = finest * min_resolution_ratio;
@@ -33,16 +34,17 @@ cv::Mat ChooseTexelSources(const PlaneCandidates& c, const std::vector<size_t>& 
     const ProjectedImage& p = c.images[j];
     const int cell = std::max(1, p.resolution_cell);
     const std::vector<int>& col = columns[j];
-    for (int y = 0; y < size.height; ++y) {
+    const cv::Rect roi = p.Roi();
+    for (int y = roi.y; y < roi.y + roi.height; ++y) {
       const int row = std::min(y / cell, p.resolution.rows - 1);
-      const uchar* m = p.mask.ptr<uchar>(y);
+      const uchar* m = p.mask.ptr<uchar>(y - roi.y);
       const float* r = p.resolution.ptr<float>(row);
       const float* a = p.cos_angle.empty() ? nullptr : p.cos_angle.ptr<float>(row);
       const float* f = floor.ptr<float>(y);
       float* b = best.ptr<float>(y);
       int16_t* s = source.ptr<int16_t>(y);
-      for (int x = 0; x < size.width; ++x) {
-        if (!m[x]) continue;
+      for (int x = roi.x; x < roi.x + roi.width; ++x) {
+        if (!m[x - roi.x]) continue;
         const float frontal = a ? a[col[x]] : 0.0f;
         const float score = r[col[x]] >= f[x] ? frontal : -1.0f;
         if (score > b[x]) b[x] = score, s[x] = static_cast<int16_t>(j);

@@ -50,9 +50,15 @@ std::vector<double> PhotoConsistency(const PlaneCandidates& c, int cell) {
       std::vector<Eigen::Vector3d> colours;
       std::vector<size_t> who;
       for (size_t i = 0; i < n; ++i) {
-        const cv::Mat m = c.images[i].mask(rect);
-        if (cv::countNonZero(m) < rect.area() / 2) continue;
-        const cv::Scalar mean = cv::mean(c.images[i].image(rect), m);
+        const ProjectedImage& p = c.images[i];
+        // At least half the cell, and at least one texel (a one-texel cell at the raster's edge
+        // made every candidate, seeing it or not, a black witness there).
+        const cv::Rect part = rect & p.Roi();  // the candidate's mask is 0 outside Roi()
+        const int needed = std::max(1, rect.area() / 2);
+        if (part.area() < needed) continue;
+        const cv::Mat m = p.mask(part - p.offset);
+        if (cv::countNonZero(m) < needed) continue;
+        const cv::Scalar mean = cv::mean(p.image(part - p.offset), m);
         colours.emplace_back(mean[0] / 255, mean[1] / 255, mean[2] / 255);
         who.push_back(i);
       }
@@ -89,10 +95,10 @@ std::vector<double> PhotoConsistency(const PlaneCandidates& c, int cell) {
 // D_c: mean normalised colour difference on the overlap with the selected views' composite.
 double ColourDifference(const ProjectedImage& p, const cv::Mat& composite,
                         const cv::Mat& composite_mask) {
-  const cv::Mat overlap = p.mask & composite_mask;
+  const cv::Mat overlap = p.mask & composite_mask(p.Roi());
   if (cv::countNonZero(overlap) == 0) return -1;  // no overlap
   cv::Mat diff;
-  cv::absdiff(p.image, composite, diff);
+  cv::absdiff(p.image, composite(p.Roi()), diff);
   const cv::Scalar m = cv::mean(diff, overlap);
   return (m[0] + m[1] + m[2]) / (3 * 255.0);
 }
@@ -104,7 +110,7 @@ Selection SelectViews(const PlaneCandidates& c, const SelectOptions& o) {
   const size_t n = c.images.size();
   const double region = std::max(1, cv::countNonZero(c.region));
   cv::Mat any(c.region.size(), CV_8UC1, cv::Scalar(0));
-  for (const auto& p : c.images) any |= p.mask;
+  for (const auto& p : c.images) any(p.Roi()) |= p.mask;
   s.coverage_candidates = cv::countNonZero(any) / region;
   if (n == 0) return s;
   // G and C, normalised by their maximum over the candidates.
@@ -136,7 +142,8 @@ Selection SelectViews(const PlaneCandidates& c, const SelectOptions& o) {
     SelectionStep best_step;
     for (size_t i = 0; i < n; ++i) {
       if (used[i]) continue;
-      const double inc = cv::countNonZero(c.images[i].mask & ~observed);
+      const ProjectedImage& p = c.images[i];
+      const double inc = cv::countNonZero(p.mask & ~observed(p.Roi()));
       if (inc <= 0) continue;
       SelectionStep st;
       st.candidate = i;
@@ -163,8 +170,9 @@ Selection SelectViews(const PlaneCandidates& c, const SelectOptions& o) {
     if (best < 0) break;
     used[best] = true;
     const ProjectedImage& p = c.images[best];
-    p.image.copyTo(composite, p.mask & ~observed);  // first selected stays on top
-    observed |= p.mask;
+    // The first selected stays on top.
+    p.image.copyTo(composite(p.Roi()), p.mask & ~observed(p.Roi()));
+    observed(p.Roi()) |= p.mask;
     selected_dirs.push_back(p.direction);
     best_step.coverage_after = cv::countNonZero(observed) / region;
     s.steps.push_back(best_step);

@@ -1,0 +1,46 @@
+#include "twintex/core/memory_budget.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+
+namespace twintex {
+
+size_t MemoryBudget::PhysicalBytes() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? static_cast<size_t>(pages) * static_cast<size_t>(page) : 0;
+}
+
+size_t MemoryBudget::DefaultBytes() {
+  constexpr size_t kGiB = size_t(1) << 30;
+  const size_t physical = PhysicalBytes();
+  if (physical == 0) return 2 * kGiB;
+  return std::clamp(physical / 4, kGiB, 2 * kGiB);
+}
+
+std::string MemoryBudget::Describe() const {
+  const double g = double(size_t(1) << 30);
+  return fmt::format("{:.2f} GiB (photos {:.2f}, planes {:.2f})", total_bytes / g,
+                     photo_bytes() / g, plane_bytes() / g);
+}
+
+std::shared_ptr<void> MemoryGate::Admit(size_t bytes) {
+  std::unique_lock lock(mutex_);
+  released_.wait(lock, [&] { return running_ == 0 || in_use_ + bytes <= limit_; });
+  in_use_ += bytes;
+  ++running_;
+  peak_ = std::max(peak_, in_use_);
+  return std::shared_ptr<void>(nullptr, [this, bytes](void*) { Release(bytes); });
+}
+
+void MemoryGate::Release(size_t bytes) {
+  {
+    std::lock_guard lock(mutex_);
+    in_use_ -= bytes;
+    --running_;
+  }
+  released_.notify_all();
+}
+
+}  // namespace twintex

@@ -1,0 +1,49 @@
+// One memory budget for a run (`twintex texture --memory GB`): the photo cache's share, and a
+// gate that lets planes run side by side only while their estimated working sets fit the
+// planes' share. A plane larger than that share runs alone (and FindCandidates coarsens its
+// texel to fit it).
+#pragma once
+
+#include <condition_variable>
+#include <cstddef>
+#include <memory>
+#include <mutex>
+#include <string>
+
+namespace twintex {
+
+struct MemoryBudget {
+  size_t total_bytes = 0;
+  // How the budget is spent: decoded photos (PhotoCache), the planes in flight (candidates'
+  // projections, stitching), and the rest (the scene, the occlusion structure, the finished
+  // planes' textures kept for the atlas).
+  static constexpr double kPhotoShare = 0.35, kPlaneShare = 0.45;
+  size_t photo_bytes() const { return static_cast<size_t>(kPhotoShare * total_bytes); }
+  size_t plane_bytes() const { return static_cast<size_t>(kPlaneShare * total_bytes); }
+  size_t rest_bytes() const { return total_bytes - photo_bytes() - plane_bytes(); }
+  // The default: a quarter of the machine's physical memory, at least 1 GiB and at most 2 GiB
+  // (texturing is bound by photo decoding and per-plane work, not by a larger cache: a
+  // 150-photo block takes about the same time with 8 GiB).
+  static size_t DefaultBytes();
+  static size_t PhysicalBytes();
+  std::string Describe() const;  // "2.0 GiB (photos 0.7, planes 0.9)"
+};
+
+// Admits work whose estimated bytes fit beside what is already admitted; one item is always
+// admitted when none is running, so a large one runs alone rather than never.
+class MemoryGate {
+ public:
+  explicit MemoryGate(size_t limit_bytes) : limit_(limit_bytes) {}
+  // Blocks until `bytes` fit; the returned token gives them back when destroyed.
+  std::shared_ptr<void> Admit(size_t bytes);
+  size_t limit() const { return limit_; }
+  size_t peak_admitted() const { return peak_; }
+
+ private:
+  void Release(size_t bytes);
+  size_t limit_, in_use_ = 0, running_ = 0, peak_ = 0;
+  std::mutex mutex_;
+  std::condition_variable released_;
+};
+
+}  // namespace twintex

@@ -1,0 +1,55 @@
+#include "twintex/core/memory_budget.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+namespace twintex {
+namespace {
+
+TEST(MemoryBudgetTest, DefaultIsAQuarterOfTheMachineWithinOneToTwoGiB) {
+  const size_t g = size_t(1) << 30, d = MemoryBudget::DefaultBytes();
+  EXPECT_GE(d, g);
+  EXPECT_LE(d, 2 * g);
+  if (MemoryBudget::PhysicalBytes() >= 8 * g) EXPECT_EQ(d, 2 * g);
+  const MemoryBudget b{g};
+  EXPECT_LT(b.photo_bytes() + b.plane_bytes(), g);  // room for the rest
+}
+
+TEST(MemoryGateTest, AdmitsWhatFitsAndHoldsBackTheRestUntilReleased) {
+  MemoryGate gate(100);
+  auto a = gate.Admit(60);
+  auto b = gate.Admit(40);  // 100 of 100
+  std::atomic<bool> admitted{false};
+  std::thread waiter([&] {
+    auto c = gate.Admit(30);
+    admitted = true;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_FALSE(admitted);  // 130 > 100: waits
+  b.reset();               // 60 in use: 30 fits
+  waiter.join();
+  EXPECT_TRUE(admitted);
+  EXPECT_EQ(gate.peak_admitted(), 100u);
+}
+
+TEST(MemoryGateTest, ALargerItemRunsAloneRatherThanNever) {
+  MemoryGate gate(100);
+  { auto big = gate.Admit(500); }  // nothing else running: admitted
+  auto small = gate.Admit(10);
+  std::atomic<bool> admitted{false};
+  std::thread waiter([&] {
+    auto big = gate.Admit(500);
+    admitted = true;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_FALSE(admitted);  // waits for the small one
+  small.reset();
+  waiter.join();
+  EXPECT_TRUE(admitted);
+}
+
+}  // namespace
+}  // namespace twintex
