@@ -226,10 +226,10 @@ void RegisterTexture(CLI::App* app) {
                        fmt::format("expected at least 0.25 (GB), got {}", a->memory_gb));
     const MemoryBudget budget{a->memory_gb > 0 ? static_cast<size_t>(a->memory_gb * (1 << 30))
                                                : MemoryBudget::DefaultBytes()};
-    // A plane's working set stays within the planes' share (its texel is coarsened to fit).
+    // A plane's working set stays within the planes' share and what it may borrow from the
+    // photos' (its texel is coarsened to fit).
     config.views.max_plane_memory_mb =
-        std::min<int>(config.views.max_plane_memory_mb, budget.plane_bytes() >> 20);
-    MemoryGate plane_gate(budget.plane_bytes());
+        std::min<int>(config.views.max_plane_memory_mb, budget.largest_plane_bytes() >> 20);
     spdlog::debug("memory budget {}", budget.Describe());
     const Shard shard = a->shard.empty() ? Shard{} : ParseShard(a->shard);
     if (!a->shard.empty()) {
@@ -258,11 +258,13 @@ void RegisterTexture(CLI::App* app) {
     std::optional<PolygonMesh> dense;
     if (!input.occluder_mesh.empty()) dense = ReadMesh(input.occluder_mesh);
     PreparedScene prepared = PrepareScene(scene, dense ? &*dense : nullptr, excluded, config);
-    prepared.memory_gate = &plane_gate;
     const std::vector<Plane>& planes = prepared.planes;
     lap("planes");
     std::optional<PhotoCache> photo_cache;  // released before the model is made
     PhotoCache& photos = photo_cache.emplace(scene, budget.photo_bytes());
+    MemoryGate plane_gate(budget.plane_bytes(), budget.borrowable_bytes(),
+                          [&](size_t lent) { photos.SetBudget(budget.photo_bytes() - lent); });
+    prepared.memory_gate = &plane_gate;
     if (config.stitch.enabled && config.poses.enabled && stages != "atlas") {
       if (lead) RefineScenePoses(&scene, &prepared, &photos, config);
       queue.BroadcastPoses(&scene, &prepared.refined);
@@ -300,7 +302,8 @@ void RegisterTexture(CLI::App* app) {
     const std::string key = CacheKey(scene, input, excluded, a->config);
     nlohmann::json mpi_report;  // rank 0 of an MPI job: what each rank did
     std::vector<nlohmann::json> reports(todo.size());
-    std::vector<bool> textured(todo.size(), false), photo_textured(todo.size(), false);
+    // Written by parallel tasks: one byte each (a vector<bool> packs them into shared words).
+    std::vector<char> textured(todo.size(), 0), photo_textured(todo.size(), 0);
     std::atomic<size_t> reused{0};
     std::vector<char> handled(todo.size(), 0);  // by this process
     // Bounded memory: finished planes' textures stay in memory up to the budget's rest; beyond
@@ -392,8 +395,10 @@ void RegisterTexture(CLI::App* app) {
     // The photos are done with; the planes' textures not kept come back from OUT/work/.
     const size_t photo_decodes = photos.decodes();
     photo_cache.reset();
+    size_t read_back = 0;
     for (size_t k = 0; k < todo.size(); ++k) {
       if (!textured[k] || !textures[k].image.empty()) continue;
+      ++read_back;
       auto cached = ReadCachedPlane(work, planes[todo[k]].id, key);
       if (!cached)
         throw InputError(work, fmt::format("plane {}'s result went missing", planes[todo[k]].id));
@@ -442,7 +447,8 @@ void RegisterTexture(CLI::App* app) {
          {{"total_mb", budget.total_bytes >> 20},
           {"photos_mb", budget.photo_bytes() >> 20},
           {"planes_mb", budget.plane_bytes() >> 20},
-          {"planes_peak_admitted_mb", plane_gate.peak_admitted() >> 20}}},
+          {"planes_peak_admitted_mb", plane_gate.peak_admitted() >> 20},
+          {"textures_read_back", read_back}}},
         {"photo_decodes", photo_decodes},
         {"stages",
          fmt::format(

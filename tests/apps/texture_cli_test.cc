@@ -218,6 +218,33 @@ TEST_F(TextureCliTest, ShardsThenAtlasGiveTheSameModel) {
   EXPECT_FALSE(fs::exists(*dir_ / "bad_shard"));
 }
 
+// A memory budget that coarsens no plane changes nothing in the model (it decides which planes
+// run side by side, and which textures wait on disk), and says what it was in report.json.
+TEST_F(TextureCliTest, ASmallMemoryBudgetGivesTheSameModel) {
+  const fs::path scene = *dir_ / "scene", large = *dir_ / "memory64", small = *dir_ / "memory025";
+  auto r = test::RunCli("texture " + scene.string() + " --memory 64 --out " + large.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::RunCli("texture " + scene.string() + " --memory 0.25 --out " + small.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto report = nlohmann::json::parse(test::ReadText(small / "report.json"));
+  EXPECT_EQ(report["memory_budget"]["total_mb"], 256);
+  EXPECT_LE(report["memory_budget"]["planes_peak_admitted_mb"].get<double>(),
+            report["memory_budget"]["planes_mb"].get<double>() + 1e-9);
+  for (const auto& p : report["planes"]) ASSERT_NE(p["texel_limited_by"], "memory") << p["id"];
+  for (const auto& e : fs::directory_iterator(large)) {
+    const std::string name = e.path().filename().string();
+    if (!name.starts_with("model")) continue;
+    EXPECT_TRUE(test::ReadText(e.path()) == test::ReadText(small / name)) << name << " differs";
+  }
+  for (const char* bad : {"0.1", "-1", "nan", "x"}) {
+    r = test::RunCli("texture " + scene.string() + " --memory " + bad + " --out " +
+                     (*dir_ / "bad_memory").string());
+    EXPECT_EQ(r.exit_code, 2) << bad;
+    EXPECT_NE(r.err.find("--memory"), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(*dir_ / "bad_memory"));
+}
+
 // mpirun -np 2 (ranks sharing one queue of planes and OUT): the model files are byte-identical
 // to one process's, both ranks textured planes, and report.json says so.
 TEST_F(TextureCliTest, MpiRanksGiveTheSameModelAsOneProcess) {

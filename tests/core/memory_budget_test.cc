@@ -5,6 +5,7 @@
 #include <atomic>
 #include <chrono>
 #include <thread>
+#include <vector>
 
 namespace twintex {
 namespace {
@@ -49,6 +50,29 @@ TEST(MemoryGateTest, ALargerItemRunsAloneRatherThanNever) {
   small.reset();
   waiter.join();
   EXPECT_TRUE(admitted);
+}
+
+// A larger item running alone borrows from another share (the photo cache shrinks), gives it
+// back when done, and nothing joins it meanwhile.
+TEST(MemoryGateTest, ALargerItemBorrowsAndGivesBack) {
+  std::vector<size_t> lent;
+  MemoryGate gate(100, 50, [&](size_t bytes) { lent.push_back(bytes); });
+  EXPECT_EQ(gate.largest_item(), 150u);
+  auto big = gate.Admit(130);
+  ASSERT_EQ(lent, std::vector<size_t>{30});
+  std::atomic<bool> admitted{false};
+  std::thread waiter([&] {
+    auto small = gate.Admit(10);  // 140 would fit 150, but not beside borrowed memory
+    admitted = true;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_FALSE(admitted);
+  big.reset();
+  waiter.join();
+  EXPECT_TRUE(admitted);
+  EXPECT_EQ(lent, (std::vector<size_t>{30, 0}));
+  { auto huge = gate.Admit(1000); }  // lends at most what is borrowable
+  EXPECT_EQ(lent, (std::vector<size_t>{30, 0, 50, 0}));
 }
 
 }  // namespace

@@ -85,6 +85,14 @@ TEST(ViewSelectionTest, SmoothnessPrefersConsistentColours) {
   EXPECT_NEAR(s.steps[1].q_smooth, 1.0, 1e-9);
 }
 
+// The largest plane whose normal is within about 8 degrees of `normal`, or null.
+const Plane* PlaneFacing(const std::vector<Plane>& planes, const Eigen::Vector3d& normal) {
+  const Plane* best = nullptr;
+  for (const Plane& p : planes)
+    if (p.normal.dot(normal) > 0.99 && (!best || p.area > best->area)) best = &p;
+  return best;
+}
+
 // The projection is geometrically right: a frontal candidate rectified on the ground-truth
 // raster matches the true texture where the wall coincides with the proxy.
 TEST(ProjectedImageTest, RectifiedPhotoMatchesGroundTruthTexture) {
@@ -97,9 +105,7 @@ TEST(ProjectedImageTest, RectifiedPhotoMatchesGroundTruthTexture) {
   const auto planes = SegmentPlanes(*scene.mesh, Eigen::Vector3d::UnitZ());
   const auto gt = nlohmann::json::parse(test::ReadText(tmp / "gt" / "planes.json"))["planes"];
   // The front wall: normal -y.
-  const Plane* wall = nullptr;
-  for (const Plane& p : planes)
-    if (p.normal.y() < -0.99) wall = &p;
+  const Plane* wall = PlaneFacing(planes, -Eigen::Vector3d::UnitY());
   ASSERT_TRUE(wall);
   const nlohmann::json* truth = nullptr;
   for (const auto& g : gt)
@@ -142,9 +148,7 @@ TEST(ProjectedImageTest, ProjectingLeavesTheCachedPhotosAsTheyWere) {
   WriteSynthScene(o, tmp.path());
   const Scene scene = LoadScene(ResolveSceneFolder(tmp.path()));
   const auto planes = SegmentPlanes(*scene.mesh, Eigen::Vector3d::UnitZ());
-  const Plane* wall = nullptr;
-  for (const Plane& p : planes)
-    if (p.normal.y() < -0.99) wall = &p;
+  const Plane* wall = PlaneFacing(planes, -Eigen::Vector3d::UnitY());
   ASSERT_TRUE(wall);
   const RayCaster occluders(*scene.mesh);
   PhotoCache photos(scene, 1 << 30);
@@ -175,9 +179,7 @@ TEST(ProjectedImageTest, CandidatesHoldWhatTheySeeAndReprojectToTheSame) {
   WriteSynthScene(o, tmp.path());
   const Scene scene = LoadScene(ResolveSceneFolder(tmp.path()));
   const auto planes = SegmentPlanes(*scene.mesh, Eigen::Vector3d::UnitZ());
-  const Plane* ground = nullptr;
-  for (const Plane& p : planes)
-    if (p.normal.z() > 0.99 && (!ground || p.area > ground->area)) ground = &p;
+  const Plane* ground = PlaneFacing(planes, Eigen::Vector3d::UnitZ());
   ASSERT_TRUE(ground);
   const RayCaster occluders(*scene.mesh);
   PhotoCache photos(scene, 1 << 30);

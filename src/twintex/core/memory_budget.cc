@@ -27,10 +27,15 @@ std::string MemoryBudget::Describe() const {
 
 std::shared_ptr<void> MemoryGate::Admit(size_t bytes) {
   std::unique_lock lock(mutex_);
-  released_.wait(lock, [&] { return running_ == 0 || in_use_ + bytes <= limit_; });
+  // While an item runs on borrowed memory, nothing joins it.
+  released_.wait(lock, [&] { return running_ == 0 || (lent_ == 0 && in_use_ + bytes <= limit_); });
   in_use_ += bytes;
   ++running_;
   peak_ = std::max(peak_, in_use_);
+  if (in_use_ > limit_ && borrowable_ > 0) {
+    lent_ = std::min(in_use_ - limit_, borrowable_);
+    if (lend_) lend_(lent_);
+  }
   return std::shared_ptr<void>(nullptr, [this, bytes](void*) { Release(bytes); });
 }
 
@@ -39,6 +44,10 @@ void MemoryGate::Release(size_t bytes) {
     std::lock_guard lock(mutex_);
     in_use_ -= bytes;
     --running_;
+    if (lent_ > 0 && running_ == 0) {
+      lent_ = 0;
+      if (lend_) lend_(0);
+    }
   }
   released_.notify_all();
 }

@@ -6,6 +6,7 @@
 
 #include <condition_variable>
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -21,6 +22,12 @@ struct MemoryBudget {
   size_t photo_bytes() const { return static_cast<size_t>(kPhotoShare * total_bytes); }
   size_t plane_bytes() const { return static_cast<size_t>(kPlaneShare * total_bytes); }
   size_t rest_bytes() const { return total_bytes - photo_bytes() - plane_bytes(); }
+  // A plane larger than the planes' share runs alone and may borrow this much of the photos'
+  // share meanwhile (the cache shrinks to the rest): on the synthetic block the default budget
+  // coarsened five facades otherwise, and held-out SSIM fell by 0.012.
+  static constexpr double kPhotoShareLent = 0.75;
+  size_t borrowable_bytes() const { return static_cast<size_t>(kPhotoShareLent * photo_bytes()); }
+  size_t largest_plane_bytes() const { return plane_bytes() + borrowable_bytes(); }
   // The default: a quarter of the machine's physical memory, at least 1 GiB and at most 2 GiB
   // (texturing is bound by photo decoding and per-plane work, not by a larger cache: a
   // 150-photo block takes about the same time with 8 GiB).
@@ -30,18 +37,24 @@ struct MemoryBudget {
 };
 
 // Admits work whose estimated bytes fit beside what is already admitted; one item is always
-// admitted when none is running, so a large one runs alone rather than never.
+// admitted when none is running, so a large one runs alone rather than never. An item larger
+// than the limit may borrow up to `borrowable` bytes more from another share while it runs
+// alone: `lend(bytes)` is told what is lent (0 when it is given back).
 class MemoryGate {
  public:
-  explicit MemoryGate(size_t limit_bytes) : limit_(limit_bytes) {}
+  explicit MemoryGate(size_t limit_bytes, size_t borrowable_bytes = 0,
+                      std::function<void(size_t)> lend = {})
+      : limit_(limit_bytes), borrowable_(borrowable_bytes), lend_(std::move(lend)) {}
   // Blocks until `bytes` fit; the returned token gives them back when destroyed.
   std::shared_ptr<void> Admit(size_t bytes);
   size_t limit() const { return limit_; }
+  size_t largest_item() const { return limit_ + borrowable_; }  // what one item may use alone
   size_t peak_admitted() const { return peak_; }
 
  private:
   void Release(size_t bytes);
-  size_t limit_, in_use_ = 0, running_ = 0, peak_ = 0;
+  size_t limit_, borrowable_, in_use_ = 0, running_ = 0, peak_ = 0, lent_ = 0;
+  std::function<void(size_t)> lend_;
   std::mutex mutex_;
   std::condition_variable released_;
 };

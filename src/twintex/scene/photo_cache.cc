@@ -26,7 +26,8 @@ std::shared_ptr<const PhotoCache::Photo> PhotoCache::Get(size_t view_index, int 
   } else {
     // Undistort at the reduced size: scale the distorted camera's pinhole part likewise.
     Camera scaled = camera;
-    const double sx = static_cast<double>(decoded.cols) / camera.width, sy = static_cast<double>(decoded.rows) / camera.height;
+    const double sx = static_cast<double>(decoded.cols) / camera.width,
+                 sy = static_cast<double>(decoded.rows) / camera.height;
     scaled.width = decoded.cols;
     scaled.height = decoded.rows;
     const bool single = CameraModelParamNames(camera.model).substr(0, 2) == "f,";
@@ -50,13 +51,23 @@ std::shared_ptr<const PhotoCache::Photo> PhotoCache::Get(size_t view_index, int 
   lru_.push_front(key);
   entries_[key] = {photo, lru_.begin()};
   used_ += photo->image.total() * photo->image.elemSize();
-  while (used_ > budget_ && lru_.size() > 1) {
+  EvictBeyondBudget(1);
+  return photo;
+}
+
+void PhotoCache::SetBudget(size_t budget_bytes) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  budget_ = budget_bytes;
+  EvictBeyondBudget(0);
+}
+
+void PhotoCache::EvictBeyondBudget(size_t keep) {
+  while (used_ > budget_ && lru_.size() > keep) {
     const Key old = lru_.back();
     lru_.pop_back();
     used_ -= entries_[old].first->image.total() * entries_[old].first->image.elemSize();
     entries_.erase(old);
   }
-  return photo;
 }
 
 }  // namespace twintex

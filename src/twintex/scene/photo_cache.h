@@ -25,8 +25,12 @@ class PhotoCache {
   // Thread-safe. `reduction` in {1, 2, 4, 8}.
   std::shared_ptr<const Photo> Get(size_t view_index, int reduction);
   size_t decodes() const { return decodes_; }
+  // Thread-safe: a new budget, evicting what lies beyond it (photos in use stay alive with
+  // their users).
+  void SetBudget(size_t budget_bytes);
 
  private:
+  void EvictBeyondBudget(size_t keep);  // under mutex_: the `keep` most recent always stay
   const Scene& scene_;
   size_t budget_, used_ = 0, decodes_ = 0;
   std::mutex mutex_;

@@ -270,7 +270,7 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
   const double diagonal = (plane.max - plane.min).norm();
   const double max_bytes =
       std::min(double(o.max_plane_memory_mb) * (1 << 20),
-               gate ? double(gate->limit()) : std::numeric_limits<double>::infinity());
+               gate ? double(gate->largest_item()) : std::numeric_limits<double>::infinity());
   struct Visibility {
     cv::Mat grid, wide_grid, resolution, cos_angle;
     cv::Rect cells;  // bounding box of the cells seen (wide_grid)
