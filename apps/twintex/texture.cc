@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
@@ -323,9 +324,11 @@ void RegisterTexture(CLI::App* app) {
       Progress progress(queue.distributed() ? fmt::format("texture: planes (rank {})", queue.rank())
                                             : std::string("texture: planes"),
                         todo.size(), "planes");
-      // Largest planes first, each task claiming the next: the longest plane then starts at
-      // once instead of ending the run alone on one core.
-      const std::vector<size_t> order = LargestFirst(todo, planes);
+      // The largest plane first (it starts at once instead of ending the run alone on one
+      // core), then planes that share photos with those just before (the photo cache serves
+      // them); each task claims the next.
+      const std::vector<size_t> order = PhotoSharingOrder(
+          prepared, todo, size_t(tbb::this_task_arena::max_concurrency()) * queue.size());
       queue.Start(order.size());
       tbb::parallel_for(
           size_t(0), todo.size(),

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -115,6 +116,39 @@ void RefineScenePoses(Scene* scene, PreparedScene* prepared, PhotoCache* photos,
                                 photos, config.stitch.edges, config.poses);
   for (const PoseRefinement& p : prepared->poses)
     if (p.accepted) prepared->refined[p.view_index] = true;
+}
+
+std::vector<size_t> PhotoSharingOrder(const PreparedScene& prepared,
+                                      const std::vector<size_t>& plane_indices, size_t in_flight) {
+  const size_t n = plane_indices.size();
+  std::vector<std::vector<size_t>> views(n);
+  tbb::parallel_for(size_t(0), n, [&](size_t i) {
+    views[i] = CandidateViews(prepared.planes[plane_indices[i]], *prepared.scene, prepared.excluded,
+                              prepared.scene_scale, prepared.view_options);
+  });
+  std::vector<size_t> order;
+  std::vector<char> done(n, 0);
+  // How many of the last `in_flight` planes' photos each view is (a count per view).
+  std::vector<int> recent(prepared.scene->views.size(), 0);
+  auto area = [&](size_t i) { return prepared.planes[plane_indices[i]].area; };
+  while (order.size() < n) {
+    size_t best = n;
+    long best_shared = -1;
+    for (size_t i = 0; i < n; ++i) {
+      if (done[i]) continue;
+      long shared = 0;
+      if (!order.empty())
+        for (size_t v : views[i]) shared += recent[v] > 0;
+      if (shared > best_shared || (shared == best_shared && area(i) > area(best)))
+        best = i, best_shared = shared;
+    }
+    done[best] = 1;
+    order.push_back(best);
+    for (size_t v : views[best]) ++recent[v];
+    if (order.size() > std::max<size_t>(1, in_flight))
+      for (size_t v : views[order[order.size() - 1 - std::max<size_t>(1, in_flight)]]) --recent[v];
+  }
+  return order;
 }
 
 namespace {

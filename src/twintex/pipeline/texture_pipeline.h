@@ -46,6 +46,14 @@ PreparedScene PrepareScene(const Scene& scene, const PolygonMesh* occluder_mesh,
 void RefineScenePoses(Scene* scene, PreparedScene* prepared, PhotoCache* photos,
                       const TextureConfig& config);
 
+// The order in which to texture `plane_indices` (positions into it): the largest plane first,
+// then each next the one that shares the most candidate photos with the last `in_flight`
+// planes (ties: the larger), so that the photo cache serves consecutive planes. On the
+// synthetic block with the default budget, largest first decoded 2871 photos where 278 do
+// with every photo kept.
+std::vector<size_t> PhotoSharingOrder(const PreparedScene& prepared,
+                                      const std::vector<size_t>& plane_indices, size_t in_flight);
+
 struct PlaneResult {
   PlaneTexture texture;   // empty image when no photo sees the plane
   nlohmann::json report;  // the plane's entry of report.json

@@ -72,6 +72,77 @@ void Warp(const PhotoCache::Photo& photo, const ProjectedImage& p, const cv::Rec
   *inside = warped == 255;
 }
 
+// The views not in `excluded` that pass the view-level filters of §4 for `plane`: in front of
+// it, viewing angle, distance, and the plane in the frustum, tested at the centre, the corners
+// and a 16 x 16 grid of points inside the polygon.
+std::vector<ViewGeometry> FilterViews(const Plane& plane, const Scene& scene,
+                                      const std::vector<bool>& excluded, double scene_scale,
+                                      const ViewOptions& o) {
+  const Eigen::Vector3d centre = plane.ToWorld(0.5 * (plane.min + plane.max));
+  const double cos_view = std::cos(o.max_view_angle_deg * M_PI / 180);
+  const double cos_grazing = std::cos(o.max_grazing_angle_deg * M_PI / 180);
+  // View-level filters: in front of the plane, viewing angle, distance, plane in the frustum,
+  // tested at the centre, the corners and a 16 x 16 grid of points inside the polygon.
+  std::vector<Eigen::Vector3d> plane_samples = {centre};
+  for (const auto& loop : plane.loops)
+    for (const auto& p : loop) plane_samples.push_back(plane.ToWorld(p));
+  for (int gy = 0; gy < 16; ++gy)
+    for (int gx = 0; gx < 16; ++gx) {
+      const Eigen::Vector2d ab(plane.min.x() + (gx + 0.5) / 16 * (plane.max.x() - plane.min.x()),
+                               plane.min.y() + (gy + 0.5) / 16 * (plane.max.y() - plane.min.y()));
+      if (plane.Contains(ab)) plane_samples.push_back(plane.ToWorld(ab));
+    }
+  std::vector<ViewGeometry> views;
+  for (size_t i = 0; i < scene.views.size(); ++i) {
+    if (i < excluded.size() && excluded[i]) continue;
+    const View& v = scene.views[i];
+    const Camera cam = scene.CameraOf(v).UndistortedPinhole();
+    const Eigen::Vector3d C = v.Center();
+    if (plane.normal.dot(C) - plane.offset <= 0) continue;  // behind the plane
+    // A large plane (the ground) passes if some part of it is seen well enough; the per-texel
+    // filters below do the rest.
+    const std::vector<Eigen::Vector3d>& samples = plane_samples;
+    bool passes = false, any_in_frustum = false;
+    // Where the view sees the plane: the mean of the samples in its frame (the plane centre of
+    // a large ground can lie under a building, far from every photo's footprint).
+    Eigen::Vector3d seen_sum = Eigen::Vector3d::Zero();
+    int seen_count = 0;
+    for (const Eigen::Vector3d& X : samples) {
+      const Eigen::Vector3d ray = X - C;
+      const double d = ray.norm();
+      if (-ray.dot(plane.normal) / d >= cos_view && d <= o.max_distance_factor * scene_scale)
+        passes = true;
+      const auto px = v.Project(cam, X);
+      if (px && px->x() >= 0 && px->y() >= 0 && px->x() < cam.width && px->y() < cam.height) {
+        any_in_frustum = true;
+        if (-ray.dot(plane.normal) / d >= cos_grazing) seen_sum += X, ++seen_count;
+      }
+    }
+    Eigen::Vector3d looked_at = seen_count > 0 ? Eigen::Vector3d(seen_sum / seen_count) : centre;
+    // A plane can also fill the frustum with all samples outside: test the image centre ray.
+    if (!any_in_frustum) {
+      const Eigen::Vector3d axis = v.R.row(2).transpose();
+      const double denom = axis.dot(plane.normal);
+      if (denom < 0) {
+        const double t = (plane.offset - plane.normal.dot(C)) / denom;
+        any_in_frustum = t > 0 && plane.Contains(plane.ToPlane(C + t * axis));
+        if (any_in_frustum) looked_at = C + t * axis;
+      }
+    }
+    if (!passes || !any_in_frustum) continue;
+    const Eigen::Vector3d to_plane = looked_at - C;
+    const double dist = to_plane.norm();
+    const double cos_angle = std::max(0.0, -to_plane.dot(plane.normal) / dist);
+    // A pixel's footprint is d/f across the viewing direction and d/(f cos) along it; the GSD is
+    // the longer. (A texel of the footprint's area, d/(f sqrt(cos)), gave the ground 3x the
+    // texels on herz-jesu-P8, 3x the texture time, and held-out SSIM 0.004 lower: the finer
+    // ground detail sits off by the proxy's height error.)
+    views.push_back({i, dist, cos_angle, dist / (cam.FocalX() * std::max(cos_angle, 0.1)),
+                     cam.FocalX(), looked_at, double(seen_count) / double(samples.size())});
+  }
+  return views;
+}
+
 }  // namespace
 
 cv::Mat PlacedOn(const cv::Mat& part, cv::Point part_offset, const cv::Rect& rect) {
@@ -164,74 +235,23 @@ cv::Mat PlaneRegion(const Plane& plane, const PlaneRaster& R) {
   return region;
 }
 
+std::vector<size_t> CandidateViews(const Plane& plane, const Scene& scene,
+                                   const std::vector<bool>& excluded, double scene_scale,
+                                   const ViewOptions& options) {
+  std::vector<size_t> out;
+  for (const ViewGeometry& g : FilterViews(plane, scene, excluded, scene_scale, options))
+    out.push_back(g.index);
+  return out;
+}
+
 PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
                                const std::vector<bool>& excluded, const RayCaster& occluders,
                                double scene_scale, PhotoCache* photos, const ViewOptions& o,
                                MemoryGate* gate) {
   PlaneCandidates out;
-  const Eigen::Vector3d centre = plane.ToWorld(0.5 * (plane.min + plane.max));
-  const double cos_view = std::cos(o.max_view_angle_deg * M_PI / 180);
   const double cos_texel = std::cos(o.max_texel_angle_deg * M_PI / 180);
   const double cos_grazing = std::cos(o.max_grazing_angle_deg * M_PI / 180);
-  // View-level filters: in front of the plane, viewing angle, distance, plane in the frustum,
-  // tested at the centre, the corners and a 16 x 16 grid of points inside the polygon.
-  std::vector<Eigen::Vector3d> plane_samples = {centre};
-  for (const auto& loop : plane.loops)
-    for (const auto& p : loop) plane_samples.push_back(plane.ToWorld(p));
-  for (int gy = 0; gy < 16; ++gy)
-    for (int gx = 0; gx < 16; ++gx) {
-      const Eigen::Vector2d ab(plane.min.x() + (gx + 0.5) / 16 * (plane.max.x() - plane.min.x()),
-                               plane.min.y() + (gy + 0.5) / 16 * (plane.max.y() - plane.min.y()));
-      if (plane.Contains(ab)) plane_samples.push_back(plane.ToWorld(ab));
-    }
-  std::vector<ViewGeometry> views;
-  for (size_t i = 0; i < scene.views.size(); ++i) {
-    if (i < excluded.size() && excluded[i]) continue;
-    const View& v = scene.views[i];
-    const Camera cam = scene.CameraOf(v).UndistortedPinhole();
-    const Eigen::Vector3d C = v.Center();
-    if (plane.normal.dot(C) - plane.offset <= 0) continue;  // behind the plane
-    // A large plane (the ground) passes if some part of it is seen well enough; the per-texel
-    // filters below do the rest.
-    const std::vector<Eigen::Vector3d>& samples = plane_samples;
-    bool passes = false, any_in_frustum = false;
-    // Where the view sees the plane: the mean of the samples in its frame (the plane centre of
-    // a large ground can lie under a building, far from every photo's footprint).
-    Eigen::Vector3d seen_sum = Eigen::Vector3d::Zero();
-    int seen_count = 0;
-    for (const Eigen::Vector3d& X : samples) {
-      const Eigen::Vector3d ray = X - C;
-      const double d = ray.norm();
-      if (-ray.dot(plane.normal) / d >= cos_view && d <= o.max_distance_factor * scene_scale)
-        passes = true;
-      const auto px = v.Project(cam, X);
-      if (px && px->x() >= 0 && px->y() >= 0 && px->x() < cam.width && px->y() < cam.height) {
-        any_in_frustum = true;
-        if (-ray.dot(plane.normal) / d >= cos_grazing) seen_sum += X, ++seen_count;
-      }
-    }
-    Eigen::Vector3d looked_at = seen_count > 0 ? Eigen::Vector3d(seen_sum / seen_count) : centre;
-    // A plane can also fill the frustum with all samples outside: test the image centre ray.
-    if (!any_in_frustum) {
-      const Eigen::Vector3d axis = v.R.row(2).transpose();
-      const double denom = axis.dot(plane.normal);
-      if (denom < 0) {
-        const double t = (plane.offset - plane.normal.dot(C)) / denom;
-        any_in_frustum = t > 0 && plane.Contains(plane.ToPlane(C + t * axis));
-        if (any_in_frustum) looked_at = C + t * axis;
-      }
-    }
-    if (!passes || !any_in_frustum) continue;
-    const Eigen::Vector3d to_plane = looked_at - C;
-    const double dist = to_plane.norm();
-    const double cos_angle = std::max(0.0, -to_plane.dot(plane.normal) / dist);
-    // A pixel's footprint is d/f across the viewing direction and d/(f cos) along it; the GSD is
-    // the longer. (A texel of the footprint's area, d/(f sqrt(cos)), gave the ground 3x the
-    // texels on herz-jesu-P8, 3x the texture time, and held-out SSIM 0.004 lower: the finer
-    // ground detail sits off by the proxy's height error.)
-    views.push_back({i, dist, cos_angle, dist / (cam.FocalX() * std::max(cos_angle, 0.1)),
-                     cam.FocalX(), looked_at, double(seen_count) / double(samples.size())});
-  }
+  const std::vector<ViewGeometry> views = FilterViews(plane, scene, excluded, scene_scale, o);
   spdlog::debug("plane {}: {} views pass the view-level filters", plane.id, views.size());
   // Texel size: given, or the GSD at which the candidates at least that fine cover the plane
   // twice (by their share of the plane samples in frame), at most the candidates' median GSD;

@@ -118,6 +118,13 @@ struct PlaneCandidates {
 PlaneRaster MakePlaneRaster(const Plane& plane, double texel, int margin = 0);
 cv::Mat PlaneRegion(const Plane& plane, const PlaneRaster& raster);
 
+// The views (indices into scene.views) not in `excluded` that pass the view-level filters of
+// `plane` (§4: in front, angle, distance, frustum): FindCandidates' first step, cheap (no ray
+// casting, no photo), for planning which planes share photos.
+std::vector<size_t> CandidateViews(const Plane& plane, const Scene& scene,
+                                   const std::vector<bool>& excluded, double scene_scale,
+                                   const ViewOptions& options);
+
 // Finds the candidates of `plane` among the views not in `excluded` and projects them. With a
 // `gate`, waits until it admits the plane's estimated working set (PlaneCandidates::admitted).
 // `scene_scale` is the proxy's bounding-box diagonal; `occluders` ray-casts the proxy (and a
