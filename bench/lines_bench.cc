@@ -16,7 +16,8 @@ namespace fs = std::filesystem;
 using twintex::LineDetector;
 
 int main(int argc, char** argv) {
-  const fs::path folder = argc > 1 ? fs::path(argv[1]) : fs::path(TWINTEX_DATASETS) / "cmp-facade" / "base";
+  const fs::path folder =
+      argc > 1 ? fs::path(argv[1]) : fs::path(TWINTEX_DATASETS) / "cmp-facade" / "base";
   const size_t max_images = argc > 2 ? std::stoul(argv[2]) : 60;
   std::vector<fs::path> files;
   if (fs::is_directory(folder))
@@ -37,8 +38,10 @@ int main(int argc, char** argv) {
     images.push_back(g);
   }
   fmt::print("{} facade images, {:.1f} megapixels, one thread\n", images.size(), megapixels);
-  fmt::print("{:<8} {:>10} {:>14} {:>14} {:>16}\n", "detector", "ms/MP", "segments/MP", "mean length", "length >= 50 px");
-  for (const auto& [name, det] : {std::pair{"elsed", LineDetector::kElsed}, {"lsd", LineDetector::kLsd}}) {
+  fmt::print("{:<8} {:>10} {:>14} {:>14} {:>16}\n", "detector", "ms/MP", "segments/MP",
+             "mean length", "length >= 50 px");
+  for (const auto& [name, det] :
+       {std::pair{"elsed", LineDetector::kElsed}, {"lsd", LineDetector::kLsd}}) {
     size_t segments = 0, long_segments = 0;
     double length = 0, best = 1e30;
     for (int rep = 0; rep < 3; ++rep) {  // best of three passes
@@ -51,10 +54,13 @@ int main(int argc, char** argv) {
           length += s.Length();
           long_segments += s.Length() >= 50;
         }
-      best = std::min(best, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      best = std::min(
+          best,
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
-    fmt::print("{:<8} {:>10.1f} {:>14.0f} {:>14.1f} {:>16.0f}\n", name, best / megapixels, segments / megapixels,
-               segments ? length / segments : 0.0, long_segments / megapixels);
+    fmt::print("{:<8} {:>10.1f} {:>14.0f} {:>14.1f} {:>16.0f}\n", name, best / megapixels,
+               segments / megapixels, segments ? length / segments : 0.0,
+               long_segments / megapixels);
   }
   return 0;
 }

@@ -27,10 +27,12 @@ fs::path MeshFile(const std::string& name) {
   static const twintex::PolygonMesh mesh = Grid(708);  // 1,002,528 triangles
   const fs::path path = fs::temp_directory_path() / ("twintex_bench_" + name);
   if (!fs::exists(path)) {
-    if (name.ends_with(".obj")) twintex::WriteObj(path, mesh);
+    if (name.ends_with(".obj"))
+      twintex::WriteObj(path, mesh);
     else if (name.find("ascii") != std::string::npos)
       twintex::WritePly(path, mesh, twintex::PlyFormat::kAscii, false);
-    else twintex::WritePly(path, mesh, twintex::PlyFormat::kBinaryLittleEndian, false);
+    else
+      twintex::WritePly(path, mesh, twintex::PlyFormat::kBinaryLittleEndian, false);
   }
   return path;
 }

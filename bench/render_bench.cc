@@ -35,7 +35,8 @@ void BM_PrimaryRays(benchmark::State& state) {
   const Camera cam = Camera::Pinhole(1000, 750, 800, 800, 500, 375);
   View v;
   const Eigen::Vector3d C(40, -45, 30), target(40, 15, 5);
-  const Eigen::Vector3d z = (target - C).normalized(), x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
+  const Eigen::Vector3d z = (target - C).normalized(),
+                        x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
   v.R.row(0) = x;
   v.R.row(1) = z.cross(x);
   v.R.row(2) = z;
@@ -43,15 +44,23 @@ void BM_PrimaryRays(benchmark::State& state) {
   RenderOptions ro;
   ro.supersampling = 2;
   ro.adaptive = adaptive;
-  for (auto _ : state) benchmark::DoNotOptimize(renderer.Render(cam, v, Eigen::Vector3d::Zero(), ro));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(renderer.Render(cam, v, Eigen::Vector3d::Zero(), ro));
   const double pixels = 1000.0 * 750;
   state.counters["triangles"] = static_cast<double>(renderer.NumTriangles());
-  state.counters["pixels_per_s"] = benchmark::Counter(pixels, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["pixels_per_s"] =
+      benchmark::Counter(pixels, benchmark::Counter::kIsIterationInvariantRate);
   if (!adaptive)
     state.counters["rays_per_s_per_core"] =
         benchmark::Counter(4 * pixels / threads, benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_PrimaryRays)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PrimaryRays)
+    ->Args({1, 0})
+    ->Args({2, 0})
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

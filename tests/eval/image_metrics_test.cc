@@ -27,10 +27,12 @@ TEST(ImageMetricsTest, PsnrKnownValues) {
 }
 
 TEST(ImageMetricsTest, SsimIsOneForIdenticalAndLowerForNoise) {
-  cv::Mat a = synth::PaintFacade([] {
-    std::mt19937 rng(3);
-    return synth::MakeFacadeLayout(12, 9, 3, true, rng);
-  }(), 0.03, 5);
+  cv::Mat a = synth::PaintFacade(
+      [] {
+        std::mt19937 rng(3);
+        return synth::MakeFacadeLayout(12, 9, 3, true, rng);
+      }(),
+      0.03, 5);
   EXPECT_NEAR(Ssim(a, a), 1.0, 1e-12);
   cv::Mat noise(a.size(), CV_16SC3), noisy;
   cv::randn(noise, 0, 20);

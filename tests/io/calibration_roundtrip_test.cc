@@ -78,7 +78,7 @@ TEST(CalibrationRoundTrip, GeoreferencedSceneKeepsPrecision) {
   TempDir tmp;
   WriteDemoScene(o, tmp / "scene");
   const Scene s = LoadScene(ResolveSceneFolder(tmp / "scene"));
-  EXPECT_GT(s.origin.norm(), 1e6);                        // a local origin was chosen
+  EXPECT_GT(s.origin.norm(), 1e6);                             // a local origin was chosen
   EXPECT_LT(s.mesh->Bounds().max.cwiseAbs().maxCoeff(), 100);  // local coordinates are small
   ExpectAllFormatsAgree(o);
 }
@@ -163,8 +163,8 @@ TEST_P(DatasetCalibrationTest, ConvertToCamMatchesColmapProjection) {
   const fs::path root = test::Dataset(GetParam());
   if (root.empty()) GTEST_SKIP() << "../shared/datasets/" << GetParam() << " not present";
   TempDir tmp;
-  const auto r = test::RunCli("convert " + root.string() + " --to cam --out " +
-                              (tmp / "cams").string());
+  const auto r =
+      test::RunCli("convert " + root.string() + " --to cam --out " + (tmp / "cams").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Scene colmap = LoadScene(ResolveSceneFolder(root));
   SceneInput in;
@@ -188,8 +188,7 @@ TEST_P(DatasetCalibrationTest, ConvertToCamMatchesColmapProjection) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Strecha, DatasetCalibrationTest,
-                         ::testing::Values("castle-P19", "herz-jesu-P8"),
-                         [](const auto& info) {
+                         ::testing::Values("castle-P19", "herz-jesu-P8"), [](const auto& info) {
                            std::string s = info.param;
                            std::replace(s.begin(), s.end(), '-', '_');
                            return s;

@@ -15,9 +15,10 @@ using test::WriteText;
 // plus a duplicated vertex.
 PolygonMesh MixedMesh() {
   PolygonMesh m;
-  m.vertices = {{0, 0, 0}, {2, 0, 0}, {2.5, 1, 0}, {1, 2, 0}, {-0.5, 1, 0},
+  m.vertices = {{0, 0, 0}, {2, 0, 0},   {2.5, 1, 0}, {1, 2, 0},  {-0.5, 1, 0},
                 {2, 0, 1}, {2.5, 1, 1}, {2.5, 1, 1}, {3, 0, 0.5}};
-  const std::vector<std::vector<uint32_t>> faces = {{0, 1, 2, 3, 4}, {1, 5, 6, 2}, {1, 2, 8}, {2, 7, 6}};
+  const std::vector<std::vector<uint32_t>> faces = {
+      {0, 1, 2, 3, 4}, {1, 5, 6, 2}, {1, 2, 8}, {2, 7, 6}};
   for (const auto& f : faces) m.AddFace(f);
   return m;
 }
@@ -122,7 +123,8 @@ TEST(MeshTest, DegenerateFacesAreReportedAndSkipped) {
 
 TEST(MeshTest, BadMeshesAreRejectedWithTheReason) {
   TempDir tmp;
-  auto expect_error = [&](const std::string& name, const std::string& text, const std::string& what) {
+  auto expect_error = [&](const std::string& name, const std::string& text,
+                          const std::string& what) {
     WriteText(tmp / name, text);
     try {
       ReadMesh(tmp / name);
@@ -137,15 +139,18 @@ TEST(MeshTest, BadMeshesAreRejectedWithTheReason) {
   expect_error("nofaces.ply",
                "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
                "property float z\nelement face 0\nproperty list uchar int vertex_indices\n"
-               "end_header\n0 0 0\n", "zero faces");
+               "end_header\n0 0 0\n",
+               "zero faces");
   expect_error("range.ply",
                "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
                "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
-               "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", "out of range");
+               "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n",
+               "out of range");
   expect_error("truncated.ply",
                "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
                "property float y\nproperty float z\nelement face 1\n"
-               "property list uchar int vertex_indices\nend_header\n\x01\x02", "truncated");
+               "property list uchar int vertex_indices\nend_header\n\x01\x02",
+               "truncated");
   expect_error("nan.obj", "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "non-finite");
   expect_error("range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", "out of range");
   expect_error("nofaces.obj", "v 0 0 0\n", "zero faces");

@@ -19,15 +19,15 @@ using test::TempDir;
 TexturedModel MakeModel(const Eigen::Vector3d& origin) {
   TexturedModel m;
   m.origin = origin;
-  m.mesh.vertices = {{0, 0, 0}, {2, 0, 0}, {2.5, 1, 0}, {1, 2, 0}, {-0.5, 1, 0},
-                     {2, 0, 1}, {2.5, 1, 1}};
+  m.mesh.vertices = {{0, 0, 0},    {2, 0, 0}, {2.5, 1, 0}, {1, 2, 0},
+                     {-0.5, 1, 0}, {2, 0, 1}, {2.5, 1, 1}};
   m.mesh.texcoords = {{0.1, 0.9}, {0.8, 0.9}, {0.9, 0.5}, {0.5, 0.1}, {0.05, 0.5},
                       {0.2, 0.2}, {0.8, 0.2}, {0.8, 0.8}, {0.2, 0.8}};
   const uint32_t f0[] = {0, 1, 2, 3, 4}, t0[] = {0, 1, 2, 3, 4};
   const uint32_t f1[] = {1, 5, 6, 2}, t1[] = {5, 6, 7, 8};
   m.mesh.AddFace(f0, t0, -1, 0);
   m.mesh.AddFace(f1, t1, -1, 1);
-  cv::Mat a(64, 128, CV_8UC3, cv::Scalar(255, 0, 0));  // BGR blue
+  cv::Mat a(64, 128, CV_8UC3, cv::Scalar(255, 0, 0));      // BGR blue
   a(cv::Rect(0, 0, 64, 32)).setTo(cv::Scalar(0, 0, 255));  // red top-left
   m.atlases = {a, cv::Mat(32, 32, CV_8UC3, cv::Scalar(0, 255, 0))};
   return m;
@@ -44,8 +44,9 @@ TEST(ObjWriterTest, RoundTripKeepsGeometryUvsAndMaterials) {
   EXPECT_EQ(r.face_vertices, m.mesh.face_vertices);
   ASSERT_TRUE(r.HasTexcoords());
   for (size_t k = 0; k < r.face_texcoords.size(); ++k)
-    EXPECT_LT((r.texcoords[r.face_texcoords[k]] - m.mesh.texcoords[m.mesh.face_texcoords[k]]).norm(),
-              1e-8);
+    EXPECT_LT(
+        (r.texcoords[r.face_texcoords[k]] - m.mesh.texcoords[m.mesh.face_texcoords[k]]).norm(),
+        1e-8);
   EXPECT_EQ(r.material_names, (std::vector<std::string>{"atlas_0", "atlas_1"}));
   EXPECT_EQ(r.face_material, m.mesh.face_material);
   const std::string mtl = test::ReadText(tmp / "model.mtl");
@@ -54,7 +55,8 @@ TEST(ObjWriterTest, RoundTripKeepsGeometryUvsAndMaterials) {
   ASSERT_FALSE(atlas.empty());
   // OBJ convention: v up, so UV (0.1, 0.9) is in the image's top rows: red.
   const Eigen::Vector2d uv = r.texcoords[r.FaceTexcoords(0)[0]];
-  const cv::Vec3b px = atlas.at<cv::Vec3b>(int((1 - uv.y()) * atlas.rows), int(uv.x() * atlas.cols));
+  const cv::Vec3b px =
+      atlas.at<cv::Vec3b>(int((1 - uv.y()) * atlas.rows), int(uv.x() * atlas.cols));
   EXPECT_EQ(px, cv::Vec3b(0, 0, 255));
 }
 
@@ -117,7 +119,8 @@ TEST(GlbWriterTest, PassesKhronosValidator) {
     GTEST_SKIP() << "node or gltf-validator not installed (scripts/install-deps.sh installs both)";
   TempDir tmp;
   WriteGlb(tmp / "m.glb", MakeModel(Eigen::Vector3d(512345, 5412345, 100)));
-  const std::string cmd = "node " + (fs::path(TWINTEX_SOURCE_DIR) / "tests/tools/validate_gltf.js").string() +
+  const std::string cmd = "node " +
+                          (fs::path(TWINTEX_SOURCE_DIR) / "tests/tools/validate_gltf.js").string() +
                           " " + module.string() + " " + (tmp / "m.glb").string() + " > " +
                           (tmp / "report.json").string() + " 2>&1";
   const int rc = std::system(cmd.c_str());

@@ -15,7 +15,8 @@ cv::Mat Rectangle(double x0, double y0, double x1, double y1, double angle_deg =
   const int W = 320, H = 240, S = 8;
   cv::Mat big(H * S, W * S, CV_8UC1, cv::Scalar(60));
   const cv::Point2f c((x0 + x1) / 2 * S, (y0 + y1) / 2 * S);
-  const cv::RotatedRect r(c, cv::Size2f((x1 - x0) * S, (y1 - y0) * S), static_cast<float>(angle_deg));
+  const cv::RotatedRect r(c, cv::Size2f((x1 - x0) * S, (y1 - y0) * S),
+                          static_cast<float>(angle_deg));
   cv::Point2f p[4];
   r.points(p);
   std::vector<cv::Point> poly;
@@ -40,7 +41,8 @@ double BestMatch(const LineSet& found, const LineSegment& truth, double* coverag
     const double d = EndPointDistance(s, truth);
     if (d < best) {
       best = d;
-      const double w0 = std::clamp(truth.Parameter(s.a), 0.0, 1.0), w1 = std::clamp(truth.Parameter(s.b), 0.0, 1.0);
+      const double w0 = std::clamp(truth.Parameter(s.a), 0.0, 1.0),
+                   w1 = std::clamp(truth.Parameter(s.b), 0.0, 1.0);
       *coverage = std::abs(w1 - w0);
     }
   }
@@ -52,7 +54,10 @@ class DetectorTest : public ::testing::TestWithParam<LineDetector> {};
 TEST_P(DetectorTest, FindsTheFourEdgesOfARectangleToSubPixelAccuracy) {
   const cv::Mat img = Rectangle(60.0, 50.0, 260.0, 190.0);
   const LineSet found = DetectSegments(img, GetParam());
-  const LineSegment edges[4] = {{{60, 50}, {260, 50}}, {{260, 50}, {260, 190}}, {{260, 190}, {60, 190}}, {{60, 190}, {60, 50}}};
+  const LineSegment edges[4] = {{{60, 50}, {260, 50}},
+                                {{260, 50}, {260, 190}},
+                                {{260, 190}, {60, 190}},
+                                {{60, 190}, {60, 50}}};
   for (const LineSegment& e : edges) {
     double coverage = 0;
     const double d = BestMatch(found, e, &coverage);
@@ -76,7 +81,8 @@ TEST_P(DetectorTest, MeasuresTheAngleOfATiltedEdge) {
   EXPECT_GE(near_7, 3u);
 }
 
-INSTANTIATE_TEST_SUITE_P(ElsedAndLsd, DetectorTest, ::testing::Values(LineDetector::kElsed, LineDetector::kLsd));
+INSTANTIATE_TEST_SUITE_P(ElsedAndLsd, DetectorTest,
+                         ::testing::Values(LineDetector::kElsed, LineDetector::kLsd));
 
 TEST(ElsedTest, JumpsOverASmallGap) {
   cv::Mat img(100, 300, CV_8UC1, cv::Scalar(60));
@@ -84,13 +90,16 @@ TEST(ElsedTest, JumpsOverASmallGap) {
   // The edge's contrast fades to nothing around x = 150 (a gap of about 5 px below the
   // gradient threshold) without creating edges across it.
   for (int x = 140; x <= 160; ++x)
-    for (int y = 50; y < 100; ++y) img.at<uchar>(y, x) = cv::saturate_cast<uchar>(60 + 140 * std::min(1.0, std::abs(x - 150) / 10.0));
+    for (int y = 50; y < 100; ++y)
+      img.at<uchar>(y, x) =
+          cv::saturate_cast<uchar>(60 + 140 * std::min(1.0, std::abs(x - 150) / 10.0));
   ElsedOptions with_jumps, without;
   without.max_jump = 0;
   auto longest = [&](const ElsedOptions& o) {
     double l = 0;
     for (const LineSegment& s : DetectElsed(img, o))
-      if (AngleDeg(s, {{0, 0}, {1, 0}}) < 2 && std::abs(s.a.y() - 50) < 1.5) l = std::max(l, s.Length());
+      if (AngleDeg(s, {{0, 0}, {1, 0}}) < 2 && std::abs(s.a.y() - 50) < 1.5)
+        l = std::max(l, s.Length());
     return l;
   };
   EXPECT_GT(longest(with_jumps), 240);

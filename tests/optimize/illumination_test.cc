@@ -20,7 +20,8 @@ Chain MakeChain(const std::vector<std::pair<double, double>>& exposure) {
   // A texture whose brightness spans most of the range (bright and dark stripes plus noise).
   cv::Mat scene(120, 300, CV_8UC3);
   cv::randu(scene, cv::Scalar::all(0), cv::Scalar::all(40));
-  for (int x = 0; x < scene.cols; ++x) scene.col(x) += cv::Scalar::all(40 + 120 * ((x / 7) % 2) + (x % 7) * 5);
+  for (int x = 0; x < scene.cols; ++x)
+    scene.col(x) += cv::Scalar::all(40 + 120 * ((x / 7) % 2) + (x % 7) * 5);
   Chain c;
   c.labels = cv::Mat(scene.size(), CV_32S, cv::Scalar(-1));
   for (int k = 0; k < 3; ++k) {
@@ -30,7 +31,8 @@ Chain MakeChain(const std::vector<std::pair<double, double>>& exposure) {
     scene.convertTo(img, CV_8UC3, exposure[k].first, exposure[k].second);
     img.setTo(cv::Scalar::all(0), mask == 0);
     c.images.push_back(img), c.masks.push_back(mask);
-    c.labels(cv::Rect(k * 90 + (k ? 15 : 0), 0, k == 2 ? 105 : 90 - (k ? 15 : 0) + 15, 120)).setTo(k);
+    c.labels(cv::Rect(k * 90 + (k ? 15 : 0), 0, k == 2 ? 105 : 90 - (k ? 15 : 0) + 15, 120))
+        .setTo(k);
   }
   return c;
 }

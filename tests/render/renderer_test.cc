@@ -10,7 +10,8 @@ namespace twintex {
 namespace {
 
 // A 4 x 3 m quad in the plane z = 0 facing +z, textured with `texture` (u along x, v along y).
-TexturedModel Quad(const cv::Mat& texture, const Eigen::Vector3d& origin = Eigen::Vector3d::Zero()) {
+TexturedModel Quad(const cv::Mat& texture,
+                   const Eigen::Vector3d& origin = Eigen::Vector3d::Zero()) {
   TexturedModel m;
   m.origin = origin;
   m.mesh.vertices = {{-2, -1.5, 0}, {2, -1.5, 0}, {2, 1.5, 0}, {-2, 1.5, 0}};
@@ -30,8 +31,8 @@ View LookDown(double dist) {
 }
 
 TEST(RendererTest, ColourCoverageDepthAndFaceOfAQuad) {
-  cv::Mat tex(300, 400, CV_8UC3, cv::Scalar(0, 0, 200));        // red
-  tex(cv::Rect(0, 0, 200, 150)).setTo(cv::Scalar(200, 0, 0));   // blue top-left (v up: +y, -x)
+  cv::Mat tex(300, 400, CV_8UC3, cv::Scalar(0, 0, 200));       // red
+  tex(cv::Rect(0, 0, 200, 150)).setTo(cv::Scalar(200, 0, 0));  // blue top-left (v up: +y, -x)
   const Renderer r(Quad(tex));
   const Camera cam = Camera::Pinhole(200, 200, 100, 100, 100, 100);
   const RenderResult out = r.Render(cam, LookDown(5), Eigen::Vector3d::Zero());
@@ -49,7 +50,8 @@ TEST(RendererTest, ColourCoverageDepthAndFaceOfAQuad) {
   EXPECT_NEAR(red[2], 200, 1);
   // Coverage is fractional on the silhouette (supersampling): pixel column 60 holds the edge.
   double partial = 0;
-  for (int y = 75; y < 125; ++y) partial += out.coverage.at<float>(y, 59) + out.coverage.at<float>(y, 60);
+  for (int y = 75; y < 125; ++y)
+    partial += out.coverage.at<float>(y, 59) + out.coverage.at<float>(y, 60);
   EXPECT_GT(partial, 0);
 }
 
@@ -65,9 +67,11 @@ TEST(RendererTest, MipmapsRemoveAliasingFarAway) {
   without.supersampling = 1;
   const cv::Rect inner(170, 180, 60, 40);
   cv::Scalar mean, sd_with, sd_without;
-  cv::meanStdDev(r.Render(cam, LookDown(40), Eigen::Vector3d::Zero(), with).color(inner), mean, sd_with);
+  cv::meanStdDev(r.Render(cam, LookDown(40), Eigen::Vector3d::Zero(), with).color(inner), mean,
+                 sd_with);
   EXPECT_NEAR(mean[0], 127.5, 10);
-  cv::meanStdDev(r.Render(cam, LookDown(40), Eigen::Vector3d::Zero(), without).color(inner), mean, sd_without);
+  cv::meanStdDev(r.Render(cam, LookDown(40), Eigen::Vector3d::Zero(), without).color(inner), mean,
+                 sd_without);
   EXPECT_LT(sd_with[0], 10);
   EXPECT_GT(sd_without[0], 4 * sd_with[0]);
 }
@@ -99,7 +103,8 @@ TEST(RendererTest, DistortedCameraRendersDistortedImage) {
   const Camera pin = Camera::Pinhole(200, 200, 100, 100, 100, 100);
   const Camera dist{CameraModelId::kRadial, 200, 200, {100, 100, 100, -0.2, 0.0}};
   const double pin_area = cv::sum(r.Render(pin, LookDown(5), Eigen::Vector3d::Zero()).coverage)[0];
-  const double dist_area = cv::sum(r.Render(dist, LookDown(5), Eigen::Vector3d::Zero()).coverage)[0];
+  const double dist_area =
+      cv::sum(r.Render(dist, LookDown(5), Eigen::Vector3d::Zero()).coverage)[0];
   EXPECT_LT(dist_area, 0.97 * pin_area);  // barrel distortion shrinks the quad
 }
 

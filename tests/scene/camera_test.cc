@@ -14,18 +14,36 @@ Camera MakeCamera(CameraModelId model) {
   c.width = 1600;
   c.height = 1200;
   switch (model) {
-    case CameraModelId::kSimplePinhole: c.params = {1000, 800, 600}; break;
-    case CameraModelId::kPinhole: c.params = {1000, 1010, 790, 610}; break;
-    case CameraModelId::kSimpleRadial: c.params = {1000, 800, 600, -0.05}; break;
-    case CameraModelId::kRadial: c.params = {1000, 800, 600, -0.05, 0.01}; break;
-    case CameraModelId::kOpenCV: c.params = {1000, 1010, 790, 610, -0.05, 0.01, 1e-3, -2e-3}; break;
-    case CameraModelId::kOpenCVFisheye: c.params = {600, 605, 800, 600, 0.02, -0.01, 0.003, -0.001}; break;
+    case CameraModelId::kSimplePinhole:
+      c.params = {1000, 800, 600};
+      break;
+    case CameraModelId::kPinhole:
+      c.params = {1000, 1010, 790, 610};
+      break;
+    case CameraModelId::kSimpleRadial:
+      c.params = {1000, 800, 600, -0.05};
+      break;
+    case CameraModelId::kRadial:
+      c.params = {1000, 800, 600, -0.05, 0.01};
+      break;
+    case CameraModelId::kOpenCV:
+      c.params = {1000, 1010, 790, 610, -0.05, 0.01, 1e-3, -2e-3};
+      break;
+    case CameraModelId::kOpenCVFisheye:
+      c.params = {600, 605, 800, 600, 0.02, -0.01, 0.003, -0.001};
+      break;
     case CameraModelId::kFullOpenCV:
       c.params = {1000, 1010, 790, 610, -0.05, 0.01, 1e-3, -2e-3, 0.001, 0.01, 0.002, 0.0005};
       break;
-    case CameraModelId::kFOV: c.params = {700, 705, 800, 600, 0.9}; break;
-    case CameraModelId::kSimpleRadialFisheye: c.params = {600, 800, 600, 0.02}; break;
-    case CameraModelId::kRadialFisheye: c.params = {600, 800, 600, 0.02, -0.005}; break;
+    case CameraModelId::kFOV:
+      c.params = {700, 705, 800, 600, 0.9};
+      break;
+    case CameraModelId::kSimpleRadialFisheye:
+      c.params = {600, 800, 600, 0.02};
+      break;
+    case CameraModelId::kRadialFisheye:
+      c.params = {600, 800, 600, 0.02, -0.005};
+      break;
     case CameraModelId::kThinPrismFisheye:
       c.params = {600, 605, 800, 600, 0.02, -0.01, 1e-3, -1e-3, 0.003, -0.001, 5e-4, -5e-4};
       break;
@@ -67,13 +85,16 @@ TEST_P(CameraModelTest, DistortionModelsActuallyDistort) {
   const Eigen::Vector2d pinhole(c.FocalX() * corner.x() + c.PrincipalX(),
                                 c.FocalY() * corner.y() + c.PrincipalY());
   const double shift = (c.ImgFromCam(corner) - pinhole).norm();
-  if (c.IsPinhole()) EXPECT_LT(shift, 1e-9);
-  else EXPECT_GT(shift, 0.5);
+  if (c.IsPinhole())
+    EXPECT_LT(shift, 1e-9);
+  else
+    EXPECT_GT(shift, 0.5);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllColmapModels, CameraModelTest, ::testing::Range(0, kNumCameraModels),
                          [](const auto& info) {
-                           return std::string(CameraModelName(static_cast<CameraModelId>(info.param)));
+                           return std::string(
+                               CameraModelName(static_cast<CameraModelId>(info.param)));
                          });
 
 TEST(CameraTest, KnownValuesOfOpenCVModel) {

@@ -54,7 +54,8 @@ TEST(SceneLoaderTest, RadialCamRoundTripsExactly) {
   const Camera c{CameraModelId::kRadial, 640, 480, {500, 320, 240, -0.05, 0.01}};
   ASSERT_TRUE(RepresentableAsCam(c));
   TempDir tmp;
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
   WriteCamFile(tmp / "a.cam", c, R, Eigen::Vector3d(1, 2, 3));
   const CamFile cam = ReadCamFile(tmp / "a.cam");
   const Camera back = CameraFromCamFile(cam, 640, 480, tmp / "a.cam");

@@ -20,12 +20,14 @@ namespace fs = std::filesystem;
 // Renders gt/ from every camera of a synthetic scene with its recorded photometric effects.
 std::vector<double> GroundTruthPsnr(const fs::path& dir) {
   const Scene scene = LoadScene(ResolveSceneFolder(dir));
-  const nlohmann::json photo = nlohmann::json::parse(test::ReadText(dir / "gt" / "photometric.json"));
+  const nlohmann::json photo =
+      nlohmann::json::parse(test::ReadText(dir / "gt" / "photometric.json"));
   const nlohmann::json params = nlohmann::json::parse(test::ReadText(dir / "scene.json"));
   const TexturedModel truth = ReadTexturedObj(dir / "gt" / "truth.obj");
   const Renderer renderer(truth);
   const bool has_car = fs::exists(dir / "gt" / "moving_car.obj");
-  const TexturedModel car = has_car ? ReadTexturedObj(dir / "gt" / "moving_car.obj") : TexturedModel();
+  const TexturedModel car =
+      has_car ? ReadTexturedObj(dir / "gt" / "moving_car.obj") : TexturedModel();
   std::vector<double> psnr;
   for (const View& v : scene.views) {
     const auto& pv = photo["views"][v.name];
@@ -47,8 +49,9 @@ std::vector<double> GroundTruthPsnr(const fs::path& dir) {
     for (int y = 0; y < cam.height; ++y)
       for (int x = 0; x < cam.width; ++x) {
         const float cov = r.coverage.at<float>(y, x);
-        const Eigen::Vector3d d = v.R.transpose() * Eigen::Vector3d((x + 0.5 - cam.PrincipalX()) / cam.FocalX(),
-                                                                    (y + 0.5 - cam.PrincipalY()) / cam.FocalY(), 1);
+        const Eigen::Vector3d d =
+            v.R.transpose() * Eigen::Vector3d((x + 0.5 - cam.PrincipalX()) / cam.FocalX(),
+                                              (y + 0.5 - cam.PrincipalY()) / cam.FocalY(), 1);
         r.color.at<cv::Vec3f>(y, x) += synth::SkyColor(d) * (1 - cov);
       }
     synth::Photometric p;
@@ -71,7 +74,8 @@ TEST(SynthSceneTest, GroundTruthReproducesEveryPhoto) {
     ASSERT_EQ(psnr.size(), static_cast<size_t>(o.views));
     for (size_t i = 0; i < psnr.size(); ++i) EXPECT_GE(psnr[i], 35.0) << preset << " view " << i;
     std::printf("%s: gt reproduces photos at PSNR %.1f..%.1f dB\n", preset.c_str(),
-                *std::min_element(psnr.begin(), psnr.end()), *std::max_element(psnr.begin(), psnr.end()));
+                *std::min_element(psnr.begin(), psnr.end()),
+                *std::max_element(psnr.begin(), psnr.end()));
   }
 }
 
@@ -81,9 +85,10 @@ TEST(SynthSceneTest, WritesEverythingTheIssueLists) {
   o.pose_noise_deg = 0.3;
   o.pose_noise_dist = 0.05;
   WriteSynthScene(o, tmp.path());
-  for (const char* f : {"images/0000.jpg", "sparse/cameras.txt", "sparse/images.txt", "sparse/points3D.txt",
-                        "cams/0000.cam", "proxy.ply", "gt/truth.obj", "gt/moving_car.obj",
-                        "gt/photometric.json", "gt/planes.json", "holdout.txt", "scene.json"})
+  for (const char* f :
+       {"images/0000.jpg", "sparse/cameras.txt", "sparse/images.txt", "sparse/points3D.txt",
+        "cams/0000.cam", "proxy.ply", "gt/truth.obj", "gt/moving_car.obj", "gt/photometric.json",
+        "gt/planes.json", "holdout.txt", "scene.json"})
     EXPECT_TRUE(fs::exists(tmp / f)) << f;
   const PolygonMesh proxy = ReadMesh(tmp / "proxy.ply");
   EXPECT_GE(proxy.NumFaces(), 18u);
@@ -96,15 +101,19 @@ TEST(SynthSceneTest, WritesEverythingTheIssueLists) {
   double seen_total = 0, mask_total = 0;
   for (const auto& p : planes) {
     const double f = p["coincident_fraction"];
-    if (std::string(p["name"]).find("wall") != std::string::npos && f > 0.3 && f < 0.97) ++walls_with_detail;
-    const cv::Mat mask = cv::imread((tmp / "gt" / std::string(p["mask"])).string(), cv::IMREAD_GRAYSCALE);
+    if (std::string(p["name"]).find("wall") != std::string::npos && f > 0.3 && f < 0.97)
+      ++walls_with_detail;
+    const cv::Mat mask =
+        cv::imread((tmp / "gt" / std::string(p["mask"])).string(), cv::IMREAD_GRAYSCALE);
     EXPECT_EQ(mask.cols, p["width"].get<int>());
     // What the input photos see of it: part of the mask, as planes.json says.
-    const cv::Mat seen = cv::imread((tmp / "gt" / std::string(p["seen"])).string(), cv::IMREAD_GRAYSCALE);
+    const cv::Mat seen =
+        cv::imread((tmp / "gt" / std::string(p["seen"])).string(), cv::IMREAD_GRAYSCALE);
     ASSERT_EQ(seen.size(), mask.size());
     EXPECT_EQ(cv::countNonZero(seen & ~mask), 0);
     if (cv::countNonZero(mask) > 0) {
-      EXPECT_NEAR(p["seen_fraction"].get<double>(), double(cv::countNonZero(seen)) / cv::countNonZero(mask), 1e-9);
+      EXPECT_NEAR(p["seen_fraction"].get<double>(),
+                  double(cv::countNonZero(seen)) / cv::countNonZero(mask), 1e-9);
     }
     seen_total += cv::countNonZero(seen), mask_total += cv::countNonZero(mask);
   }
@@ -136,12 +145,14 @@ TEST(SynthSceneTest, SameSeedSameBytes) {
   synth::SynthOptions o = test::SmallPreset("facade", 160, 120, 3);
   WriteSynthScene(o, tmp / "a");
   WriteSynthScene(o, tmp / "b");
-  for (const char* f : {"images/0000.jpg", "images/0002.jpg", "sparse/points3D.txt", "proxy.ply",
-                        "gt/truth_atlas_20.png", "gt/planes/000.png", "gt/photometric.json", "scene.json"})
+  for (const char* f :
+       {"images/0000.jpg", "images/0002.jpg", "sparse/points3D.txt", "proxy.ply",
+        "gt/truth_atlas_20.png", "gt/planes/000.png", "gt/photometric.json", "scene.json"})
     EXPECT_EQ(test::ReadText(tmp / "a" / f), test::ReadText(tmp / "b" / f)) << f;
   o.seed = 2;
   WriteSynthScene(o, tmp / "c");
-  EXPECT_NE(test::ReadText(tmp / "a" / "images/0000.jpg"), test::ReadText(tmp / "c" / "images/0000.jpg"));
+  EXPECT_NE(test::ReadText(tmp / "a" / "images/0000.jpg"),
+            test::ReadText(tmp / "c" / "images/0000.jpg"));
 }
 
 }  // namespace

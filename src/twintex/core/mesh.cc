@@ -1,7 +1,6 @@
 #include "twintex/core/mesh.h"
 
 #include <Eigen/Geometry>
-
 #include <algorithm>
 
 namespace twintex {

@@ -27,8 +27,11 @@ void SetVerbosity(Verbosity v) {
 Verbosity GetVerbosity() { return g_verbosity; }
 
 Progress::Progress(std::string stage, size_t total, std::string unit)
-    : stage_(std::move(stage)), unit_(std::move(unit)), total_(total),
-      start_(std::chrono::steady_clock::now()), last_print_(start_) {}
+    : stage_(std::move(stage)),
+      unit_(std::move(unit)),
+      total_(total),
+      start_(std::chrono::steady_clock::now()),
+      last_print_(start_) {}
 
 Progress::~Progress() { Finish(); }
 
@@ -58,8 +61,10 @@ void Progress::Print(bool) {
                                  unit_.empty() ? "" : " ", unit_, Duration(elapsed));
   if (done_ > 0 && done_ < total_) line += "  ETA " + Duration(elapsed / done_ * (total_ - done_));
   // On a terminal the line is rewritten in place; in logs every update is its own line.
-  if (isatty(STDERR_FILENO)) std::fprintf(stderr, "\r%s\x1b[K", line.c_str());
-  else std::fprintf(stderr, "%s\n", line.c_str());
+  if (isatty(STDERR_FILENO))
+    std::fprintf(stderr, "\r%s\x1b[K", line.c_str());
+  else
+    std::fprintf(stderr, "%s\n", line.c_str());
   printed_ = true;
 }
 

@@ -13,7 +13,7 @@ struct TexturedModel {
   // Vertices in the local frame, faces with per-corner texcoords (OBJ convention, v up) and
   // face_material indexing `atlases`.
   PolygonMesh mesh;
-  std::vector<cv::Mat> atlases;  // 8-bit BGR, one per material
+  std::vector<cv::Mat> atlases;                      // 8-bit BGR, one per material
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // X_world = X_local + origin
 };
 

@@ -17,9 +17,11 @@ std::string LineOptions::Check() const {
   if (const std::string p = elsed.Check(); !p.empty()) return p;
   if (!(reference_size >= 64)) return "lines.reference_size must be >= 64";
   if (!(merge_cos > 0 && merge_cos <= 1)) return "lines.merge_cos must be in (0, 1]";
-  for (double v : {merge_distance, merge_gap, min_length, match_distance, match_nonoverlap, cluster_min_length})
+  for (double v : {merge_distance, merge_gap, min_length, match_distance, match_nonoverlap,
+                   cluster_min_length})
     if (!(v >= 0)) return "lines: pixel thresholds must be >= 0";
-  if (!(match_angle_deg > 0 && match_angle_deg < 90)) return "lines.match_angle_deg must be in (0, 90)";
+  if (!(match_angle_deg > 0 && match_angle_deg < 90))
+    return "lines.match_angle_deg must be in (0, 90)";
   if (!(max_center_distance > 0) || !(max_radius > 0)) return "cluster distances must be positive";
   return {};
 }
@@ -55,11 +57,13 @@ LineSegment FitSpan(const std::vector<const LineSegment*>& parts) {
   }
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const LineSegment* s : parts)
-    for (const Eigen::Vector2d& p : {s->a, s->b}) lo = std::min(lo, (p - mean).dot(d)), hi = std::max(hi, (p - mean).dot(d));
+    for (const Eigen::Vector2d& p : {s->a, s->b})
+      lo = std::min(lo, (p - mean).dot(d)), hi = std::max(hi, (p - mean).dot(d));
   return {mean + lo * d, mean + hi * d};
 }
 
-bool Mergeable(const LineSegment& g, const LineSegment& s, double merge_cos, double distance, double gap) {
+bool Mergeable(const LineSegment& g, const LineSegment& s, double merge_cos, double distance,
+               double gap) {
   if (std::abs(g.Direction().dot(s.Direction())) < merge_cos) return false;
   if (EndPointDistance(s, g) > distance) return false;
   // Gap along the line between the two spans (negative when they overlap).
@@ -72,10 +76,12 @@ bool Mergeable(const LineSegment& g, const LineSegment& s, double merge_cos, dou
 
 }  // namespace
 
-LineSet MergeLines(const LineSet& segments, double merge_cos, double distance, double gap, double min_length) {
+LineSet MergeLines(const LineSet& segments, double merge_cos, double distance, double gap,
+                   double min_length) {
   std::vector<size_t> order(segments.size());
   std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return segments[a].Length() > segments[b].Length(); });
+  std::sort(order.begin(), order.end(),
+            [&](size_t a, size_t b) { return segments[a].Length() > segments[b].Length(); });
   // Greedy from the longest; repeated until nothing merges (a merged line can reach others).
   std::vector<LineSegment> lines;
   for (size_t i : order) lines.push_back(segments[i]);
@@ -120,11 +126,12 @@ std::vector<BoundaryEdge> BoundaryEdges(const std::vector<std::vector<Eigen::Vec
   return edges;
 }
 
-LoL1 MatchBoundary(const LineSet& lines, const std::vector<BoundaryEdge>& boundary, double angle_deg,
-                   double distance, double nonoverlap) {
+LoL1 MatchBoundary(const LineSet& lines, const std::vector<BoundaryEdge>& boundary,
+                   double angle_deg, double distance, double nonoverlap) {
   LoL1 out;
   auto matches = [&](const LineSegment& l, const LineSegment& b) {
-    return AngleDeg(l, b) <= angle_deg && EndPointDistance(l, b) <= distance && NonOverlap(l, b) <= nonoverlap;
+    return AngleDeg(l, b) <= angle_deg && EndPointDistance(l, b) <= distance &&
+           NonOverlap(l, b) <= nonoverlap;
   };
   // Each line matches the edge it is closest to among those passing θ, D_l and N.
   std::vector<std::vector<const LineSegment*>> per_edge(boundary.size());
@@ -182,7 +189,8 @@ LoL1 MatchBoundary(const LineSet& lines, const std::vector<BoundaryEdge>& bounda
     ++out.extended;
   }
   for (size_t m = 0; m < boundary.size(); ++m)
-    if (hat[m] && hat[m]->Length() > 1) out.lines.push_back(*hat[m]), out.edge.push_back(static_cast<int>(m));
+    if (hat[m] && hat[m]->Length() > 1)
+      out.lines.push_back(*hat[m]), out.edge.push_back(static_cast<int>(m));
   for (size_t i = 0; i < lines.size(); ++i)
     if (!used[i]) out.lines.push_back(lines[i]), out.edge.push_back(-1);
   return out;
@@ -221,7 +229,9 @@ std::vector<LineCluster> ClusterLines(const LineSet& lines, const cv::Size& size
     double sx = 0, sy = 0, sd = 0;
     int n = 0;
     for (size_t i = 0; i < items.size(); ++i)
-      if (label[i] == k) sx += std::cos(2 * M_PI * items[i].a), sy += std::sin(2 * M_PI * items[i].a), sd += items[i].d, ++n;
+      if (label[i] == k)
+        sx += std::cos(2 * M_PI * items[i].a), sy += std::sin(2 * M_PI * items[i].a),
+            sd += items[i].d, ++n;
     if (!n) return false;
     double a = std::atan2(sy, sx) / (2 * M_PI);
     *c = {a < 0 ? a + 1 : a, sd / n};
@@ -248,7 +258,8 @@ std::vector<LineCluster> ClusterLines(const LineSet& lines, const cv::Size& size
     std::vector<int> remap(centres.size(), -1);
     for (size_t k = 0; k < centres.size(); ++k) {
       Centre c;
-      if (centre_of(label, static_cast<int>(k), &c)) remap[k] = static_cast<int>(next.size()), next.push_back(c);
+      if (centre_of(label, static_cast<int>(k), &c))
+        remap[k] = static_cast<int>(next.size()), next.push_back(c);
     }
     for (int& l : label) l = remap[l];
     bool changed = false;
@@ -261,7 +272,8 @@ std::vector<LineCluster> ClusterLines(const LineSet& lines, const cv::Size& size
       if (dd > radius[label[i]]) radius[label[i]] = dd, farthest[label[i]] = static_cast<int>(i);
     }
     for (size_t k = 0; k < n; ++k)
-      if (radius[k] > max_radius) next.push_back({items[farthest[k]].a, items[farthest[k]].d}), changed = true;
+      if (radius[k] > max_radius)
+        next.push_back({items[farthest[k]].a, items[farthest[k]].d}), changed = true;
     // Merge (only clusters that were not split).
     for (size_t i = 0; i < n && !changed; ++i)
       for (size_t j = i + 1; j < n && !changed; ++j) {
@@ -272,7 +284,8 @@ std::vector<LineCluster> ClusterLines(const LineSet& lines, const cv::Size& size
         centre_of(joined, static_cast<int>(i), &c);
         double r = 0;
         for (size_t t = 0; t < items.size(); ++t)
-          if (joined[t] == static_cast<int>(i)) r = std::max(r, dist(items[t].a, items[t].d, c.a, c.d));
+          if (joined[t] == static_cast<int>(i))
+            r = std::max(r, dist(items[t].a, items[t].d, c.a, c.d));
         if (r <= max_radius) {
           next[i] = c;
           next.erase(next.begin() + j);
@@ -285,7 +298,8 @@ std::vector<LineCluster> ClusterLines(const LineSet& lines, const cv::Size& size
   }
   assign(centres, &label);
   std::vector<LineCluster> clusters(centres.size());
-  for (size_t k = 0; k < centres.size(); ++k) clusters[k].angle = centres[k].a * M_PI, clusters[k].distance = centres[k].d;
+  for (size_t k = 0; k < centres.size(); ++k)
+    clusters[k].angle = centres[k].a * M_PI, clusters[k].distance = centres[k].d;
   for (size_t i = 0; i < items.size(); ++i) clusters[label[i]].members.push_back(items[i].line);
   std::vector<LineCluster> out;
   for (LineCluster& c : clusters) {

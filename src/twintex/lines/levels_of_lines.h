@@ -15,19 +15,19 @@ namespace twintex {
 // Pixel thresholds are the released values (parameters.md) for a texture whose longer side is
 // `reference_size` texels; a smaller texture scales them down (never below 1.5 px).
 struct LineOptions {
-  std::string detector = "elsed";   // lines.detector: elsed | lsd
+  std::string detector = "elsed";  // lines.detector: elsed | lsd
   ElsedOptions elsed;
-  double reference_size = 4000;     // lines.reference_size
-  double merge_cos = 0.95;          // lines.merge_cos
-  double merge_distance = 20;       // lines.merge_distance (px)
-  double merge_gap = 20;            // lines.merge_gap (px)
-  double min_length = 300;          // lines.min_length (px): LoL0 keeps longer global lines
-  double match_distance = 10;       // lines.match_distance: D_l (px)
-  double match_angle_deg = 5;       // lines.match_angle_deg: θ
-  double match_nonoverlap = 100;    // lines.match_nonoverlap: N (px)
-  double cluster_min_length = 80;   // cluster.min_length (px): LoL1/LoL2 input lines
+  double reference_size = 4000;      // lines.reference_size
+  double merge_cos = 0.95;           // lines.merge_cos
+  double merge_distance = 20;        // lines.merge_distance (px)
+  double merge_gap = 20;             // lines.merge_gap (px)
+  double min_length = 300;           // lines.min_length (px): LoL0 keeps longer global lines
+  double match_distance = 10;        // lines.match_distance: D_l (px)
+  double match_angle_deg = 5;        // lines.match_angle_deg: θ
+  double match_nonoverlap = 100;     // lines.match_nonoverlap: N (px)
+  double cluster_min_length = 80;    // cluster.min_length (px): LoL1/LoL2 input lines
   double max_center_distance = 0.1;  // cluster.max_center_distance (normalised)
-  double max_radius = 0.03;         // cluster.max_radius (normalised)
+  double max_radius = 0.03;          // cluster.max_radius (normalised)
   std::string Check() const;
   // Pixels per released pixel for an image of this size.
   double Scale(const cv::Size& size) const;

@@ -11,9 +11,12 @@ namespace twintex {
 
 std::string ElsedOptions::Check() const {
   if (!(sigma >= 0)) return "lines.elsed.sigma must be >= 0";
-  if (gradient_threshold < 1 || anchor_threshold < 0 || scan_interval < 1) return "lines.elsed thresholds must be positive";
-  if (!(min_length >= 2) || !(pixel_to_line > 0) || max_outliers < 1 || max_jump < 0) return "lines.elsed: bad fitting parameters";
-  if (!(validation_threshold >= 0 && validation_threshold <= 1)) return "lines.elsed.validation_threshold must be in [0, 1]";
+  if (gradient_threshold < 1 || anchor_threshold < 0 || scan_interval < 1)
+    return "lines.elsed thresholds must be positive";
+  if (!(min_length >= 2) || !(pixel_to_line > 0) || max_outliers < 1 || max_jump < 0)
+    return "lines.elsed: bad fitting parameters";
+  if (!(validation_threshold >= 0 && validation_threshold <= 1))
+    return "lines.elsed.validation_threshold must be in [0, 1]";
   return {};
 }
 
@@ -82,10 +85,12 @@ class Elsed {
           const int x2 = hz ? x : x + 2, y2 = hz ? y + 2 : y;
           g2 = x2 < w_ && y2 < h_ ? grad_[Idx(x2, y2)] : 0;
         }
-        if (g - g1 >= o_.anchor_threshold && g - g2 >= o_.anchor_threshold) anchors.push_back({x, y});
+        if (g - g1 >= o_.anchor_threshold && g - g2 >= o_.anchor_threshold)
+          anchors.push_back({x, y});
       }
-    std::stable_sort(anchors.begin(), anchors.end(),
-                     [&](const cv::Point& a, const cv::Point& b) { return grad_[Idx(a.x, a.y)] > grad_[Idx(b.x, b.y)]; });
+    std::stable_sort(anchors.begin(), anchors.end(), [&](const cv::Point& a, const cv::Point& b) {
+      return grad_[Idx(a.x, a.y)] > grad_[Idx(b.x, b.y)];
+    });
     for (const cv::Point& a : anchors) {
       if (used_[Idx(a.x, a.y)]) continue;
       used_[Idx(a.x, a.y)] = 1;
@@ -112,7 +117,10 @@ class Elsed {
     std::vector<cv::Point> out;
     int sx = 0, sy = 0;  // last step
     const bool hz0 = horizontal_[Idx(p.x, p.y)];
-    if (hz0) sx = forward ? 1 : -1; else sy = forward ? 1 : -1;
+    if (hz0)
+      sx = forward ? 1 : -1;
+    else
+      sy = forward ? 1 : -1;
     for (int guard = 0; guard < w_ * h_; ++guard) {
       const bool hz = horizontal_[Idx(p.x, p.y)];
       // Candidate neighbours: the three ahead along the walking axis.
@@ -152,7 +160,9 @@ class Elsed {
     return out;
   }
 
-  int Gradient(int x, int y) const { return Inside(x, y) && !used_[Idx(x, y)] ? grad_[Idx(x, y)] : 0; }
+  int Gradient(int x, int y) const {
+    return Inside(x, y) && !used_[Idx(x, y)] ? grad_[Idx(x, y)] : 0;
+  }
 
   // ELSED's jump: continue the chain's direction (from its last 10 pixels) over a gap.
   bool Jump(const std::vector<cv::Point>& chain, const cv::Point& p, cv::Point* next) const {
@@ -164,7 +174,8 @@ class Elsed {
       const int x = static_cast<int>(std::lround(p.x + ddx / len * k));
       const int y = static_cast<int>(std::lround(p.y + ddy / len * k));
       for (int e = -1; e <= 1; ++e) {  // one pixel of slack across the direction
-        const int xx = std::abs(ddx) >= std::abs(ddy) ? x : x + e, yy = std::abs(ddx) >= std::abs(ddy) ? y + e : y;
+        const int xx = std::abs(ddx) >= std::abs(ddy) ? x : x + e,
+                  yy = std::abs(ddx) >= std::abs(ddy) ? y + e : y;
         if (Inside(xx, yy) && !used_[Idx(xx, yy)] && grad_[Idx(xx, yy)] > 0 &&
             horizontal_[Idx(xx, yy)] == horizontal_[Idx(p.x, p.y)]) {
           *next = {xx, yy};
@@ -182,7 +193,8 @@ class Elsed {
   Eigen::Vector2d Refined(const cv::Point& p) const {
     const bool hz = horizontal_[Idx(p.x, p.y)];
     const int ax = hz ? 0 : 1, ay = hz ? 1 : 0;
-    const double g0 = raw_[Idx(p.x - ax, p.y - ay)], g1 = raw_[Idx(p.x, p.y)], g2 = raw_[Idx(p.x + ax, p.y + ay)];
+    const double g0 = raw_[Idx(p.x - ax, p.y - ay)], g1 = raw_[Idx(p.x, p.y)],
+                 g2 = raw_[Idx(p.x + ax, p.y + ay)];
     const double off = ParabolaPeakOffset(g0, g1, g2);
     return {p.x + off * ax, p.y + off * ay};
   }
@@ -208,12 +220,15 @@ class Elsed {
     }
   }
 
-  void Emit(const std::vector<Eigen::Vector2d>& chain, size_t first, size_t last, const LineFit& fit) {
+  void Emit(const std::vector<Eigen::Vector2d>& chain, size_t first, size_t last,
+            const LineFit& fit) {
     if (fit.n < 2) return;
     Eigen::Vector2d nrm;
     double off;
     fit.Line(&nrm, &off);
-    auto project = [&](const Eigen::Vector2d& q) { return Eigen::Vector2d(q - (nrm.dot(q) - off) * nrm); };
+    auto project = [&](const Eigen::Vector2d& q) {
+      return Eigen::Vector2d(q - (nrm.dot(q) - off) * nrm);
+    };
     LineSegment s{project(chain[first]), project(chain[last])};
     if (s.Length() < o_.min_length) return;
     // Validation: the gradient of pixels along the segment must be across it.
@@ -258,7 +273,8 @@ LineSet DetectLsd(const cv::Mat& gray) {
   LineSet out;
   out.reserve(raw.size());
   // LSD reports pixel-index coordinates (centre at integers).
-  for (const cv::Vec4f& l : raw) out.push_back({{l[0] + 0.5, l[1] + 0.5}, {l[2] + 0.5, l[3] + 0.5}});
+  for (const cv::Vec4f& l : raw)
+    out.push_back({{l[0] + 0.5, l[1] + 0.5}, {l[2] + 0.5, l[3] + 0.5}});
   return out;
 }
 

@@ -10,14 +10,14 @@
 namespace twintex {
 
 struct ElsedOptions {
-  double sigma = 1.0;               // Gaussian smoothing (5 x 5 kernel)
-  int gradient_threshold = 30;      // |dx| + |dy| below this is not an edge pixel
-  int anchor_threshold = 8;         // an anchor exceeds its two across-edge neighbours by this
-  int scan_interval = 2;            // anchors are looked for on every n-th row and column
-  double min_length = 15;           // pixels; shorter segments are dropped
-  double pixel_to_line = 1.5;       // a pixel farther than this from the fitted line is an outlier
-  int max_outliers = 3;             // consecutive outliers that end a segment
-  int max_jump = 5;                 // pixels a segment may jump over a gap in its direction
+  double sigma = 1.0;           // Gaussian smoothing (5 x 5 kernel)
+  int gradient_threshold = 30;  // |dx| + |dy| below this is not an edge pixel
+  int anchor_threshold = 8;     // an anchor exceeds its two across-edge neighbours by this
+  int scan_interval = 2;        // anchors are looked for on every n-th row and column
+  double min_length = 15;       // pixels; shorter segments are dropped
+  double pixel_to_line = 1.5;   // a pixel farther than this from the fitted line is an outlier
+  int max_outliers = 3;         // consecutive outliers that end a segment
+  int max_jump = 5;             // pixels a segment may jump over a gap in its direction
   double validation_threshold = 0.15;  // max fraction of pixels whose gradient disagrees
   std::string Check() const;
 };

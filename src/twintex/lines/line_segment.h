@@ -20,7 +20,9 @@ struct LineSegment {
   // Signed distance of p to the infinite line through the segment.
   double SignedDistance(const Eigen::Vector2d& p) const { return Normal().dot(p - a); }
   // Position of p's projection on the segment: 0 at a, 1 at b.
-  double Parameter(const Eigen::Vector2d& p) const { return (p - a).dot(b - a) / (b - a).squaredNorm(); }
+  double Parameter(const Eigen::Vector2d& p) const {
+    return (p - a).dot(b - a) / (b - a).squaredNorm();
+  }
   Eigen::Vector2d At(double w) const { return a + w * (b - a); }
 };
 

@@ -12,9 +12,9 @@
 namespace twintex {
 
 struct PlaneOptions {
-  double normal_cos = 0.975;        // planes.normal_cos (parameters.md): joins when cos >= this
-  double distance_factor = 0.001;   // max vertex distance to the region's plane, x scene diagonal
-  double collinear_deg = 0.5;       // boundary vertices whose turn is below this are merged
+  double normal_cos = 0.975;       // planes.normal_cos (parameters.md): joins when cos >= this
+  double distance_factor = 0.001;  // max vertex distance to the region's plane, x scene diagonal
+  double collinear_deg = 0.5;      // boundary vertices whose turn is below this are merged
   std::string Check() const;
 };
 
@@ -33,7 +33,9 @@ struct Plane {
   double area = 0;
   Eigen::Vector2d min = Eigen::Vector2d::Zero(), max = Eigen::Vector2d::Zero();  // loop bounds
 
-  Eigen::Vector3d ToWorld(const Eigen::Vector2d& ab) const { return origin + ab.x() * u + ab.y() * v; }
+  Eigen::Vector3d ToWorld(const Eigen::Vector2d& ab) const {
+    return origin + ab.x() * u + ab.y() * v;
+  }
   Eigen::Vector2d ToPlane(const Eigen::Vector3d& X) const {
     const Eigen::Vector3d d = X - origin;
     return {d.dot(u), d.dot(v)};

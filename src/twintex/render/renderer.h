@@ -20,7 +20,7 @@ struct RenderOptions {
   // do not all hit the same polygon); elsewhere one ray with a pixel-sized mip footprint, since
   // mip-mapping already filters the texture.
   bool adaptive = true;
-  bool mipmaps = true;    // trilinear mip-mapping by the sample footprint (no aliasing far away)
+  bool mipmaps = true;  // trilinear mip-mapping by the sample footprint (no aliasing far away)
   std::string Check() const;
 };
 

@@ -1,7 +1,8 @@
 #include "twintex/scene/camera.h"
 
-#include <cmath>
 #include <fmt/format.h>
+
+#include <cmath>
 #include <limits>
 
 namespace twintex {
@@ -12,8 +13,8 @@ struct ModelInfo {
   std::string_view name;
   int num_params;
   std::string_view param_names;
-  int num_focal;   // 1: f, 2: fx fy
-  bool fisheye;    // equidistant mapping before the distortion polynomial
+  int num_focal;  // 1: f, 2: fx fy
+  bool fisheye;   // equidistant mapping before the distortion polynomial
 };
 
 constexpr std::array<ModelInfo, kNumCameraModels> kModels = {{
@@ -22,8 +23,7 @@ constexpr std::array<ModelInfo, kNumCameraModels> kModels = {{
     {CameraModelId::kSimpleRadial, "SIMPLE_RADIAL", 4, "f, cx, cy, k", 1, false},
     {CameraModelId::kRadial, "RADIAL", 5, "f, cx, cy, k1, k2", 1, false},
     {CameraModelId::kOpenCV, "OPENCV", 8, "fx, fy, cx, cy, k1, k2, p1, p2", 2, false},
-    {CameraModelId::kOpenCVFisheye, "OPENCV_FISHEYE", 8, "fx, fy, cx, cy, k1, k2, k3, k4", 2,
-     true},
+    {CameraModelId::kOpenCVFisheye, "OPENCV_FISHEYE", 8, "fx, fy, cx, cy, k1, k2, k3, k4", 2, true},
     {CameraModelId::kFullOpenCV, "FULL_OPENCV", 12,
      "fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6", 2, false},
     {CameraModelId::kFOV, "FOV", 5, "fx, fy, cx, cy, omega", 2, false},

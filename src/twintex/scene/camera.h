@@ -68,10 +68,10 @@ struct Camera {
 
 // One photo with its pose: x_cam = R * X + t (world-to-camera), X in the scene's local frame.
 struct View {
-  uint32_t id = 0;          // COLMAP image id, or 1-based order for other formats
-  std::string name;         // image file name relative to the images folder
+  uint32_t id = 0;                   // COLMAP image id, or 1-based order for other formats
+  std::string name;                  // image file name relative to the images folder
   std::filesystem::path image_path;  // resolved path, empty if not found
-  uint32_t camera_id = 0;   // key into Scene::cameras
+  uint32_t camera_id = 0;            // key into Scene::cameras
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
   Eigen::Vector3d t = Eigen::Vector3d::Zero();
   struct Point2D {

@@ -32,12 +32,13 @@ RayCaster::RayCaster(const PolygonMesh& mesh) : impl_(std::make_unique<Impl>()) 
   }
   if (!tris.empty()) {
     RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                            3 * sizeof(float), mesh.vertices.size()));
+    float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                            RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                            mesh.vertices.size()));
     for (size_t i = 0; i < mesh.vertices.size(); ++i)
       for (int a = 0; a < 3; ++a) vb[3 * i + a] = static_cast<float>(mesh.vertices[i][a]);
-    unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                  3 * sizeof(unsigned), tris.size()));
+    unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+        geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), tris.size()));
     for (size_t i = 0; i < tris.size(); ++i)
       for (int a = 0; a < 3; ++a) ib[3 * i + a] = tris[i][a];
     rtcCommitGeometry(geom);
@@ -81,8 +82,8 @@ RayCastHit RayCaster::Intersect(const Eigen::Vector3f& o, const Eigen::Vector3f&
   return hit;
 }
 
-float RayCaster::FirstHit(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_min, float t_max,
-                          int32_t* face) const {
+float RayCaster::FirstHit(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_min,
+                          float t_max, int32_t* face) const {
   const RayCastHit hit = Intersect(o, d, t_min, t_max);
   if (hit.hit && face) *face = triangles_[hit.triangle].face;
   return hit.distance;

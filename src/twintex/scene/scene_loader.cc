@@ -1,10 +1,10 @@
 #include "twintex/scene/scene_loader.h"
 
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <map>
-#include <tbb/parallel_for.h>
 
 #include "twintex/io/camera_files_io.h"
 #include "twintex/io/colmap_io.h"
@@ -120,8 +120,10 @@ CalibrationFormat DetectCalibrationFormat(const fs::path& path, fs::path* model_
   fs::path dir = path;
   if (!fs::is_directory(path, ec)) {
     const std::string ext = ToLower(path.extension().string());
-    if (ext == ".txt" || ext == ".bin") dir = path.parent_path();
-    else throw InputError(path, "expected a COLMAP model folder or a folder of .cam/.camera files");
+    if (ext == ".txt" || ext == ".bin")
+      dir = path.parent_path();
+    else
+      throw InputError(path, "expected a COLMAP model folder or a folder of .cam/.camera files");
   }
   CalibrationFormat format;
   if (HasColmapModel(dir, &format) || HasColmapModel(dir / "0", &format)) {
@@ -132,8 +134,9 @@ CalibrationFormat DetectCalibrationFormat(const fs::path& path, fs::path* model_
   *model_dir = dir;
   if (!FilesWithExtension(dir, ".cam").empty()) return CalibrationFormat::kMveCam;
   if (!FilesWithExtension(dir, ".camera").empty()) return CalibrationFormat::kStrecha;
-  throw InputError(dir, "no calibration found (expected COLMAP cameras/images .txt or .bin, "
-                        ".cam files, or .camera files)");
+  throw InputError(dir,
+                   "no calibration found (expected COLMAP cameras/images .txt or .bin, "
+                   ".cam files, or .camera files)");
 }
 
 SceneInput ResolveSceneFolder(const fs::path& dir) {
@@ -173,7 +176,8 @@ SceneInput ResolveSceneFolder(const fs::path& dir) {
         }
     }
     if (in.cameras.empty())
-      throw InputError(dir, "has images/ but no calibration (sparse/, sparse/0/, cams/ or strecha/)");
+      throw InputError(dir,
+                       "has images/ but no calibration (sparse/, sparse/0/, cams/ or strecha/)");
     for (const char* m : {"proxy.ply", "proxy.obj"})
       if (fs::exists(dir / m, ec)) {
         in.mesh = dir / m;
@@ -181,8 +185,9 @@ SceneInput ResolveSceneFolder(const fs::path& dir) {
       }
     return in;
   }
-  throw InputError(dir, "not a recognised scene folder (expected Scene/ + Mesh/, or images/ + "
-                        "sparse/)");
+  throw InputError(dir,
+                   "not a recognised scene folder (expected Scene/ + Mesh/, or images/ + "
+                   "sparse/)");
 }
 
 Scene LoadScene(const SceneInput& input, const SceneLoadOptions& options) {
@@ -197,10 +202,16 @@ Scene LoadScene(const SceneInput& input, const SceneLoadOptions& options) {
   scene.layout = input.layout;
   const ImageIndex index(input.images);
   switch (scene.format) {
-    case CalibrationFormat::kColmapText: ReadColmapText(model_dir, &scene); break;
-    case CalibrationFormat::kColmapBinary: ReadColmapBinary(model_dir, &scene); break;
+    case CalibrationFormat::kColmapText:
+      ReadColmapText(model_dir, &scene);
+      break;
+    case CalibrationFormat::kColmapBinary:
+      ReadColmapBinary(model_dir, &scene);
+      break;
     case CalibrationFormat::kMveCam:
-    case CalibrationFormat::kStrecha: ReadPerImageFiles(input, scene.format, index, &scene); break;
+    case CalibrationFormat::kStrecha:
+      ReadPerImageFiles(input, scene.format, index, &scene);
+      break;
   }
   const bool colmap = scene.format == CalibrationFormat::kColmapText ||
                       scene.format == CalibrationFormat::kColmapBinary;

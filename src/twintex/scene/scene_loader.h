@@ -10,9 +10,9 @@
 namespace twintex {
 
 struct SceneInput {
-  std::filesystem::path images;   // folder of photos
-  std::filesystem::path cameras;  // COLMAP model folder, or folder of .cam / .camera files
-  std::filesystem::path mesh;     // proxy mesh (optional)
+  std::filesystem::path images;         // folder of photos
+  std::filesystem::path cameras;        // COLMAP model folder, or folder of .cam / .camera files
+  std::filesystem::path mesh;           // proxy mesh (optional)
   std::filesystem::path occluder_mesh;  // dense mesh, e.g. Mesh/original_mesh.ply (optional)
   std::string layout = "files";
 };

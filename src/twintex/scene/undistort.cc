@@ -1,7 +1,8 @@
 #include "twintex/scene/undistort.h"
 
-#include <opencv2/imgproc.hpp>
 #include <tbb/parallel_for.h>
+
+#include <opencv2/imgproc.hpp>
 
 namespace twintex {
 
@@ -15,7 +16,8 @@ Camera ReducedPinhole(const Camera& camera, cv::Size size) {
 
 void BuildUndistortMaps(const Camera& camera, cv::Size size, cv::Mat* map_x, cv::Mat* map_y) {
   const int w = size.width, h = size.height;
-  const double sx = static_cast<double>(w) / camera.width, sy = static_cast<double>(h) / camera.height;
+  const double sx = static_cast<double>(w) / camera.width,
+               sy = static_cast<double>(h) / camera.height;
   map_x->create(h, w, CV_32FC1);
   map_y->create(h, w, CV_32FC1);
   const double fx = camera.FocalX(), fy = camera.FocalY();

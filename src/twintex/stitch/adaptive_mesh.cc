@@ -16,8 +16,10 @@ namespace twintex {
 std::string WarpOptions::Check() const {
   for (double l : {lambda_align, lambda_preserve, lambda_regular, lambda_smooth})
     if (!(l >= 0) || !std::isfinite(l)) return "warp lambdas must be finite and >= 0";
-  if (!(lambda_regular > 0 || lambda_smooth > 0)) return "warp.lambda_regular or warp.lambda_smooth must be > 0";
-  if (max_cg_iterations < 1 || !(cg_tolerance > 0) || repair_rounds < 0) return "warp solver settings must be positive";
+  if (!(lambda_regular > 0 || lambda_smooth > 0))
+    return "warp.lambda_regular or warp.lambda_smooth must be > 0";
+  if (max_cg_iterations < 1 || !(cg_tolerance > 0) || repair_rounds < 0)
+    return "warp solver settings must be positive";
   return {};
 }
 
@@ -42,8 +44,10 @@ bool Clip(LineSegment* s, double w, double h) {
       continue;
     }
     const double r = q[i] / p[i];
-    if (p[i] < 0) t0 = std::max(t0, r);
-    else t1 = std::min(t1, r);
+    if (p[i] < 0)
+      t0 = std::max(t0, r);
+    else
+      t1 = std::min(t1, r);
   }
   if (t0 >= t1) return false;
   const Eigen::Vector2d a = s->a + t0 * d, b = s->a + t1 * d;
@@ -60,7 +64,8 @@ double SignedArea(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eige
 AdaptiveMesh BuildAdaptiveMesh(const LineSet& lines, const cv::Size& size) {
   CDTP cdt;
   const double w = size.width, h = size.height;
-  for (const auto& [x, y] : {std::pair{0.0, 0.0}, {w, 0.0}, {w, h}, {0.0, h}}) cdt.insert(K::Point_2(x, y));
+  for (const auto& [x, y] : {std::pair{0.0, 0.0}, {w, 0.0}, {w, h}, {0.0, h}})
+    cdt.insert(K::Point_2(x, y));
   std::vector<std::optional<CDTP::Constraint_id>> ids(lines.size());
   for (size_t i = 0; i < lines.size(); ++i) {
     LineSegment s = lines[i];
@@ -76,19 +81,22 @@ AdaptiveMesh BuildAdaptiveMesh(const LineSet& lines, const cv::Size& size) {
   mesh.offsets.assign(mesh.vertices.size(), Eigen::Vector2d::Zero());
   for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
     std::array<int, 3> t = {f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()};
-    if (SignedArea(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]) < 0) std::swap(t[1], t[2]);
+    if (SignedArea(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]) < 0)
+      std::swap(t[1], t[2]);
     mesh.triangles.push_back(t);
   }
   mesh.line_vertices.resize(lines.size());
   for (size_t i = 0; i < lines.size(); ++i) {
     if (!ids[i]) continue;
-    for (auto v = cdt.vertices_in_constraint_begin(*ids[i]); v != cdt.vertices_in_constraint_end(*ids[i]); ++v)
+    for (auto v = cdt.vertices_in_constraint_begin(*ids[i]);
+         v != cdt.vertices_in_constraint_end(*ids[i]); ++v)
       mesh.line_vertices[i].push_back((*v)->info());
   }
   return mesh;
 }
 
-WarpReport SolveWarp(const std::vector<LineMatch>& matches, const WarpOptions& o, AdaptiveMesh* mesh) {
+WarpReport SolveWarp(const std::vector<LineMatch>& matches, const WarpOptions& o,
+                     AdaptiveMesh* mesh) {
   WarpReport report;
   const int n = static_cast<int>(mesh->vertices.size());
   std::vector<Eigen::Triplet<double>> triplets;
@@ -101,7 +109,8 @@ WarpReport SolveWarp(const std::vector<LineMatch>& matches, const WarpOptions& o
   const auto& V = mesh->vertices;
   std::vector<const LineSegment*> reference_of(mesh->line_vertices.size(), nullptr);
   for (const LineMatch& m : matches)
-    if (m.line >= 0 && m.line < static_cast<int>(reference_of.size())) reference_of[m.line] = &m.reference;
+    if (m.line >= 0 && m.line < static_cast<int>(reference_of.size()))
+      reference_of[m.line] = &m.reference;
   // RMS distance of the matched lines' end points (rest or deformed) to their reference lines.
   auto alignment_rms = [&](bool deformed) {
     double sum = 0;
@@ -110,7 +119,8 @@ WarpReport SolveWarp(const std::vector<LineMatch>& matches, const WarpOptions& o
       const auto& chain = mesh->line_vertices[j];
       if (chain.size() < 2 || !reference_of[j]) continue;
       for (int v : {chain.front(), chain.back()})
-        sum += std::pow(reference_of[j]->SignedDistance(deformed ? mesh->Deformed(v) : V[v]), 2), ++count;
+        sum += std::pow(reference_of[j]->SignedDistance(deformed ? mesh->Deformed(v) : V[v]), 2),
+            ++count;
     }
     return count ? std::sqrt(sum / count) : 0.0;
   };
@@ -122,7 +132,8 @@ WarpReport SolveWarp(const std::vector<LineMatch>& matches, const WarpOptions& o
     const LineSegment& ref = *reference_of[j];
     const Eigen::Vector2d nr = ref.Normal();
     const double c = nr.dot(ref.a);
-    for (int v : {chain.front(), chain.back()}) row({{2 * v, wa * nr.x()}, {2 * v + 1, wa * nr.y()}}, wa * (c - nr.dot(V[v])));
+    for (int v : {chain.front(), chain.back()})
+      row({{2 * v, wa * nr.x()}, {2 * v + 1, wa * nr.y()}}, wa * (c - nr.dot(V[v])));
   }
   report.alignment_rms_before = alignment_rms(false);
   // El: consecutive vertices of each line keep their difference along the line (straightness);
@@ -135,7 +146,10 @@ WarpReport SolveWarp(const std::vector<LineMatch>& matches, const WarpOptions& o
     if (reference_of[j]) nj = reference_of[j]->Normal();
     for (size_t k = 0; k + 1 < chain.size(); ++k) {
       const int a = chain[k], b = chain[k + 1];
-      row({{2 * a, wl * nj.x()}, {2 * a + 1, wl * nj.y()}, {2 * b, -wl * nj.x()}, {2 * b + 1, -wl * nj.y()}},
+      row({{2 * a, wl * nj.x()},
+           {2 * a + 1, wl * nj.y()},
+           {2 * b, -wl * nj.x()},
+           {2 * b + 1, -wl * nj.y()}},
           -wl * nj.dot(V[a] - V[b]));
     }
   }
@@ -146,7 +160,8 @@ WarpReport SolveWarp(const std::vector<LineMatch>& matches, const WarpOptions& o
   if (ws > 0) {
     std::vector<std::pair<int, int>> edges;
     for (const auto& t : mesh->triangles)
-      for (int e = 0; e < 3; ++e) edges.emplace_back(std::min(t[e], t[(e + 1) % 3]), std::max(t[e], t[(e + 1) % 3]));
+      for (int e = 0; e < 3; ++e)
+        edges.emplace_back(std::min(t[e], t[(e + 1) % 3]), std::max(t[e], t[(e + 1) % 3]));
     std::sort(edges.begin(), edges.end());
     edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
     for (const auto& [a, b] : edges)
@@ -175,7 +190,8 @@ WarpReport SolveWarp(const std::vector<LineMatch>& matches, const WarpOptions& o
       const auto& f = mesh->triangles[t];
       const double a0 = SignedArea(V[f[0]], V[f[1]], V[f[2]]);
       if (a0 < 1e-6) continue;
-      const double a1 = SignedArea(mesh->Deformed(f[0]), mesh->Deformed(f[1]), mesh->Deformed(f[2]));
+      const double a1 =
+          SignedArea(mesh->Deformed(f[0]), mesh->Deformed(f[1]), mesh->Deformed(f[2]));
       if (a1 < 0.05 * a0) bad.push_back(static_cast<int>(t));
     }
     return bad;
@@ -197,19 +213,24 @@ WarpReport SolveWarp(const std::vector<LineMatch>& matches, const WarpOptions& o
 cv::Mat InverseWarpMap(const AdaptiveMesh& mesh, const cv::Size& output) {
   cv::Mat map(output, CV_32FC2, cv::Scalar(-1e6f, -1e6f));
   for (const auto& t : mesh.triangles) {
-    const Eigen::Vector2d p0 = mesh.Deformed(t[0]), p1 = mesh.Deformed(t[1]), p2 = mesh.Deformed(t[2]);
+    const Eigen::Vector2d p0 = mesh.Deformed(t[0]), p1 = mesh.Deformed(t[1]),
+                          p2 = mesh.Deformed(t[2]);
     const double area = SignedArea(p0, p1, p2);
     if (std::abs(area) < 1e-9) continue;
     const int x0 = std::max(0, static_cast<int>(std::floor(std::min({p0.x(), p1.x(), p2.x()}))));
-    const int x1 = std::min(output.width - 1, static_cast<int>(std::ceil(std::max({p0.x(), p1.x(), p2.x()}))));
+    const int x1 =
+        std::min(output.width - 1, static_cast<int>(std::ceil(std::max({p0.x(), p1.x(), p2.x()}))));
     const int y0 = std::max(0, static_cast<int>(std::floor(std::min({p0.y(), p1.y(), p2.y()}))));
-    const int y1 = std::min(output.height - 1, static_cast<int>(std::ceil(std::max({p0.y(), p1.y(), p2.y()}))));
-    const Eigen::Vector2d q0 = mesh.vertices[t[0]], q1 = mesh.vertices[t[1]], q2 = mesh.vertices[t[2]];
+    const int y1 = std::min(output.height - 1,
+                            static_cast<int>(std::ceil(std::max({p0.y(), p1.y(), p2.y()}))));
+    const Eigen::Vector2d q0 = mesh.vertices[t[0]], q1 = mesh.vertices[t[1]],
+                          q2 = mesh.vertices[t[2]];
     for (int y = y0; y <= y1; ++y) {
       auto* out = map.ptr<cv::Vec2f>(y);
       for (int x = x0; x <= x1; ++x) {
         const Eigen::Vector2d p(x + 0.5, y + 0.5);
-        const double l1 = SignedArea(p0, p, p2) / area, l2 = SignedArea(p0, p1, p) / area, l0 = 1 - l1 - l2;
+        const double l1 = SignedArea(p0, p, p2) / area, l2 = SignedArea(p0, p1, p) / area,
+                     l0 = 1 - l1 - l2;
         if (l0 < -1e-9 || l1 < -1e-9 || l2 < -1e-9) continue;
         const Eigen::Vector2d q = l0 * q0 + l1 * q1 + l2 * q2;
         out[x] = cv::Vec2f(static_cast<float>(q.x()), static_cast<float>(q.y()));

@@ -14,12 +14,12 @@
 namespace twintex {
 
 struct WarpOptions {
-  double lambda_align = 0.5;     // warp.lambda_align (λa)
-  double lambda_preserve = 0.5;  // warp.lambda_preserve (λl)
+  double lambda_align = 0.5;      // warp.lambda_align (λa)
+  double lambda_preserve = 0.5;   // warp.lambda_preserve (λl)
   double lambda_regular = 0.025;  // warp.lambda_regular (λr)
   // Beyond the paper: λs Σ_edges |ΔV_i - ΔV_j|², so that vertices off the matched lines follow
   // them instead of staying put (the paper's Er alone shears the triangles next to a moved line).
-  double lambda_smooth = 0.02;   // warp.lambda_smooth
+  double lambda_smooth = 0.02;  // warp.lambda_smooth
   int max_cg_iterations = 2000;
   double cg_tolerance = 1e-8;
   int repair_rounds = 20;
@@ -27,8 +27,8 @@ struct WarpOptions {
 };
 
 struct AdaptiveMesh {
-  std::vector<Eigen::Vector2d> vertices;        // V (rest positions)
-  std::vector<Eigen::Vector2d> offsets;         // ΔV, zero until solved
+  std::vector<Eigen::Vector2d> vertices;  // V (rest positions)
+  std::vector<Eigen::Vector2d> offsets;   // ΔV, zero until solved
   std::vector<std::array<int, 3>> triangles;
   std::vector<std::vector<int>> line_vertices;  // per input line: its vertices in order along it
   Eigen::Vector2d Deformed(int v) const { return vertices[v] + offsets[v]; }

@@ -16,7 +16,8 @@ std::string IcpOptions::Check() const {
   return {};
 }
 
-std::vector<Eigen::Vector2d> MergeClosePoints(const std::vector<Eigen::Vector2d>& points, double distance) {
+std::vector<Eigen::Vector2d> MergeClosePoints(const std::vector<Eigen::Vector2d>& points,
+                                              double distance) {
   std::vector<Eigen::Vector2d> sums;
   std::vector<int> counts;
   for (const Eigen::Vector2d& p : points) {
@@ -51,8 +52,8 @@ Rigid2 Kabsch(const std::vector<Eigen::Vector2d>& a, const std::vector<Eigen::Ve
 
 }  // namespace
 
-IcpResult AlignRigid(const std::vector<Eigen::Vector2d>& source, const std::vector<Eigen::Vector2d>& target,
-                     const IcpOptions& o) {
+IcpResult AlignRigid(const std::vector<Eigen::Vector2d>& source,
+                     const std::vector<Eigen::Vector2d>& target, const IcpOptions& o) {
   struct Pair {
     double d2;
     size_t s, t;

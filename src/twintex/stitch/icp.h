@@ -18,9 +18,9 @@ struct Rigid2 {
 };
 
 struct IcpOptions {
-  double max_distance = 30;        // icp.max_distance (px, scaled): pairs farther are rejected
+  double max_distance = 30;          // icp.max_distance (px, scaled): pairs farther are rejected
   double merge_point_distance = 10;  // icp.merge_point_distance (px, scaled)
-  double trim = 0.5;               // the best fraction of the accepted pairs is used
+  double trim = 0.5;                 // the best fraction of the accepted pairs is used
   int max_iterations = 50;
   int min_pairs = 3;
   std::string Check() const;
@@ -28,15 +28,16 @@ struct IcpOptions {
 
 struct IcpResult {
   Rigid2 transform;
-  size_t pairs = 0;          // correspondences used in the last iteration
-  double rms_before = 0;     // of the accepted pairs at the start, px
-  double rms_after = 0;      // after alignment, px
+  size_t pairs = 0;       // correspondences used in the last iteration
+  double rms_before = 0;  // of the accepted pairs at the start, px
+  double rms_after = 0;   // after alignment, px
   int iterations = 0;
-  bool converged = false;    // false: too few pairs; the transform is the identity
+  bool converged = false;  // false: too few pairs; the transform is the identity
 };
 
 // Points closer than `distance` replaced by their mean (greedy clustering).
-std::vector<Eigen::Vector2d> MergeClosePoints(const std::vector<Eigen::Vector2d>& points, double distance);
+std::vector<Eigen::Vector2d> MergeClosePoints(const std::vector<Eigen::Vector2d>& points,
+                                              double distance);
 
 // Aligns `source` onto `target` (each source point to its nearest target point).
 IcpResult AlignRigid(const std::vector<Eigen::Vector2d>& source,

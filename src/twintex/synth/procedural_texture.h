@@ -23,7 +23,7 @@ struct FacadeLayout {
   std::vector<double> cornices;   // heights of cornice bands
   std::vector<double> pilasters;  // x centres of pilasters
   double base_height = 0.8;
-  int base_kind = 0;  // 0 brick, 1 stone, 2 plaster
+  int base_kind = 0;                 // 0 brick, 1 stone, 2 plaster
   cv::Vec3f plaster{200, 210, 220};  // BGR
   cv::Vec3f trim{235, 240, 242};
   cv::Vec3f base{70, 80, 140};
@@ -31,13 +31,26 @@ struct FacadeLayout {
 
 // A facade of `floors` floors with window bays of varying width; a door on the ground floor if
 // `door`. Deterministic in `rng`.
-FacadeLayout MakeFacadeLayout(double width, double height, int floors, bool door, std::mt19937& rng);
+FacadeLayout MakeFacadeLayout(double width, double height, int floors, bool door,
+                              std::mt19937& rng);
 
 // Paints the layout at `texel_size` metres per texel. Row 0 is the top of the wall.
 cv::Mat PaintFacade(const FacadeLayout& layout, double texel_size, uint32_t seed);
 
-enum class Material { kGlass, kDoor, kReveal, kFlatRoof, kTileRoof, kGround, kBark, kLeaves,
-                      kCarPaint, kCarGlass, kMetal, kSlab };
+enum class Material {
+  kGlass,
+  kDoor,
+  kReveal,
+  kFlatRoof,
+  kTileRoof,
+  kGround,
+  kBark,
+  kLeaves,
+  kCarPaint,
+  kCarGlass,
+  kMetal,
+  kSlab
+};
 // A texture of `size` texels; `tint` is the base colour of car paint.
 cv::Mat PaintMaterial(Material material, cv::Size size, uint32_t seed, cv::Vec3f tint = {1, 1, 1});
 

@@ -11,7 +11,6 @@
 namespace twintex::synth {
 namespace {
 
-
 using Vec3 = Eigen::Vector3d;
 
 // Shared small materials of one world.
@@ -30,9 +29,11 @@ Materials AddMaterials(ModelBuilder* b, uint32_t seed) {
   m.bark = b->AddMaterial(PaintMaterial(Material::kBark, {32, 64}, seed + 6));
   m.leaves = b->AddMaterial(PaintMaterial(Material::kLeaves, {64, 64}, seed + 7));
   m.car_glass = b->AddMaterial(PaintMaterial(Material::kCarGlass, {32, 32}, seed + 8));
-  const cv::Vec3f paints[] = {{40, 40, 180}, {160, 90, 30}, {220, 220, 225}, {30, 30, 32}, {60, 150, 60}};
+  const cv::Vec3f paints[] = {
+      {40, 40, 180}, {160, 90, 30}, {220, 220, 225}, {30, 30, 32}, {60, 150, 60}};
   for (int i = 0; i < 5; ++i)
-    m.car_paint.push_back(b->AddMaterial(PaintMaterial(Material::kCarPaint, {32, 32}, seed + 9 + i, paints[i])));
+    m.car_paint.push_back(
+        b->AddMaterial(PaintMaterial(Material::kCarPaint, {32, 32}, seed + 9 + i, paints[i])));
   return m;
 }
 
@@ -74,8 +75,11 @@ void AddWall(ModelBuilder* b, const Materials& mat, const Vec3& o, const Vec3& x
   const Vec3 z = Vec3::UnitZ();
   const Vec3 n = x.cross(z);
   const FacadeLayout layout = MakeFacadeLayout(width, height, floors, door, rng);
-  const int facade = b->AddMaterial(PaintFacade(layout, opt.facade_texel, static_cast<uint32_t>(rng())));
-  auto P = [&](double s, double h, double depth = 0) { return Vec3(o + s * x + h * z - depth * n); };
+  const int facade =
+      b->AddMaterial(PaintFacade(layout, opt.facade_texel, static_cast<uint32_t>(rng())));
+  auto P = [&](double s, double h, double depth = 0) {
+    return Vec3(o + s * x + h * z - depth * n);
+  };
   auto uv = [&](double s, double h) { return Eigen::Vector2d(s / width, h / height); };
   // Wall cells between the openings: a grid over all opening edges.
   std::vector<double> xs = {0, width}, ys = {0, height};
@@ -112,11 +116,15 @@ void AddWall(ModelBuilder* b, const Materials& mat, const Vec3& o, const Vec3& x
   for (const Opening& op : layout.openings) {
     const double d = op.depth;
     // Reveals (facing into the opening) and the recessed back face.
-    b->AddQuad(P(op.x0, op.y0), P(op.x0, op.y0, d), P(op.x0, op.y1, d), P(op.x0, op.y1), mat.reveal);
-    b->AddQuad(P(op.x1, op.y0, d), P(op.x1, op.y0), P(op.x1, op.y1), P(op.x1, op.y1, d), mat.reveal);
-    b->AddQuad(P(op.x0, op.y1), P(op.x0, op.y1, d), P(op.x1, op.y1, d), P(op.x1, op.y1), mat.reveal);
+    b->AddQuad(P(op.x0, op.y0), P(op.x0, op.y0, d), P(op.x0, op.y1, d), P(op.x0, op.y1),
+               mat.reveal);
+    b->AddQuad(P(op.x1, op.y0, d), P(op.x1, op.y0), P(op.x1, op.y1), P(op.x1, op.y1, d),
+               mat.reveal);
+    b->AddQuad(P(op.x0, op.y1), P(op.x0, op.y1, d), P(op.x1, op.y1, d), P(op.x1, op.y1),
+               mat.reveal);
     if (op.y0 > 0)
-      b->AddQuad(P(op.x0, op.y0, d), P(op.x0, op.y0), P(op.x1, op.y0), P(op.x1, op.y0, d), mat.reveal);
+      b->AddQuad(P(op.x0, op.y0, d), P(op.x0, op.y0), P(op.x1, op.y0), P(op.x1, op.y0, d),
+                 mat.reveal);
     b->AddQuad(P(op.x0, op.y0, d), P(op.x1, op.y0, d), P(op.x1, op.y1, d), P(op.x0, op.y1, d),
                op.kind == Opening::kDoor ? mat.door : mat.glass);
     // Balconies on some upper-floor windows: slab and parapet, in front of the wall.
@@ -129,8 +137,10 @@ void AddWall(ModelBuilder* b, const Materials& mat, const Vec3& o, const Vec3& x
       const double cx = 0.5 * (op.x0 + op.x1);
       b->AddBox(P(cx, floor_y + 0.08) + n * (depth / 2), {bw / 2, depth / 2, 0.08}, axes, mat.slab);
       b->AddBox(P(cx, floor_y + 0.6) + n * (depth - 0.02), {bw / 2, 0.02, 0.45}, axes, mat.metal);
-      b->AddBox(P(cx - bw / 2 + 0.02, floor_y + 0.6) + n * (depth / 2), {0.02, depth / 2, 0.45}, axes, mat.metal);
-      b->AddBox(P(cx + bw / 2 - 0.02, floor_y + 0.6) + n * (depth / 2), {0.02, depth / 2, 0.45}, axes, mat.metal);
+      b->AddBox(P(cx - bw / 2 + 0.02, floor_y + 0.6) + n * (depth / 2), {0.02, depth / 2, 0.45},
+                axes, mat.metal);
+      b->AddBox(P(cx + bw / 2 - 0.02, floor_y + 0.6) + n * (depth / 2), {0.02, depth / 2, 0.45},
+                axes, mat.metal);
     }
   }
 }
@@ -152,13 +162,15 @@ void AddPlainPolygon(ModelBuilder* b, const std::vector<Vec3>& corners, Material
   const int h = std::clamp(static_cast<int>((v1 - v0) / texel), 8, max_size);
   const int m = b->AddMaterial(PaintMaterial(material, {w, h}, seed));
   std::vector<Eigen::Vector2d> uvs;
-  for (const Vec3& c : corners) uvs.emplace_back((c.dot(u) - u0) / (u1 - u0), (c.dot(v) - v0) / (v1 - v0));
+  for (const Vec3& c : corners)
+    uvs.emplace_back((c.dot(u) - u0) / (u1 - u0), (c.dot(v) - v0) / (v1 - v0));
   b->AddPolygon(corners, uvs, m);
 }
 
 void AddTree(ModelBuilder* b, const Materials& mat, const Vec3& base, std::mt19937& rng) {
   const double trunk = Uniform(rng, 2.5, 4.0), radius = Uniform(rng, 1.8, 2.8);
-  b->AddBox(base + Vec3(0, 0, trunk / 2), {0.15, 0.15, trunk / 2}, Eigen::Matrix3d::Identity(), mat.bark);
+  b->AddBox(base + Vec3(0, 0, trunk / 2), {0.15, 0.15, trunk / 2}, Eigen::Matrix3d::Identity(),
+            mat.bark);
   const Vec3 centre = base + Vec3(0, 0, trunk + radius * 0.8);
   for (int i = 0; i < 90; ++i) {
     // Random leaf cards inside an ellipsoid: a noisy, see-through silhouette.
@@ -166,7 +178,11 @@ void AddTree(ModelBuilder* b, const Materials& mat, const Vec3& base, std::mt199
     do p = Vec3(Uniform(rng, -1, 1), Uniform(rng, -1, 1), Uniform(rng, -1, 1));
     while (p.squaredNorm() > 1);
     p = centre + Vec3(p.x() * radius, p.y() * radius, p.z() * radius * 0.85);
-    const Eigen::Matrix3d R = Eigen::AngleAxisd(Uniform(rng, 0, 2 * M_PI), Vec3(Uniform(rng, -1, 1), Uniform(rng, -1, 1), Uniform(rng, -1, 1)).normalized()).toRotationMatrix();
+    const Eigen::Matrix3d R =
+        Eigen::AngleAxisd(
+            Uniform(rng, 0, 2 * M_PI),
+            Vec3(Uniform(rng, -1, 1), Uniform(rng, -1, 1), Uniform(rng, -1, 1)).normalized())
+            .toRotationMatrix();
     const double s = Uniform(rng, 0.4, 0.8);
     const Vec3 a = R.col(0) * s, c = R.col(1) * s;
     b->AddQuad(p - a - c, p + a - c, p + a + c, p - a + c, mat.leaves);
@@ -176,10 +192,12 @@ void AddTree(ModelBuilder* b, const Materials& mat, const Vec3& base, std::mt199
 void AddCar(ModelBuilder* b, const Materials& mat, const Vec3& centre, double heading, int paint) {
   Eigen::Matrix3d axes = Eigen::AngleAxisd(heading, Vec3::UnitZ()).toRotationMatrix();
   b->AddBox(centre + Vec3(0, 0, 0.7), {2.1, 0.9, 0.4}, axes, paint);
-  b->AddBox(centre + axes * Vec3(-0.2, 0, 0) + Vec3(0, 0, 1.37), {1.1, 0.8, 0.27}, axes, mat.car_glass);
+  b->AddBox(centre + axes * Vec3(-0.2, 0, 0) + Vec3(0, 0, 1.37), {1.1, 0.8, 0.27}, axes,
+            mat.car_glass);
   for (int sx : {-1, 1})
     for (int sy : {-1, 1})
-      b->AddBox(centre + axes * Vec3(sx * 1.35, sy * 0.8, 0) + Vec3(0, 0, 0.32), {0.32, 0.12, 0.32}, axes, mat.metal);
+      b->AddBox(centre + axes * Vec3(sx * 1.35, sy * 0.8, 0) + Vec3(0, 0, 0.32), {0.32, 0.12, 0.32},
+                axes, mat.metal);
 }
 
 void AddLamp(ModelBuilder* b, const Materials& mat, const Vec3& base) {
@@ -192,14 +210,21 @@ std::vector<Vec3> AddBuilding(ModelBuilder* truth, ProxyBuilder* proxy, const Ma
                               const BuildingSpec& s, const WorldOptions& opt, std::mt19937& rng,
                               int index) {
   const Eigen::Matrix3d R = Eigen::AngleAxisd(s.heading, Vec3::UnitZ()).toRotationMatrix();
-  auto W = [&](double x, double y, double z) { return Vec3(R * Vec3(x, y, z) + Vec3(s.position.x(), s.position.y(), 0)); };
+  auto W = [&](double x, double y, double z) {
+    return Vec3(R * Vec3(x, y, z) + Vec3(s.position.x(), s.position.y(), 0));
+  };
   const double H = s.floors * s.floor_height;
   std::vector<Eigen::Vector2d> fp = {{0, 0}, {s.width, 0}, {s.width, s.depth}, {0, s.depth}};
   if (s.l_shape)
-    fp = {{0, 0}, {s.width, 0}, {s.width, s.depth}, {s.wing_width, s.depth},
-          {s.wing_width, s.depth + s.wing_depth}, {0, s.depth + s.wing_depth}};
+    fp = {{0, 0},
+          {s.width, 0},
+          {s.width, s.depth},
+          {s.wing_width, s.depth},
+          {s.wing_width, s.depth + s.wing_depth},
+          {0, s.depth + s.wing_depth}};
   const std::string prefix = "b" + std::to_string(index) + "_";
-  const int setback_floors = s.setback && !s.l_shape && !s.gabled && s.floors >= 3 ? s.floors / 3 : 0;
+  const int setback_floors =
+      s.setback && !s.l_shape && !s.gabled && s.floors >= 3 ? s.floors / 3 : 0;
   const double setback = 2.5, H_low = (s.floors - setback_floors) * s.floor_height;
   const double gable_rise = s.gabled ? 0.45 * s.depth : 0;
   // Walls.
@@ -211,33 +236,48 @@ std::vector<Vec3> AddBuilding(ModelBuilder* truth, ProxyBuilder* proxy, const Ma
     const bool side = !s.l_shape && (i == 1 || i == 3);
     if (setback_floors && front) {
       AddWall(truth, mat, o, x, len, H_low, s.floors - setback_floors, true, s.balconies, opt, rng);
-      AddWall(truth, mat, W(a.x(), a.y() + setback, H_low), x, len, H - H_low, setback_floors, false, false, opt, rng);
-      proxy->Add({o, o + len * x, o + len * x + H_low * Vec3::UnitZ(), o + H_low * Vec3::UnitZ()}, prefix + "wall_front_low");
+      AddWall(truth, mat, W(a.x(), a.y() + setback, H_low), x, len, H - H_low, setback_floors,
+              false, false, opt, rng);
+      proxy->Add({o, o + len * x, o + len * x + H_low * Vec3::UnitZ(), o + H_low * Vec3::UnitZ()},
+                 prefix + "wall_front_low");
       const Vec3 o2 = W(a.x(), a.y() + setback, H_low);
-      proxy->Add({o2, o2 + len * x, o2 + len * x + (H - H_low) * Vec3::UnitZ(), o2 + (H - H_low) * Vec3::UnitZ()}, prefix + "wall_front_high");
+      proxy->Add({o2, o2 + len * x, o2 + len * x + (H - H_low) * Vec3::UnitZ(),
+                  o2 + (H - H_low) * Vec3::UnitZ()},
+                 prefix + "wall_front_high");
       continue;
     }
     if (setback_floors && side) {
       // Lower part full depth, upper part set back: one L-shaped planar proxy polygon.
       const bool right = i == 1;
       const double lo = right ? setback : 0;  // along-wall start of the upper part
-      AddWall(truth, mat, o, x, len, H_low, s.floors - setback_floors, false, s.balconies, opt, rng);
-      AddWall(truth, mat, o + lo * x + H_low * Vec3::UnitZ(), x, len - setback, H - H_low, setback_floors, false, false, opt, rng);
+      AddWall(truth, mat, o, x, len, H_low, s.floors - setback_floors, false, s.balconies, opt,
+              rng);
+      AddWall(truth, mat, o + lo * x + H_low * Vec3::UnitZ(), x, len - setback, H - H_low,
+              setback_floors, false, false, opt, rng);
       const Vec3 z = Vec3::UnitZ();
       if (right)
-        proxy->Add({o, o + len * x, o + len * x + H * z, o + setback * x + H * z, o + setback * x + H_low * z, o + H_low * z}, prefix + "wall_" + std::to_string(i));
+        proxy->Add({o, o + len * x, o + len * x + H * z, o + setback * x + H * z,
+                    o + setback * x + H_low * z, o + H_low * z},
+                   prefix + "wall_" + std::to_string(i));
       else
-        proxy->Add({o, o + len * x, o + len * x + H_low * z, o + (len - setback) * x + H_low * z, o + (len - setback) * x + H * z, o + H * z}, prefix + "wall_" + std::to_string(i));
+        proxy->Add({o, o + len * x, o + len * x + H_low * z, o + (len - setback) * x + H_low * z,
+                    o + (len - setback) * x + H * z, o + H * z},
+                   prefix + "wall_" + std::to_string(i));
       continue;
     }
     AddWall(truth, mat, o, x, len, H, s.floors, front, s.balconies, opt, rng);
     if (s.gabled && side) {
       // Gable end: the wall rises to the ridge (a pentagon in the proxy).
       const Vec3 z = Vec3::UnitZ();
-      AddPlainPolygon(truth, {o + H * z, o + len * x + H * z, o + 0.5 * len * x + (H + gable_rise) * z}, Material::kSlab, 0.05, static_cast<uint32_t>(rng()));
-      proxy->Add({o, o + len * x, o + len * x + H * z, o + 0.5 * len * x + (H + gable_rise) * z, o + H * z}, prefix + "wall_" + std::to_string(i));
+      AddPlainPolygon(truth,
+                      {o + H * z, o + len * x + H * z, o + 0.5 * len * x + (H + gable_rise) * z},
+                      Material::kSlab, 0.05, static_cast<uint32_t>(rng()));
+      proxy->Add({o, o + len * x, o + len * x + H * z, o + 0.5 * len * x + (H + gable_rise) * z,
+                  o + H * z},
+                 prefix + "wall_" + std::to_string(i));
     } else {
-      proxy->Add({o, o + len * x, o + len * x + H * Vec3::UnitZ(), o + H * Vec3::UnitZ()}, prefix + "wall_" + std::to_string(i));
+      proxy->Add({o, o + len * x, o + len * x + H * Vec3::UnitZ(), o + H * Vec3::UnitZ()},
+                 prefix + "wall_" + std::to_string(i));
     }
   }
   // Roofs.
@@ -250,8 +290,10 @@ std::vector<Vec3> AddBuilding(ModelBuilder* truth, ProxyBuilder* proxy, const Ma
     proxy->Add(front, prefix + "roof_front");
     proxy->Add(back, prefix + "roof_back");
   } else if (setback_floors) {
-    const std::vector<Vec3> low = {W(0, 0, H_low), W(s.width, 0, H_low), W(s.width, setback, H_low), W(0, setback, H_low)};
-    const std::vector<Vec3> high = {W(0, setback, H), W(s.width, setback, H), W(s.width, s.depth, H), W(0, s.depth, H)};
+    const std::vector<Vec3> low = {W(0, 0, H_low), W(s.width, 0, H_low), W(s.width, setback, H_low),
+                                   W(0, setback, H_low)};
+    const std::vector<Vec3> high = {W(0, setback, H), W(s.width, setback, H),
+                                    W(s.width, s.depth, H), W(0, s.depth, H)};
     AddPlainPolygon(truth, low, Material::kFlatRoof, 0.04, static_cast<uint32_t>(rng()));
     AddPlainPolygon(truth, high, Material::kFlatRoof, 0.04, static_cast<uint32_t>(rng()));
     proxy->Add(low, prefix + "roof_low");
@@ -267,7 +309,8 @@ std::vector<Vec3> AddBuilding(ModelBuilder* truth, ProxyBuilder* proxy, const Ma
     Eigen::Matrix3d axes = R;
     const double cx = s.width * 0.5, depth = 1.8, h = s.floor_height * 0.95;
     truth->AddBox(W(cx, -depth / 2, h), {1.8, depth / 2, 0.12}, axes, mat.slab);
-    for (int sx : {-1, 1}) truth->AddBox(W(cx + sx * 1.6, -depth + 0.15, h / 2), {0.12, 0.12, h / 2}, axes, mat.slab);
+    for (int sx : {-1, 1})
+      truth->AddBox(W(cx + sx * 1.6, -depth + 0.15, h / 2), {0.12, 0.12, h / 2}, axes, mat.slab);
   }
   std::vector<Vec3> footprint;
   for (const auto& p : fp) footprint.push_back(W(p.x(), p.y(), 0));
@@ -283,11 +326,13 @@ World MakeWorld(const std::vector<BuildingSpec>& specs, const WorldOptions& opt)
   ProxyBuilder proxy;
   std::vector<std::vector<Vec3>> footprints;
   for (size_t i = 0; i < specs.size(); ++i)
-    footprints.push_back(AddBuilding(&w.buildings, &proxy, mat, specs[i], opt, rng, static_cast<int>(i)));
+    footprints.push_back(
+        AddBuilding(&w.buildings, &proxy, mat, specs[i], opt, rng, static_cast<int>(i)));
   for (const auto& f : footprints)
     for (const Vec3& p : f) w.building_bounds.Extend(p);
   for (const auto& s : specs)
-    w.building_bounds.Extend(Vec3(s.position.x(), s.position.y(), s.floors * s.floor_height + (s.gabled ? 0.45 * s.depth : 0)));
+    w.building_bounds.Extend(Vec3(s.position.x(), s.position.y(),
+                                  s.floors * s.floor_height + (s.gabled ? 0.45 * s.depth : 0)));
   // Ground: one plane of the proxy.
   const Vec3 c = w.building_bounds.Center();
   const double g = opt.ground_half_size;
@@ -319,9 +364,13 @@ World MakeWorld(const std::vector<BuildingSpec>& specs, const WorldOptions& opt)
       const Vec3 p = a + s * x + n * Uniform(rng, 3.0, 5.0);
       if (inside_any(p, 2.5)) continue;
       const int kind = static_cast<int>(rng() % 3);
-      if (kind == 0) AddTree(&w.occluders, occ, p, rng);
-      else if (kind == 1) AddCar(&w.occluders, occ, p + n * 2.5, std::atan2(x.y(), x.x()), occ.car_paint[rng() % occ.car_paint.size()]);
-      else AddLamp(&w.occluders, occ, p);
+      if (kind == 0)
+        AddTree(&w.occluders, occ, p, rng);
+      else if (kind == 1)
+        AddCar(&w.occluders, occ, p + n * 2.5, std::atan2(x.y(), x.x()),
+               occ.car_paint[rng() % occ.car_paint.size()]);
+      else
+        AddLamp(&w.occluders, occ, p);
     }
   }
   // The moving car drives along the first building's street.
@@ -360,8 +409,8 @@ namespace {
 // One building of three parts on a lot: a main block (flat with a setback, gabled, or
 // L-shaped), a wing on its right, and an annex behind a 4 m courtyard. `fixed` gives the
 // building preset's layout; otherwise the parts vary.
-std::vector<BuildingSpec> CompositeBuilding(const Eigen::Vector2d& origin, double heading, bool fixed,
-                                            std::mt19937& rng) {
+std::vector<BuildingSpec> CompositeBuilding(const Eigen::Vector2d& origin, double heading,
+                                            bool fixed, std::mt19937& rng) {
   const Eigen::Matrix2d R = Eigen::Rotation2Dd(heading).toRotationMatrix();
   BuildingSpec main;
   main.heading = heading;

@@ -17,7 +17,7 @@ struct BuildingSpec {
   double heading = 0;                                  // radians about +z
   double width = 16, depth = 10;                       // main rectangle
   bool l_shape = false;
-  double wing_width = 8, wing_depth = 6;               // L wing on the back-left
+  double wing_width = 8, wing_depth = 6;  // L wing on the back-left
   int floors = 4;
   double floor_height = 3.0;
   bool gabled = false;   // rectangular footprints only
@@ -35,7 +35,7 @@ struct WorldOptions {
 };
 
 struct MovingCar {
-  ModelBuilder model;            // in its local frame (centre of the footprint at the origin)
+  ModelBuilder model;                // in its local frame (centre of the footprint at the origin)
   Eigen::Vector2d start, direction;  // path on the ground
   double path_length = 0;
 };
@@ -44,7 +44,7 @@ struct World {
   ModelBuilder buildings;  // buildings with all their detail, and the ground
   ModelBuilder occluders;  // static trees, cars, lamp posts
   MovingCar moving_car;
-  PolygonMesh proxy;       // one polygon per plane; group names = plane names
+  PolygonMesh proxy;  // one polygon per plane; group names = plane names
   BoundingBox building_bounds;
 };
 
