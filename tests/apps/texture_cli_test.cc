@@ -34,6 +34,18 @@ class TextureCliTest : public ::testing::Test {
 };
 test::TempDir* TextureCliTest::dir_ = nullptr;
 
+// Every model file of `a` (model.obj, .mtl, atlases, .glb) is byte-identical in `b`.
+void ExpectSameModelFiles(const fs::path& a, const fs::path& b) {
+  size_t files = 0;
+  for (const auto& e : fs::directory_iterator(a)) {
+    const std::string name = e.path().filename().string();
+    if (!name.starts_with("model")) continue;
+    ++files;
+    EXPECT_TRUE(test::ReadText(e.path()) == test::ReadText(b / name)) << name << " differs";
+  }
+  EXPECT_GE(files, 3u) << a;
+}
+
 TEST_F(TextureCliTest, TexturesTheBuildingWithinTheIssueLimits) {
   const fs::path scene = *dir_ / "scene", out = *dir_ / "out";
   const auto r =
@@ -172,11 +184,7 @@ TEST_F(TextureCliTest, KilledRunResumesToTheSameModel) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto report = nlohmann::json::parse(test::ReadText(killed / "report.json"));
   EXPECT_GE(report["planes_reused_from_work"].get<size_t>(), done);
-  for (const auto& e : fs::directory_iterator(whole)) {
-    const std::string name = e.path().filename().string();
-    if (!name.starts_with("model")) continue;
-    EXPECT_TRUE(test::ReadText(e.path()) == test::ReadText(killed / name)) << name << " differs";
-  }
+  ExpectSameModelFiles(whole, killed);
 }
 
 // --shard 0/2 and --shard 1/2 (two processes, as on two machines sharing OUT), then --stages
@@ -204,11 +212,7 @@ TEST_F(TextureCliTest, ShardsThenAtlasGiveTheSameModel) {
   EXPECT_EQ(results, planes);
   r = test::RunCli("texture " + scene.string() + " --stages atlas --out " + split.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const auto& e : fs::directory_iterator(whole)) {
-    const std::string name = e.path().filename().string();
-    if (!name.starts_with("model")) continue;
-    EXPECT_TRUE(test::ReadText(e.path()) == test::ReadText(split / name)) << name << " differs";
-  }
+  ExpectSameModelFiles(whole, split);
   for (const char* bad : {"2/2", "1", "a/2", "0/0"}) {
     r = test::RunCli("texture " + scene.string() + " --shard " + bad + " --out " +
                      (*dir_ / "bad_shard").string());
@@ -231,11 +235,7 @@ TEST_F(TextureCliTest, ASmallMemoryBudgetGivesTheSameModel) {
   EXPECT_LE(report["memory_budget"]["planes_peak_admitted_mb"].get<double>(),
             report["memory_budget"]["planes_mb"].get<double>() + 1e-9);
   for (const auto& p : report["planes"]) ASSERT_NE(p["texel_limited_by"], "memory") << p["id"];
-  for (const auto& e : fs::directory_iterator(large)) {
-    const std::string name = e.path().filename().string();
-    if (!name.starts_with("model")) continue;
-    EXPECT_TRUE(test::ReadText(e.path()) == test::ReadText(small / name)) << name << " differs";
-  }
+  ExpectSameModelFiles(large, small);
   for (const char* bad : {"0.1", "-1", "nan", "x"}) {
     r = test::RunCli("texture " + scene.string() + " --memory " + bad + " --out " +
                      (*dir_ / "bad_memory").string());
@@ -270,11 +270,7 @@ TEST_F(TextureCliTest, MpiRanksGiveTheSameModelAsOneProcess) {
     planes += n.get<double>();
   }
   EXPECT_EQ(planes, double(report["planes"].size()));
-  for (const auto& e : fs::directory_iterator(whole)) {
-    const std::string name = e.path().filename().string();
-    if (!name.starts_with("model")) continue;
-    EXPECT_TRUE(test::ReadText(e.path()) == test::ReadText(job / name)) << name << " differs";
-  }
+  ExpectSameModelFiles(whole, job);
 #endif
 }
 

@@ -93,6 +93,21 @@ const Plane* PlaneFacing(const std::vector<Plane>& planes, const Eigen::Vector3d
   return best;
 }
 
+// A synthetic scene written to a temporary folder and loaded, its planes, and the largest one
+// facing `normal` (PlaneFacing).
+struct SynthPlaneScene {
+  SynthPlaneScene(const synth::SynthOptions& options, const Eigen::Vector3d& normal) {
+    WriteSynthScene(options, tmp.path());
+    scene = LoadScene(ResolveSceneFolder(tmp.path()));
+    planes = SegmentPlanes(*scene.mesh, Eigen::Vector3d::UnitZ());
+    plane = PlaneFacing(planes, normal);
+  }
+  test::TempDir tmp;
+  Scene scene;
+  std::vector<Plane> planes;
+  const Plane* plane = nullptr;
+};
+
 // The projection is geometrically right: a frontal candidate rectified on the ground-truth
 // raster matches the true texture where the wall coincides with the proxy.
 TEST(ProjectedImageTest, RectifiedPhotoMatchesGroundTruthTexture) {
@@ -143,13 +158,10 @@ TEST(ProjectedImageTest, RectifiedPhotoMatchesGroundTruthTexture) {
 // The photos in the cache are shared between planes: projecting a plane must not change them
 // (a plane projected again, with photos another plane already used, is the same).
 TEST(ProjectedImageTest, ProjectingLeavesTheCachedPhotosAsTheyWere) {
-  test::TempDir tmp;
-  synth::SynthOptions o = test::SmallPreset("facade", 640, 480, 4);
-  WriteSynthScene(o, tmp.path());
-  const Scene scene = LoadScene(ResolveSceneFolder(tmp.path()));
-  const auto planes = SegmentPlanes(*scene.mesh, Eigen::Vector3d::UnitZ());
-  const Plane* wall = PlaneFacing(planes, -Eigen::Vector3d::UnitY());
-  ASSERT_TRUE(wall);
+  const SynthPlaneScene s(test::SmallPreset("facade", 640, 480, 4), -Eigen::Vector3d::UnitY());
+  ASSERT_TRUE(s.plane);
+  const Scene& scene = s.scene;
+  const Plane* wall = s.plane;
   const RayCaster occluders(*scene.mesh);
   PhotoCache photos(scene, 1 << 30);
   ViewOptions fine, coarse;
@@ -174,13 +186,10 @@ TEST(ProjectedImageTest, ProjectingLeavesTheCachedPhotosAsTheyWere) {
 // raster (for stitching), a candidate gives the same texels inside that box, and its masks
 // nothing outside it.
 TEST(ProjectedImageTest, CandidatesHoldWhatTheySeeAndReprojectToTheSame) {
-  test::TempDir tmp;
-  synth::SynthOptions o = test::SmallPreset("building", 400, 300, 16);
-  WriteSynthScene(o, tmp.path());
-  const Scene scene = LoadScene(ResolveSceneFolder(tmp.path()));
-  const auto planes = SegmentPlanes(*scene.mesh, Eigen::Vector3d::UnitZ());
-  const Plane* ground = PlaneFacing(planes, Eigen::Vector3d::UnitZ());
-  ASSERT_TRUE(ground);
+  const SynthPlaneScene s(test::SmallPreset("building", 400, 300, 16), Eigen::Vector3d::UnitZ());
+  ASSERT_TRUE(s.plane);
+  const Scene& scene = s.scene;
+  const Plane* ground = s.plane;
   const RayCaster occluders(*scene.mesh);
   PhotoCache photos(scene, 1 << 30);
   PlaneCandidates c = FindCandidates(*ground, scene, {}, occluders, scene.mesh->Bounds().Diagonal(),
