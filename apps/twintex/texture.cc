@@ -416,13 +416,19 @@ void RegisterTexture(CLI::App* app) {
       std::vector<size_t> unseen;
       for (size_t k = 0; k < todo.size(); ++k)
         if (!textured[k]) unseen.push_back(k);
-      if (!seen.empty())
-        for (size_t k : unseen) {
-          textures[k] =
-              TextureUnseenPlane(planes[todo[k]], seen_planes, seen,
-                                 prepared.view_options.max_texture_size, &reports[k]["inpaint"]);
-          textured[k] = true;
+      if (!seen.empty()) {
+        std::vector<const Plane*> unseen_planes;
+        for (size_t k : unseen) unseen_planes.push_back(&planes[todo[k]]);
+        std::vector<nlohmann::json> unseen_reports;
+        std::vector<PlaneTexture> made_up =
+            TextureUnseenPlanes(unseen_planes, seen_planes, seen,
+                                prepared.view_options.max_texture_size, &unseen_reports);
+        for (size_t i = 0; i < unseen.size(); ++i) {
+          textures[unseen[i]] = std::move(made_up[i]);
+          reports[unseen[i]]["inpaint"] = std::move(unseen_reports[i]);
+          textured[unseen[i]] = true;
         }
+      }
       if (!unseen.empty())
         spdlog::info(
             "{} plane(s) no photo sees: textured from similar planes (report.json: "

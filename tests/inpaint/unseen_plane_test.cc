@@ -35,9 +35,8 @@ TEST(UnseenPlaneTest, SiblingIsTheLargestPlaneOfTheSameOrientation) {
   EXPECT_EQ(SiblingTexture(Rectangle(9, 4, 4, {0.7071, 0, 0.7071}), {&wall_b}, {&t}), -1);
 }
 
-TEST(UnseenPlaneTest, TilesTheSiblingByWholePeriodsAndFillsEveryTexel) {
-  // The sibling: 4 x 3 units at 0.02 per texel with windows every 40 texels.
-  const Plane sibling_plane = Rectangle(0, 4, 3, {0, 1, 0});
+// A textured wall 4 x 3 units at 0.02 per texel with windows every 40 texels.
+PlaneTexture WindowedWall(const Plane& sibling_plane) {
   PlaneTexture sibling;
   sibling.plane = 0;
   sibling.raster = MakePlaneRaster(sibling_plane, 0.02);
@@ -47,6 +46,12 @@ TEST(UnseenPlaneTest, TilesTheSiblingByWholePeriodsAndFillsEveryTexel) {
     for (int y = 10; y + 30 < sibling.image.rows; y += 50)
       cv::rectangle(sibling.image, cv::Rect(x, y, 20, 30), cv::Scalar(60, 50, 40), cv::FILLED);
   sibling.observed = sibling.region.clone();
+  return sibling;
+}
+
+TEST(UnseenPlaneTest, TilesTheSiblingByWholePeriodsAndFillsEveryTexel) {
+  const Plane sibling_plane = Rectangle(0, 4, 3, {0, 1, 0});
+  const PlaneTexture sibling = WindowedWall(sibling_plane);
   const Plane target = Rectangle(5, 9, 2, {0, 1, 0});
   nlohmann::json report;
   const PlaneTexture t = SynthesizeUnseenPlane(target, sibling, 0, 4096, &report);
@@ -64,6 +69,34 @@ TEST(UnseenPlaneTest, TilesTheSiblingByWholePeriodsAndFillsEveryTexel) {
   const PlaneTexture flat = FlatUnseenPlane(target, cv::Scalar(10, 20, 30), 0.05, 4096, &report);
   EXPECT_EQ(report["backend"], "mean colour");
   EXPECT_EQ(flat.image.at<cv::Vec3b>(10, 10), cv::Vec3b(10, 20, 30));
+}
+
+TEST(UnseenPlaneTest, ManyUnseenPlanesAtOnceAsOneByOne) {
+  // Two walls of one orientation (one sibling, one tile), one of another orientation (flat),
+  // and one so large that its texel is coarsened (another tile of the same sibling).
+  const Plane wall = Rectangle(0, 4, 3, {0, 1, 0});
+  const PlaneTexture texture = WindowedWall(wall);
+  const std::vector<Plane> unseen = {Rectangle(5, 9, 2, {0, 1, 0}), Rectangle(6, 3, 7, {0, 1, 0}),
+                                     Rectangle(7, 5, 5, {0, 0, 1}),
+                                     Rectangle(8, 200, 2, {0, 1, 0})};
+  std::vector<const Plane*> unseen_planes;
+  for (const Plane& p : unseen) unseen_planes.push_back(&p);
+  std::vector<nlohmann::json> reports;
+  const std::vector<PlaneTexture> all =
+      TextureUnseenPlanes(unseen_planes, {&wall}, {&texture}, 4096, &reports);
+  ASSERT_EQ(all.size(), unseen.size());
+  ASSERT_EQ(reports.size(), unseen.size());
+  for (size_t k = 0; k < unseen.size(); ++k) {
+    nlohmann::json report;
+    const PlaneTexture one = TextureUnseenPlane(unseen[k], {&wall}, {&texture}, 4096, &report);
+    EXPECT_EQ(reports[k], report) << k;
+    EXPECT_EQ(all[k].plane, unseen[k].id);
+    ASSERT_EQ(all[k].image.size(), one.image.size()) << k;
+    EXPECT_EQ(cv::norm(all[k].image, one.image, cv::NORM_INF), 0) << k;
+  }
+  EXPECT_EQ(reports[0]["synthesized_from"], 0);
+  EXPECT_EQ(reports[2]["backend"], "mean colour");
+  EXPECT_GT(all[3].raster.texel, texture.raster.texel);
 }
 
 }  // namespace

@@ -1,7 +1,10 @@
 #include "twintex/inpaint/unseen_plane.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <opencv2/imgproc.hpp>
 
 #include "twintex/inpaint/patch_offsets.h"
@@ -26,13 +29,18 @@ int SiblingTexture(const Plane& plane, const std::vector<const Plane*>& planes,
 
 namespace {
 
+// `texel`, coarser where the plane would not fit in max_size texels a side.
+double UnseenTexel(const Plane& plane, double texel, int max_size) {
+  const double extent = std::max(plane.max.x() - plane.min.x(), plane.max.y() - plane.min.y());
+  return std::max(texel, extent / max_size);
+}
+
 // A texture for a plane no photo sees: at `texel` (coarser if the plane would not fit in
 // max_size), nothing observed, every texel of the region to be made up; the image still black.
 PlaneTexture MadeUpTexture(const Plane& plane, double texel, int max_size) {
-  const double extent = std::max(plane.max.x() - plane.min.x(), plane.max.y() - plane.min.y());
   PlaneTexture t;
   t.plane = plane.id;
-  t.raster = MakePlaneRaster(plane, std::max(texel, extent / max_size), 0);
+  t.raster = MakePlaneRaster(plane, UnseenTexel(plane, texel, max_size), 0);
   t.region = PlaneRegion(plane, t.raster);
   t.observed = cv::Mat(t.region.size(), CV_8UC1, cv::Scalar(0));
   t.inpainted = t.region.clone();
@@ -53,30 +61,38 @@ PlaneTexture FlatUnseenPlane(const Plane& plane, const cv::Scalar& colour, doubl
   return t;
 }
 
-PlaneTexture SynthesizeUnseenPlane(const Plane& plane, const PlaneTexture& sibling, int sibling_id,
-                                   int max_size, nlohmann::json* report) {
-  PlaneTexture t = MadeUpTexture(plane, sibling.raster.texel, max_size);
-  const double texel = t.raster.texel;
+SiblingTile MakeSiblingTile(const PlaneTexture& sibling, double texel) {
+  SiblingTile tile;
   // The source: the sibling's filled part (its region's bounding box), resampled to our texel.
   const cv::Rect box = cv::boundingRect(sibling.region);
-  cv::Mat source = sibling.image(box).clone();
+  tile.source = sibling.image(box).clone();
   const double scale = sibling.raster.texel / texel;
   if (std::abs(scale - 1) > 1e-6)
-    cv::resize(source, source,
-               cv::Size(std::max(1, int(std::lround(source.cols * scale))),
-                        std::max(1, int(std::lround(source.rows * scale)))),
+    cv::resize(tile.source, tile.source,
+               cv::Size(std::max(1, int(std::lround(tile.source.cols * scale))),
+                        std::max(1, int(std::lround(tile.source.rows * scale)))),
                0, 0, cv::INTER_AREA);
   // Tile by whole periods of the facade's repetitions (horizontal, vertical), where found.
+  const cv::Mat& source = tile.source;
   const cv::Mat all(source.size(), CV_8UC1, cv::Scalar(255));
   const std::vector<cv::Point> lattice =
       LatticeOffsets(DominantOffsets(source, all, PatchOffsetOptions{}), {0, M_PI / 2}, 1);
-  int px = 0, py = 0;
+  int& px = tile.period_x;
+  int& py = tile.period_y;
   for (const cv::Point& o : lattice) {
     if (px == 0 && o.x != 0 && std::abs(o.y) <= std::abs(o.x) / 10) px = std::abs(o.x);
     if (py == 0 && o.y != 0 && std::abs(o.x) <= std::abs(o.y) / 10) py = std::abs(o.y);
   }
-  const int tw = px > 0 ? std::max(px, source.cols / px * px) : source.cols;
-  const int th = py > 0 ? std::max(py, source.rows / py * py) : source.rows;
+  tile.width = px > 0 ? std::max(px, source.cols / px * px) : source.cols;
+  tile.height = py > 0 ? std::max(py, source.rows / py * py) : source.rows;
+  return tile;
+}
+
+PlaneTexture TileUnseenPlane(const Plane& plane, const SiblingTile& tile, double texel,
+                             int sibling_id, int max_size, nlohmann::json* report) {
+  PlaneTexture t = MadeUpTexture(plane, texel, max_size);
+  const cv::Mat& source = tile.source;
+  const int tw = tile.width, th = tile.height;
   for (int y = 0; y < t.image.rows; ++y) {
     const int from_bottom = (t.image.rows - 1 - y) % th;
     const int sy = source.rows - 1 - from_bottom;
@@ -86,11 +102,18 @@ PlaneTexture SynthesizeUnseenPlane(const Plane& plane, const PlaneTexture& sibli
   }
   *report = {{"synthesized_from", sibling_id},
              {"tile_texels", {tw, th}},
-             {"period_texels", {px, py}},
+             {"period_texels", {tile.period_x, tile.period_y}},
              {"filled_texels", cv::countNonZero(t.region)},
              {"unobserved_texels", cv::countNonZero(t.region)},
              {"backend", "sibling tiling"}};
   return t;
+}
+
+PlaneTexture SynthesizeUnseenPlane(const Plane& plane, const PlaneTexture& sibling, int sibling_id,
+                                   int max_size, nlohmann::json* report) {
+  const double texel = UnseenTexel(plane, sibling.raster.texel, max_size);
+  return TileUnseenPlane(plane, MakeSiblingTile(sibling, texel), texel, sibling_id, max_size,
+                         report);
 }
 
 PlaneTexture TextureUnseenPlane(const Plane& plane, const std::vector<const Plane*>& planes,
@@ -107,6 +130,39 @@ PlaneTexture TextureUnseenPlane(const Plane& plane, const std::vector<const Plan
     texel = std::max(texel, t->raster.texel);
   }
   return FlatUnseenPlane(plane, sum / std::max(1.0, count), texel, max_size, report);
+}
+
+std::vector<PlaneTexture> TextureUnseenPlanes(const std::vector<const Plane*>& unseen,
+                                              const std::vector<const Plane*>& planes,
+                                              const std::vector<const PlaneTexture*>& textures,
+                                              int max_size, std::vector<nlohmann::json>* reports) {
+  // Unseen planes of one orientation share a sibling (the largest such plane): its tile, whose
+  // repetition search costs most, is made once per sibling and texel, and the planes in
+  // parallel. The result is the same as TextureUnseenPlane's plane by plane.
+  std::vector<int> sibling(unseen.size());
+  std::vector<double> texel(unseen.size());
+  std::map<std::pair<int, double>, SiblingTile> tiles;
+  for (size_t k = 0; k < unseen.size(); ++k) {
+    sibling[k] = SiblingTexture(*unseen[k], planes, textures);
+    if (sibling[k] < 0) continue;
+    texel[k] = UnseenTexel(*unseen[k], textures[sibling[k]]->raster.texel, max_size);
+    tiles.try_emplace({sibling[k], texel[k]});
+  }
+  std::vector<std::pair<const std::pair<int, double>, SiblingTile>*> to_make;
+  for (auto& entry : tiles) to_make.push_back(&entry);
+  tbb::parallel_for(size_t(0), to_make.size(), [&](size_t i) {
+    to_make[i]->second =
+        MakeSiblingTile(*textures[to_make[i]->first.first], to_make[i]->first.second);
+  });
+  std::vector<PlaneTexture> out(unseen.size());
+  reports->resize(unseen.size());
+  tbb::parallel_for(size_t(0), unseen.size(), [&](size_t k) {
+    const int s = sibling[k];
+    out[k] = s >= 0 ? TileUnseenPlane(*unseen[k], tiles.at({s, texel[k]}), texel[k],
+                                      textures[s]->plane, max_size, &(*reports)[k])
+                    : TextureUnseenPlane(*unseen[k], planes, textures, max_size, &(*reports)[k]);
+  });
+  return out;
 }
 
 }  // namespace twintex

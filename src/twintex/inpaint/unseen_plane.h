@@ -18,6 +18,21 @@ namespace twintex {
 int SiblingTexture(const Plane& plane, const std::vector<const Plane*>& planes,
                    const std::vector<const PlaneTexture*>& textures);
 
+// What an unseen plane copies from its sibling: the sibling's filled part (its region's bounding
+// box) resampled to `texel`, repeated by `width` x `height` texels (whole periods of its
+// dominant repetitions where found, else the whole source).
+struct SiblingTile {
+  cv::Mat source;
+  int width = 0, height = 0;
+  int period_x = 0, period_y = 0;  // 0: no repetition found that way
+};
+SiblingTile MakeSiblingTile(const PlaneTexture& sibling, double texel);
+
+// `plane` tiled with `tile` at `texel` (the sibling's, or coarser to fit max_size), anchored at
+// the bottom, every texel of its region marked inpainted. `report` gets the figures.
+PlaneTexture TileUnseenPlane(const Plane& plane, const SiblingTile& tile, double texel,
+                             int sibling_id, int max_size, nlohmann::json* report);
+
 // The texture of `plane` at the sibling's texel size (at most `max_size` texels a side), every
 // texel of its region marked inpainted. `report` gets the figures.
 PlaneTexture SynthesizeUnseenPlane(const Plane& plane, const PlaneTexture& sibling, int sibling_id,
@@ -33,5 +48,12 @@ PlaneTexture FlatUnseenPlane(const Plane& plane, const cv::Scalar& colour, doubl
 PlaneTexture TextureUnseenPlane(const Plane& plane, const std::vector<const Plane*>& planes,
                                 const std::vector<const PlaneTexture*>& textures, int max_size,
                                 nlohmann::json* report);
+
+// TextureUnseenPlane for each of `unseen`, in parallel, each sibling's tile made once; `reports`
+// gets one entry per unseen plane.
+std::vector<PlaneTexture> TextureUnseenPlanes(const std::vector<const Plane*>& unseen,
+                                              const std::vector<const Plane*>& planes,
+                                              const std::vector<const PlaneTexture*>& textures,
+                                              int max_size, std::vector<nlohmann::json>* reports);
 
 }  // namespace twintex
