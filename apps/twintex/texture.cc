@@ -1,6 +1,5 @@
-// twintex texture: the pipeline, one call per stage (paper §4 so far; §5 arrives with #5/#6).
+// twintex texture: arguments and the recipe; each stage a library call (twintex/pipeline/).
 #include <fmt/format.h>
-#include <fmt/os.h>
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
 #include <tbb/parallel_for.h>
@@ -9,25 +8,19 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <numeric>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <optional>
 #include <set>
 
 #include "commands.h"
-#include "twintex/atlas/atlas.h"
-#include "twintex/atlas/plane_texture_cache.h"
 #include "twintex/core/memory_budget.h"
 #include "twintex/core/progress.h"
-#include "twintex/inpaint/unseen_plane.h"
-#include "twintex/io/content_key.h"
 #include "twintex/io/file_util.h"
 #include "twintex/io/mesh_io.h"
-#include "twintex/io/model_io.h"
+#include "twintex/pipeline/assemble.h"
 #include "twintex/pipeline/plane_queue.h"
+#include "twintex/pipeline/plane_store.h"
 #include "twintex/pipeline/texture_config.h"
 #include "twintex/pipeline/texture_pipeline.h"
 #include "twintex/planes/plane.h"
@@ -51,27 +44,6 @@ std::vector<bool> ExcludedViews(const Scene& scene, const fs::path& file) {
   return excluded;
 }
 
-// What the per-plane results depend on: the twintex build, the configuration, the excluded
-// views and every input file (calibration, each photo, proxy, occluder mesh) by path, size
-// and modification time.
-std::string CacheKey(const Scene& scene, const SceneInput& input, const std::vector<bool>& excluded,
-                     const fs::path& config_file) {
-  ContentKey key;
-  key.AddExecutable();
-  key.Add(config_file.empty() ? std::string("defaults") : ReadFileBytes(config_file, true));
-  std::string views;
-  for (bool e : excluded) views += e ? '1' : '0';
-  key.Add(views);
-  key.AddFile(scene.cameras_path);
-  for (const View& v : scene.views) key.AddFile(v.image_path);
-  key.AddFile(scene.mesh_path);
-  key.Add("occluders");
-  if (!input.occluder_mesh.empty()) key.AddFile(input.occluder_mesh);
-  return key.Hex();
-}
-
-constexpr char kWorkMarker[] = ".twintex-work";
-
 // An output folder is new, empty, an earlier result (kOutputMarker: replaced only with
 // --overwrite, or read by --stages atlas), or an interrupted run's work/ (resumed). Anything else
 // is the user's and is never written into.
@@ -79,7 +51,7 @@ void CheckTextureOutput(const fs::path& out, const std::vector<fs::path>& inputs
                         const std::string& stages) {
   CheckOutputLocation(out, inputs);
   std::error_code ec;
-  const bool resumable = HasOutputMarker(out / "work", kWorkMarker);
+  const bool resumable = PlaneStore::IsStore(out / "work");
   if (stages == "atlas" && !resumable)
     throw InputError(out / "work",
                      "no per-plane results to make the atlas from (run --stages "
@@ -96,13 +68,6 @@ void CheckTextureOutput(const fs::path& out, const std::vector<fs::path>& inputs
   throw InputError(out, fmt::format("folder is not empty and holds no twintex result (no {}); "
                                     "choose a new or empty folder",
                                     kOutputMarker));
-}
-
-void CreateWorkFolder(const fs::path& work) {
-  std::error_code ec;
-  fs::create_directories(work, ec);
-  if (ec) throw InputError(work, "cannot create folder: " + ec.message());
-  if (!HasOutputMarker(work, kWorkMarker)) WriteOutputMarker(work, kWorkMarker);
 }
 
 // Removes the output folder on failure when this run created it and no plane result is in it.
@@ -122,10 +87,7 @@ class OutputFolderGuard {
   ~OutputFolderGuard() {
     if (!created_ || std::uncaught_exceptions() == 0) return;
     std::error_code ec;
-    size_t results = 0;
-    for (const auto& e : fs::directory_iterator(out_ / "work", ec))
-      if (e.path().filename() != kWorkMarker) ++results;
-    if (results == 0) fs::remove_all(out_, ec);
+    if (PlaneStore(out_ / "work", "").Entries() == 0) fs::remove_all(out_, ec);
   }
 
  private:
@@ -292,33 +254,24 @@ void RegisterTexture(CLI::App* app) {
     }
     // The output folder: OUT/work/ holds per-plane results (kept for resuming); the model files
     // appear in OUT only when complete.
-    const fs::path work = a->out / "work";
+    const PlaneStore store(a->out / "work", PlaneStoreKey(scene, input, excluded, a->config));
+    const fs::path& work = store.dir();
     OutputFolderGuard out_guard(a->out, /*shared=*/!a->shard.empty() || queue.distributed());
-    if (lead) CreateWorkFolder(work);
+    if (lead) store.Create();
     queue.Barrier();
     SetInterruptNote(
         fmt::format("per-plane results so far are kept in {}: the same command "
                     "resumes from them",
                     work.string()));
-    const std::string key = CacheKey(scene, input, excluded, a->config);
+    const int memory_cap_mb = config.views.max_plane_memory_mb;
     nlohmann::json mpi_report;  // rank 0 of an MPI job: what each rank did
     std::vector<nlohmann::json> reports(todo.size());
-    // Written by parallel tasks: one byte each (a vector<bool> packs them into shared words).
-    std::vector<char> textured(todo.size(), 0), photo_textured(todo.size(), 0);
     std::atomic<size_t> reused{0};
-    std::vector<char> handled(todo.size(), 0);  // by this process
-    // Bounded memory: finished planes' textures stay in memory up to the budget's rest; beyond
-    // it they wait in OUT/work/ until the model is made.
-    std::vector<PlaneTexture> textures(todo.size());
-    std::mutex held_mutex;
-    size_t held_bytes = 0;
-    auto take = [&](size_t k, PlaneTexture&& texture, nlohmann::json&& report) {
-      textured[k] = photo_textured[k] = !texture.image.empty();
-      reports[k] = std::move(report);
-      const size_t bytes = texture.image.total() * 8;  // image, masks, texel sources
-      std::lock_guard lock(held_mutex);
-      if (held_bytes + bytes <= budget.rest_bytes())
-        textures[k] = std::move(texture), held_bytes += bytes;
+    std::vector<char> handled(todo.size(), 0);  // by this process (bytes: parallel tasks)
+    FinishedTextures textures(todo.size(), budget.rest_bytes());
+    auto take = [&](size_t k, CachedPlane&& result) {
+      reports[k] = std::move(result.report);
+      textures.Put(k, std::move(result.texture));
     };
     {
       Progress progress(queue.distributed() ? fmt::format("texture: planes (rank {})", queue.rank())
@@ -338,13 +291,9 @@ void RegisterTexture(CLI::App* app) {
             const size_t k = order[*next];
             handled[k] = 1;
             const Plane& plane = planes[todo[k]];
-            auto cached = ReadCachedPlane(work, plane.id, key);
-            // A texel coarsened to fit another memory cap is not this run's.
-            if (cached && cached->report.value("texel_limited_by", "") == "memory" &&
-                cached->report.value("memory_cap_mb", -1) != config.views.max_plane_memory_mb)
-              cached.reset();
+            auto cached = store.Read(plane.id, memory_cap_mb);
             if (cached) {
-              take(k, std::move(cached->texture), std::move(cached->report));
+              take(k, std::move(*cached));
               ++reused;
               progress.Step();
               return;
@@ -355,8 +304,9 @@ void RegisterTexture(CLI::App* app) {
                                                  plane.id));
             PlaneResult result = TexturePlane(prepared, todo[k], config, &photos,
                                               a->debug ? a->out / "debug" : fs::path());
-            WriteCachedPlane(work, plane.id, key, CachedPlane{result.texture, result.report});
-            take(k, std::move(result.texture), std::move(result.report));
+            CachedPlane finished{std::move(result.texture), std::move(result.report)};
+            store.Write(plane.id, finished);
+            take(k, std::move(finished));
             progress.Step();
           },
           tbb::simple_partitioner());
@@ -370,20 +320,19 @@ void RegisterTexture(CLI::App* app) {
       // The other ranks' planes, from OUT/work/.
       for (size_t k = 0; k < todo.size(); ++k) {
         if (handled[k]) continue;
-        auto cached = ReadCachedPlane(work, planes[todo[k]].id, key);
+        auto cached = store.Read(planes[todo[k]].id, memory_cap_mb);
         if (!cached)
           throw InputError(work, fmt::format("no result for plane {} from the other ranks (is "
                                              "OUT on a file system every rank shares?)",
                                              planes[todo[k]].id));
-        take(k, std::move(cached->texture), std::move(cached->report));
+        take(k, std::move(*cached));
       }
       mpi_report = {{"ranks", queue.size()},
                     {"planes_per_rank", per_rank_planes},
                     {"photo_decodes_per_rank", per_rank_decodes}};
     }
     // (A shard may hold only planes no photo sees; the atlas stage then judges the whole.)
-    if (a->shard.empty() &&
-        std::none_of(photo_textured.begin(), photo_textured.end(), [](bool t) { return t; })) {
+    if (a->shard.empty() && !textures.any_photo_textured()) {
       out_guard.Discard();
       ThrowNoTexture(scene, excluded, a->exclude, todo.size());
     }
@@ -398,84 +347,34 @@ void RegisterTexture(CLI::App* app) {
     // The photos are done with; the planes' textures not kept come back from OUT/work/.
     const size_t photo_decodes = photos.decodes();
     photo_cache.reset();
-    size_t read_back = 0;
-    for (size_t k = 0; k < todo.size(); ++k) {
-      if (!textured[k] || !textures[k].image.empty()) continue;
-      ++read_back;
-      auto cached = ReadCachedPlane(work, planes[todo[k]].id, key);
-      if (!cached)
-        throw InputError(work, fmt::format("plane {}'s result went missing", planes[todo[k]].id));
-      textures[k] = std::move(cached->texture);
-    }
-    // Planes no selected photo sees: synthesised from the most similar textured plane.
-    if (config.inpaint_enabled) {
-      std::vector<const Plane*> seen_planes;
-      std::vector<const PlaneTexture*> seen;
-      for (size_t k = 0; k < todo.size(); ++k)
-        if (textured[k]) seen_planes.push_back(&planes[todo[k]]), seen.push_back(&textures[k]);
-      std::vector<size_t> unseen;
-      for (size_t k = 0; k < todo.size(); ++k)
-        if (!textured[k]) unseen.push_back(k);
-      if (!seen.empty()) {
-        std::vector<const Plane*> unseen_planes;
-        for (size_t k : unseen) unseen_planes.push_back(&planes[todo[k]]);
-        std::vector<nlohmann::json> unseen_reports;
-        std::vector<PlaneTexture> made_up =
-            TextureUnseenPlanes(unseen_planes, seen_planes, seen,
-                                prepared.view_options.max_texture_size, &unseen_reports);
-        for (size_t i = 0; i < unseen.size(); ++i) {
-          textures[unseen[i]] = std::move(made_up[i]);
-          reports[unseen[i]]["inpaint"] = std::move(unseen_reports[i]);
-          textured[unseen[i]] = true;
-        }
-      }
-      if (!unseen.empty())
-        spdlog::info(
-            "{} plane(s) no photo sees: textured from similar planes (report.json: "
-            "inpaint.synthesized_from)",
-            unseen.size());
-    }
-    std::vector<PlaneTexture> kept;
-    for (size_t k = 0; k < todo.size(); ++k)
-      if (textured[k]) kept.push_back(std::move(textures[k]));
-    textures.clear();
-    const TexturedModel model = PackAtlases(*scene.mesh, planes, kept, scene.origin, config.atlas);
+    size_t read_back = 0, textured = 0;
+    std::vector<int> ids;
+    for (size_t p : todo) ids.push_back(planes[p].id);
+    const TexturedModel model =
+        AssembleModel(prepared, todo, textures.TakeAll(store, ids, memory_cap_mb, &read_back),
+                      config, &reports, &textured);
     lap("atlas");
     StagedOutputDir out(a->out / ".model", /*overwrite=*/true, /*marker=*/false);
-    WriteTexturedObj(out.path(), "model", model);
-    WriteGlb(out.path() / "model.glb", model);
+    WriteModel(out.path(), model);
     lap("write");
 
     rusage usage{};
     getrusage(RUSAGE_SELF, &usage);
-    nlohmann::json report = {
-        {"planes", reports},
-        {"timings_s", timings},
-        {"peak_memory_mb", usage.ru_maxrss / 1024.0},
-        {"memory_budget",
-         {{"total_mb", budget.total_bytes >> 20},
-          {"photos_mb", budget.photo_bytes() >> 20},
-          {"planes_mb", budget.plane_bytes() >> 20},
-          {"planes_peak_admitted_mb", plane_gate.peak_admitted() >> 20},
-          {"textures_read_back", read_back}}},
-        {"photo_decodes", photo_decodes},
-        {"stages",
-         fmt::format(
-             "planes, view selection, {}, {}atlas",
-             config.stitch.enabled ? "line-guided stitching with illumination adjustment"
-                                   : "overlay (stitch.enabled: false)",
-             config.inpaint_enabled ? "inpainting (" + config.inpaint.backend + "), " : "")}};
-    size_t selected = 0, with_views = 0;
-    for (const auto& r : reports)
-      if (r.contains("selected")) selected += r["selected"].size(), ++with_views;
+    nlohmann::json report = {{"planes", reports},
+                             {"timings_s", timings},
+                             {"peak_memory_mb", usage.ru_maxrss / 1024.0},
+                             {"memory_budget",
+                              {{"total_mb", budget.total_bytes >> 20},
+                               {"photos_mb", budget.photo_bytes() >> 20},
+                               {"planes_mb", budget.plane_bytes() >> 20},
+                               {"planes_peak_admitted_mb", plane_gate.peak_admitted() >> 20},
+                               {"textures_read_back", read_back}}},
+                             {"photo_decodes", photo_decodes}};
+    report.update(RunSummary(reports, config));
     for (const PoseRefinement& p : poses) report["poses"].push_back(ToJson(p));
-    report["mean_selected_views"] = with_views ? double(selected) / with_views : 0.0;
     report["planes_reused_from_work"] = reused.load();
     if (!mpi_report.is_null()) report["mpi"] = mpi_report;
-    {
-      auto f = fmt::output_file((out.path() / "report.json").string());
-      f.print("{}\n", report.dump(2));
-    }
+    WriteReport(out.path(), report);
     // Complete: move the products into OUT (replacing an older model's files).
     out.Commit();
     for (const auto& entry : fs::directory_iterator(a->out))
@@ -486,8 +385,8 @@ void RegisterTexture(CLI::App* app) {
       fs::rename(entry.path(), a->out / entry.path().filename());
     fs::remove(a->out / ".model");
     WriteOutputMarker(a->out);  // last: the folder now holds a complete result
-    spdlog::info("textured {} of {} planes ({} photo decodes); model in {}", kept.size(),
-                 todo.size(), photo_decodes, (a->out / "model.glb").string());
+    spdlog::info("textured {} of {} planes ({} photo decodes); model in {}", textured, todo.size(),
+                 photo_decodes, (a->out / "model.glb").string());
   });
 }
 

@@ -60,8 +60,11 @@ TEST_F(TexturePipelineTest, APlaneTexturedAloneIsDeterministic) {
 
   const PlaneResult again = TexturePlane(prepared, wall, config, &photos);
   EXPECT_TRUE(SameBytes(first.texture.image, again.texture.image));
-  auto without_time = [](nlohmann::json j) {  // the inpainting's seconds differ, nothing else
+  auto without_time = [](nlohmann::json j) {  // the steps' seconds differ, nothing else
     if (j.contains("inpaint")) j["inpaint"].erase("seconds");
+    EXPECT_TRUE(j["seconds"].contains("candidates"));
+    EXPECT_TRUE(j["seconds"].contains("stitch"));
+    j.erase("seconds");
     return j.dump();
   };
   EXPECT_EQ(without_time(first.report), without_time(again.report));

@@ -6,6 +6,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -156,10 +157,20 @@ namespace {
 // TexturePlane once the plane's candidates are projected.
 PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& plane,
                                   PlaneCandidates& candidates, const TextureConfig& config,
-                                  PhotoCache* photos, const fs::path& debug_dir) {
+                                  PhotoCache* photos, const fs::path& debug_dir,
+                                  nlohmann::json* seconds) {
+  // Wall time per step, for report.json (`seconds`): where a plane's time goes.
+  auto last = std::chrono::steady_clock::now();
+  auto lap = [&](const char* step) {
+    const auto now = std::chrono::steady_clock::now();
+    (*seconds)[step] = std::chrono::duration<double>(now - last).count();
+    last = now;
+  };
   for (ProjectedImage& p : candidates.images) p.pose_refined = prepared.refined[p.view_index];
   const OccluderReport hidden = MaskOccluders(&candidates, config.occluders);
+  lap("occluders");
   const Selection selection = SelectViews(candidates, config.select);
+  lap("selection");
   nlohmann::json r = {{"id", plane.id},
                       {"area", plane.area},
                       {"normal", {plane.normal.x(), plane.normal.y(), plane.normal.z()}},
@@ -215,6 +226,7 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
   // did not give the texels (stitch/stitch_guard).
   PlaneTexture texture =
       CropMargin(ComposeOverlay(plane, candidates, selection, config.select), candidates.margin);
+  lap("overlay");
   bool stitched_kept = false;
   if (!selection.steps.empty() && config.stitch.enabled) {
     // Stitching warps the selected views beyond what they see (into the margin, across their
@@ -232,19 +244,24 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
       if (!guard.keep_stitched) stitched.reset();
     }
     if (stitched) texture = std::move(*stitched), stitched_kept = true;
+    lap("stitch");
   }
   r["stitched"] = stitched_kept;
   // What no selected photo saw but some candidate sees (up to
   // views.max_grazing_angle_deg): photo texture, not inpainting.
   const GrazingFillReport fill = FillFromGrazingViews(&texture, candidates, candidates.margin);
   r["grazing_fill"] = {{"filled_fraction", fill.filled_fraction}, {"photos", fill.photos}};
+  lap("grazing_fill");
   r["photo_textured_fraction"] =
       cv::countNonZero(texture.observed & texture.region) / region_texels;
   PlaneResult result;
   if (cv::countNonZero(texture.observed) > 0) {
     result.texture = std::move(texture);
     // §5.3: the texels no photo saw.
-    if (config.inpaint_enabled) r["inpaint"] = InpaintPlaneTexture(&result.texture, config.inpaint);
+    if (config.inpaint_enabled) {
+      r["inpaint"] = InpaintPlaneTexture(&result.texture, config.inpaint);
+      lap("inpaint");
+    }
     if (!debug_dir.empty())
       WriteDebugPictures(debug_dir, plane, candidates, selection, config.select, result.texture);
   } else {
@@ -260,16 +277,22 @@ PlaneResult TexturePlane(const PreparedScene& prepared, size_t plane_index,
                          const TextureConfig& config, PhotoCache* photos,
                          const fs::path& debug_dir) {
   const Plane& plane = prepared.planes.at(plane_index);
+  const auto start = std::chrono::steady_clock::now();
   PlaneCandidates candidates =
       FindCandidates(plane, *prepared.scene, prepared.excluded, *prepared.occluders,
                      prepared.scene_scale, photos, prepared.view_options, prepared.memory_gate);
   // Admitted by the memory gate (FindCandidates isolates its work from there on): while this
   // plane waits for its own parallel work, its thread must not start another plane, which
   // could wait at the gate for this one.
+  nlohmann::json seconds = {
+      {"candidates",
+       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};
   PlaneResult result;
   tbb::this_task_arena::isolate([&] {
-    result = TextureFromCandidates(prepared, plane, candidates, config, photos, debug_dir);
+    result =
+        TextureFromCandidates(prepared, plane, candidates, config, photos, debug_dir, &seconds);
   });
+  result.report["seconds"] = std::move(seconds);
   return result;
 }
 

@@ -1,0 +1,51 @@
+// OUT/work/ of `twintex texture`: one entry per plane (texture, masks, raster, report entry),
+// written and removed whole (atlas/plane_texture_cache), and read only by a run whose key is
+// the same: the content of everything a plane's result depends on. Stages then run separately,
+// shards and MPI ranks share one store, and an interrupted run resumes.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "twintex/atlas/plane_texture_cache.h"
+#include "twintex/scene/scene.h"
+#include "twintex/scene/scene_loader.h"
+
+namespace twintex {
+
+// What the per-plane results depend on: the twintex build, the configuration file's bytes (the
+// defaults when none), the excluded views and every input file (calibration, each photo, proxy,
+// occluder mesh) by path, size and modification time; as hex of a SHA-256 digest.
+std::string PlaneStoreKey(const Scene& scene, const SceneInput& input,
+                          const std::vector<bool>& excluded,
+                          const std::filesystem::path& config_file);
+
+class PlaneStore {
+ public:
+  // The marker file that makes a folder a plane store (resumable, never a user's folder).
+  static constexpr char kMarker[] = ".twintex-work";
+
+  PlaneStore(std::filesystem::path dir, std::string key);
+
+  // Whether `dir` holds a plane store.
+  static bool IsStore(const std::filesystem::path& dir);
+  // Creates the folder and its marker; InputError naming the folder when it cannot.
+  void Create() const;
+  // Plane `id`'s result when present, complete and made with this key. A texel coarsened to fit
+  // a memory cap (`texel_limited_by: memory`) counts only under the same `memory_cap_mb`.
+  std::optional<CachedPlane> Read(int id, int memory_cap_mb) const;
+  // Plane `id`'s result, replacing any entry of it.
+  void Write(int id, const CachedPlane& plane) const;
+  // Entries of any key in the folder (its marker not counted).
+  size_t Entries() const;
+
+  const std::filesystem::path& dir() const { return dir_; }
+
+ private:
+  std::filesystem::path dir_;
+  std::string key_;
+};
+
+}  // namespace twintex
