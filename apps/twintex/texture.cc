@@ -280,8 +280,11 @@ void RegisterTexture(CLI::App* app) {
       // The largest plane first (it starts at once instead of ending the run alone on one
       // core), then planes that share photos with those just before (the photo cache serves
       // them); each task claims the next.
+      std::vector<std::vector<size_t>> views_in_order;
       const std::vector<size_t> order = PhotoSharingOrder(
-          prepared, todo, size_t(tbb::this_task_arena::max_concurrency()) * queue.size());
+          prepared, todo, size_t(tbb::this_task_arena::max_concurrency()) * queue.size(),
+          &views_in_order);
+      photos.SetSchedule(views_in_order);
       queue.Start(order.size());
       tbb::parallel_for(
           size_t(0), todo.size(),
@@ -302,8 +305,10 @@ void RegisterTexture(CLI::App* app) {
               throw InputError(work, fmt::format("no result for plane {} (run --stages views "
                                                  "first, with the same inputs and configuration)",
                                                  plane.id));
+            photos.Started(*next);
             PlaneResult result = TexturePlane(prepared, todo[k], config, &photos,
                                               a->debug ? a->out / "debug" : fs::path());
+            photos.Finished(*next);
             CachedPlane finished{std::move(result.texture), std::move(result.report)};
             store.Write(plane.id, finished);
             take(k, std::move(finished));

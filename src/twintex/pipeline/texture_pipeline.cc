@@ -120,7 +120,8 @@ void RefineScenePoses(Scene* scene, PreparedScene* prepared, PhotoCache* photos,
 }
 
 std::vector<size_t> PhotoSharingOrder(const PreparedScene& prepared,
-                                      const std::vector<size_t>& plane_indices, size_t in_flight) {
+                                      const std::vector<size_t>& plane_indices, size_t in_flight,
+                                      std::vector<std::vector<size_t>>* views_in_order) {
   const size_t n = plane_indices.size();
   std::vector<std::vector<size_t>> views(n);
   tbb::parallel_for(size_t(0), n, [&](size_t i) {
@@ -148,6 +149,10 @@ std::vector<size_t> PhotoSharingOrder(const PreparedScene& prepared,
     for (size_t v : views[best]) ++recent[v];
     if (order.size() > std::max<size_t>(1, in_flight))
       for (size_t v : views[order[order.size() - 1 - std::max<size_t>(1, in_flight)]]) --recent[v];
+  }
+  if (views_in_order) {
+    views_in_order->clear();
+    for (size_t i : order) views_in_order->push_back(std::move(views[i]));
   }
   return order;
 }

@@ -50,9 +50,11 @@ void RefineScenePoses(Scene* scene, PreparedScene* prepared, PhotoCache* photos,
 // then each next the one that shares the most candidate photos with the last `in_flight`
 // planes (ties: the larger), so that the photo cache serves consecutive planes. On the
 // synthetic block with the default budget, largest first decoded 2871 photos where 278 do
-// with every photo kept.
+// with every photo kept. `views_in_order`, when given, gets each plane's candidate views in that
+// order (PhotoCache::SetSchedule).
 std::vector<size_t> PhotoSharingOrder(const PreparedScene& prepared,
-                                      const std::vector<size_t>& plane_indices, size_t in_flight);
+                                      const std::vector<size_t>& plane_indices, size_t in_flight,
+                                      std::vector<std::vector<size_t>>* views_in_order = nullptr);
 
 struct PlaneResult {
   PlaneTexture texture;   // empty image when no photo sees the plane

@@ -1,5 +1,9 @@
 #include "twintex/scene/photo_cache.h"
 
+#include <algorithm>
+#include <cstdint>
+#include <iterator>
+
 #include "twintex/io/image_io.h"
 #include "twintex/scene/undistort.h"
 
@@ -61,10 +65,54 @@ void PhotoCache::SetBudget(size_t budget_bytes) {
   EvictBeyondBudget(0);
 }
 
+void PhotoCache::SetSchedule(const std::vector<std::vector<size_t>>& views_per_step) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  steps_of_view_.assign(scene_.views.size(), {});
+  for (size_t step = 0; step < views_per_step.size(); ++step)
+    for (size_t v : views_per_step[step])
+      if (v < steps_of_view_.size()) steps_of_view_[v].push_back(step);  // ascending
+  under_way_.clear();
+  next_start_ = 0;
+}
+
+void PhotoCache::Started(size_t step) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  under_way_.insert(step);
+  next_start_ = std::max(next_start_, step + 1);
+}
+
+void PhotoCache::Finished(size_t step) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  under_way_.erase(step);
+}
+
+size_t PhotoCache::NextUse(size_t view) const {
+  const size_t from = under_way_.empty() ? next_start_ : *under_way_.begin();
+  if (view >= steps_of_view_.size()) return SIZE_MAX;
+  const std::vector<size_t>& steps = steps_of_view_[view];
+  auto it = std::lower_bound(steps.begin(), steps.end(), from);
+  // A step before `next_start_` that is not under way is done: it asks for nothing more.
+  while (it != steps.end() && *it < next_start_ && !under_way_.count(*it)) ++it;
+  return it == steps.end() ? SIZE_MAX : *it;
+}
+
 void PhotoCache::EvictBeyondBudget(size_t keep) {
   while (used_ > budget_ && lru_.size() > keep) {
-    const Key old = lru_.back();
-    lru_.pop_back();
+    // The least recently used, or with a schedule the one needed again latest (ties: the less
+    // recently used); the `keep` most recent are not candidates.
+    auto victim = std::prev(lru_.end());
+    if (!steps_of_view_.empty()) {
+      size_t latest = NextUse(victim->first);
+      auto stop = lru_.begin();
+      std::advance(stop, keep);
+      for (auto it = victim; it != stop && latest != SIZE_MAX;) {
+        --it;
+        const size_t next = NextUse(it->first);
+        if (next > latest) victim = it, latest = next;
+      }
+    }
+    const Key old = *victim;
+    lru_.erase(victim);
     used_ -= entries_[old].first->image.total() * entries_[old].first->image.elemSize();
     entries_.erase(old);
   }

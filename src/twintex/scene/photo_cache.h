@@ -1,6 +1,7 @@
 // PhotoCache: decoded, undistorted photos shared by all planes, at the reductions they are asked
-// for (1, 2, 4, 8: JPEG decodes directly at that size), evicted least-recently-used beyond a
-// memory budget.
+// for (1, 2, 4, 8: JPEG decodes directly at that size), evicted beyond a memory budget: the
+// photo asked for again latest in a known schedule of the planes (Belady's rule), else the least
+// recently used.
 #pragma once
 
 #include <list>
@@ -8,6 +9,8 @@
 #include <memory>
 #include <mutex>
 #include <opencv2/core.hpp>
+#include <set>
+#include <vector>
 
 #include "twintex/scene/scene.h"
 
@@ -25,18 +28,31 @@ class PhotoCache {
   // Thread-safe. `reduction` in {1, 2, 4, 8}.
   std::shared_ptr<const Photo> Get(size_t view_index, int reduction);
   size_t decodes() const { return decodes_; }
+  // The planes' order, known ahead: `views_per_step[i]` are the views the i-th plane asks for.
+  // Eviction then keeps the photos the planes under way and the next ones need. Which photos are
+  // decoded changes, never their pixels.
+  void SetSchedule(const std::vector<std::vector<size_t>>& views_per_step);
+  // The plane at `step` of the schedule has started / finished (thread-safe).
+  void Started(size_t step);
+  void Finished(size_t step);
   // Thread-safe: a new budget, evicting what lies beyond it (photos in use stay alive with
   // their users).
   void SetBudget(size_t budget_bytes);
 
  private:
   void EvictBeyondBudget(size_t keep);  // under mutex_: the `keep` most recent always stay
+  // Under mutex_: the first step at or after the oldest plane under way that asks for `view`
+  // (SIZE_MAX: none).
+  size_t NextUse(size_t view) const;
   const Scene& scene_;
   size_t budget_, used_ = 0, decodes_ = 0;
   std::mutex mutex_;
   using Key = std::pair<size_t, int>;
   std::list<Key> lru_;
   std::map<Key, std::pair<std::shared_ptr<const Photo>, std::list<Key>::iterator>> entries_;
+  std::vector<std::vector<size_t>> steps_of_view_;  // empty: no schedule
+  std::set<size_t> under_way_;
+  size_t next_start_ = 0;
 };
 
 }  // namespace twintex
