@@ -9,11 +9,14 @@
 # Columns: wall seconds, peak RSS (MB, /usr/bin/time; for mpi2 the larger rank's), photo
 # decodes (all ranks), planes whose texel the budget coarsened, held-out PSNR/SSIM
 # (twintex eval, full resolution) and their differences to the unlimited run.
-# Usage: bash bench/scale.sh [OUT]   (SCALE_SCENES="block block4", SCALE_MODES to choose)
+# Usage: bash bench/scale.sh [OUT]   (SCALE_SCENES="block block4", SCALE_MODES to choose;
+# SCALE_REPS=N runs the modes N times, alternating, so that a slow spell of a shared machine
+# shows as one outlying row instead of one mode's figure: compare medians).
 set -euo pipefail
 source "$(dirname "$0")/common.sh"
 read -r -a SCENES <<< "${SCALE_SCENES:-block block4}"
 read -r -a MODES <<< "${SCALE_MODES:-unlimited default memory1 mpi2}"
+REPS=${SCALE_REPS:-1}
 MPIRUN=$(command -v mpirun || true)
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 
@@ -23,6 +26,7 @@ for name in "${SCENES[@]}"; do
   dir="$OUT/scenes/$name"
   extra=(); [[ $name == block4 ]] && extra=(--buildings 32)
   [[ -d "$dir" ]] || "$T" -q synth --preset block --seed 1 "${extra[@]}" --out "$dir" >&2
+  for rep in $(seq "$REPS"); do
   for mode in "${MODES[@]}"; do
     run=(); memory=()
     case $mode in
@@ -59,5 +63,6 @@ if mode != "unlimited" and os.path.exists(ref):
 print(f"{name:<7} {mode:<9} {float(secs):8.1f} {peak:8.0f} {decodes:8d} {coarsened:9d} "
       f"{e['psnr']:9.3f} {e['ssim']:9.4f} {d[0]:>9} {d[1]:>9}")
 PY
+  done
   done
 done

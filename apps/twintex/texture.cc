@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <optional>
@@ -225,8 +226,19 @@ void RegisterTexture(CLI::App* app) {
     lap("planes");
     std::optional<PhotoCache> photo_cache;  // released before the model is made
     PhotoCache& photos = photo_cache.emplace(scene, budget.photo_bytes());
+    // The photos' share grows by what the finished textures' share does not hold yet, and
+    // shrinks by what a plane larger than the planes' share borrows from it.
+    std::mutex photo_budget_mutex;
+    size_t lent_to_planes = 0, textures_unused = budget.rest_bytes();
+    auto set_photo_budget = [&](std::optional<size_t> lent, std::optional<size_t> unused) {
+      std::lock_guard lock(photo_budget_mutex);
+      if (lent) lent_to_planes = *lent;
+      if (unused) textures_unused = *unused;
+      photos.SetBudget(budget.photo_bytes() + textures_unused - lent_to_planes);
+    };
+    set_photo_budget(std::nullopt, std::nullopt);
     MemoryGate plane_gate(budget.plane_bytes(), budget.borrowable_bytes(),
-                          [&](size_t lent) { photos.SetBudget(budget.photo_bytes() - lent); });
+                          [&](size_t lent) { set_photo_budget(lent, std::nullopt); });
     prepared.memory_gate = &plane_gate;
     if (config.stitch.enabled && config.poses.enabled && stages != "atlas") {
       if (lead) RefineScenePoses(&scene, &prepared, &photos, config);
@@ -272,6 +284,7 @@ void RegisterTexture(CLI::App* app) {
     auto take = [&](size_t k, CachedPlane&& result) {
       reports[k] = std::move(result.report);
       textures.Put(k, std::move(result.texture));
+      set_photo_budget(std::nullopt, budget.rest_bytes() - textures.held_bytes());
     };
     {
       Progress progress(queue.distributed() ? fmt::format("texture: planes (rank {})", queue.rank())

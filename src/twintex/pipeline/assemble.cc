@@ -26,6 +26,11 @@ bool FinishedTextures::any_photo_textured() const {
   return std::any_of(photo_textured_.begin(), photo_textured_.end(), [](char t) { return t; });
 }
 
+size_t FinishedTextures::held_bytes() {
+  std::lock_guard lock(mutex_);
+  return held_bytes_;
+}
+
 std::vector<PlaneTexture> FinishedTextures::TakeAll(const PlaneStore& store,
                                                     const std::vector<int>& ids, int memory_cap_mb,
                                                     size_t* read_back) {

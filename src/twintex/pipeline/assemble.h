@@ -25,6 +25,8 @@ class FinishedTextures {
   // Whether position k has a photo texture.
   bool photo_textured(size_t k) const { return photo_textured_[k] != 0; }
   bool any_photo_textured() const;
+  // Bytes held in memory (at most the budget).
+  size_t held_bytes();
   // Every texture, those not held read back from `store` (`ids[k]` is position k's plane id);
   // the number read back in `read_back`. InputError when one went missing.
   std::vector<PlaneTexture> TakeAll(const PlaneStore& store, const std::vector<int>& ids,
