@@ -287,8 +287,12 @@ void RegisterTexture(CLI::App* app) {
       set_photo_budget(std::nullopt, budget.rest_bytes() - textures.held_bytes());
     };
     {
-      Progress progress(queue.distributed() ? fmt::format("texture: planes (rank {})", queue.rank())
-                                            : std::string("texture: planes"),
+      // Under MPI each rank counts the planes handed out to all ranks (the shared queue's
+      // position): its own share alone made the ETA as many times too long as there are ranks.
+      Progress progress(queue.distributed()
+                            ? fmt::format("texture: planes handed out to {} ranks (rank {})",
+                                          queue.size(), queue.rank())
+                            : std::string("texture: planes"),
                         todo.size(), "planes");
       // The largest plane first (it starts at once instead of ending the run alone on one
       // core), then planes that share photos with those just before (the photo cache serves
@@ -303,6 +307,7 @@ void RegisterTexture(CLI::App* app) {
           size_t(0), todo.size(),
           [&](size_t) {
             const std::optional<size_t> next = queue.Next();
+            if (queue.distributed()) progress.Reach(next ? *next + 1 : todo.size());
             if (!next) return;  // another rank took the rest
             const size_t k = order[*next];
             handled[k] = 1;
@@ -311,7 +316,7 @@ void RegisterTexture(CLI::App* app) {
             if (cached) {
               take(k, std::move(*cached));
               ++reused;
-              progress.Step();
+              if (!queue.distributed()) progress.Step();
               return;
             }
             if (stages == "atlas")
@@ -325,7 +330,7 @@ void RegisterTexture(CLI::App* app) {
             CachedPlane finished{std::move(result.texture), std::move(result.report)};
             store.Write(plane.id, finished);
             take(k, std::move(finished));
-            progress.Step();
+            if (!queue.distributed()) progress.Step();
           },
           tbb::simple_partitioner());
     }

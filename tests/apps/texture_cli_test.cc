@@ -1,4 +1,5 @@
 // twintex texture end to end on a small synthetic building.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -271,6 +272,14 @@ TEST_F(TextureCliTest, MpiRanksGiveTheSameModelAsOneProcess) {
   }
   EXPECT_EQ(planes, double(report["planes"].size()));
   ExpectSameModelFiles(whole, job);
+  // Progress counts the planes handed out to both ranks: each rank's last line says all were.
+  const std::string log = test::ReadText(*dir_ / "mpi.log");
+  const size_t n = report["planes"].size();
+  for (int rank : {0, 1})
+    EXPECT_NE(log.find(fmt::format("[texture: planes handed out to 2 ranks (rank {})] {}/{} planes",
+                                   rank, n, n)),
+              std::string::npos)
+        << log;
 #endif
 }
 

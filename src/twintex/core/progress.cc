@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 
@@ -38,11 +39,22 @@ Progress::~Progress() { Finish(); }
 void Progress::Step(size_t n) {
   std::lock_guard<std::mutex> lock(mutex_);
   done_ += n;
+  PrintNowAndThen();
+}
+
+void Progress::PrintNowAndThen() {
   const auto now = std::chrono::steady_clock::now();
   if (done_ >= total_ || now - last_print_ > std::chrono::milliseconds(250)) {
     last_print_ = now;
     Print(false);
   }
+}
+
+void Progress::Reach(size_t done) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (done <= done_) return;
+  done_ = std::min(done, total_);
+  PrintNowAndThen();
 }
 
 void Progress::Finish() {

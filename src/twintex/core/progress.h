@@ -18,10 +18,13 @@ class Progress {
   Progress(std::string stage, size_t total, std::string unit = "");
   ~Progress();
   void Step(size_t n = 1);
+  // At least `done` of the total are done (a count kept elsewhere, e.g. by all MPI ranks).
+  void Reach(size_t done);
   void Finish();
 
  private:
   void Print(bool final_line);
+  void PrintNowAndThen();  // under mutex_: at most every 250 ms, and the last step
   std::string stage_, unit_;
   size_t total_, done_ = 0;
   std::chrono::steady_clock::time_point start_, last_print_;
