@@ -30,8 +30,13 @@ Level MakeLevel(const cv::Mat& image, const cv::Mat& known, const cv::Mat& hole)
 
 class OffsetField {
  public:
-  OffsetField(Level* level, int patch, int step, double coherence)
-      : l_(*level), half_(patch / 2), step_(step), coherence_(coherence) {}
+  // `sources`: the image the source patches are read from (the level's own by default).
+  OffsetField(Level* level, int patch, int step, double coherence, const cv::Mat* sources = nullptr)
+      : l_(*level),
+        sources_(sources ? *sources : level->image),
+        half_(patch / 2),
+        step_(step),
+        coherence_(coherence) {}
 
   bool ValidSource(cv::Point p, cv::Point o) const {
     const int x = p.x + o.x, y = p.y + o.y;
@@ -49,7 +54,7 @@ class OffsetField {
       if (y < 0 || y >= H || sy < 0 || sy >= H) continue;
       const uchar* f = l_.filled.ptr<uchar>(y);
       const uchar* a = l_.image.ptr<uchar>(y);
-      const uchar* b = l_.image.ptr<uchar>(sy);
+      const uchar* b = sources_.ptr<uchar>(sy);
       for (int dx = -half_; dx <= half_; dx += step_) {
         const int x = p.x + dx, sx = x + o.x;
         if (x < 0 || x >= W || sx < 0 || sx >= W || !f[x]) continue;
@@ -86,6 +91,7 @@ class OffsetField {
 
  private:
   Level& l_;
+  const cv::Mat& sources_;
   int half_, step_;
   double coherence_;
 };
@@ -179,10 +185,13 @@ void Sweep(Level* level_io, const std::vector<cv::Point>& candidates, bool coars
     // so no band reads pixels another is writing, and the result does not depend on timing.
     const bool forward = (it / 2) % 2 == 0;
     const int parity = it % 2;
+    // Source patches lie anywhere, also over hole pixels another band is filling: they are
+    // read from the image as it was before this phase.
+    const cv::Mat sources = level.image.clone();
     tbb::parallel_for(0, (bands + 1 - parity) / 2, [&](int half_band) {
       const int band = 2 * half_band + parity;
       std::mt19937 brng(o.seed * 7919u + static_cast<unsigned>(lev * 1000 + (it / 2) * 37 + band));
-      OffsetField field(&level, o.patch, step, o.coherence);
+      OffsetField field(&level, o.patch, step, o.coherence, &sources);
       const int y0 = band * rows / bands, y1 = (band + 1) * rows / bands;
       const int dir = forward ? 1 : -1;
       for (int yy = 0; yy < y1 - y0; ++yy) {
