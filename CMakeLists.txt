@@ -47,6 +47,13 @@ option(TWINTEX_WITH_MPI "Build the MPI plane queue when MPI is found" ON)
 if(TWINTEX_WITH_MPI)
   find_package(MPI COMPONENTS CXX)
 endif()
+# MMRP diffusion inpainting (inpaint/mmrp_model, docs/inpainting.md): the denoiser runs under
+# libtorch (Debian's libtorch-dev, CPU); another libtorch (e.g. with CUDA) via Torch_DIR.
+# Without it everything builds, and `inpaint.backend: mmrp` ends with a clear error.
+option(TWINTEX_WITH_TORCH "Build the MMRP backend against libtorch when it is found" ON)
+if(TWINTEX_WITH_TORCH)
+  find_package(Torch CONFIG QUIET)
+endif()
 # SHA-256 of the resume cache's keys (io/content_key): stable across builds, unlike std::hash.
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 # libmaxflow-dev (graph-cut seams, §5.2) ships no CMake package.

@@ -1,6 +1,9 @@
 // Inpainting benchmark (issue #6): known regions of real facades masked with realistic holes,
 // filled by each backend, measured inside the hole against the truth. Prints a table.
-//   bench_inpaint [--images N] [--backends structure,telea,shiftmap] [--speed] [EXTRA.png ...]
+//   bench_inpaint [--images N] [--backends structure,telea,shiftmap,mmrp,mmrp-plain] [--speed]
+//                 [--mmrp-steps N --mmrp-jump J --mmrp-resamplings R --mmrp-model M] [EXTRA.png
+//                 ...]
+// mmrp-plain is the mmrp backend without MMNI (plain RePaint).
 // cmp-facade images come from ../shared/datasets; EXTRA images are added as they are, and an
 // EXTRA folder of `twintex texture --debug` pictures adds its two largest, almost fully observed,
 // rectified plane textures (bench/inpaint.sh does this for castle-P19 and herz-jesu-P8).
@@ -81,6 +84,17 @@ struct Sum {
   }
 };
 
+InpaintOptions Options(const std::string& name, const StructureInpaintOptions& structure,
+                       const MmrpOptions& mmrp) {
+  InpaintOptions o;
+  o.backend = name == "mmrp-plain" ? "mmrp" : name;
+  o.structure = structure;
+  o.mmrp = mmrp;
+  o.mmrp.mmni = name != "mmrp-plain";
+  if (const std::string e = o.Check(); !e.empty()) throw std::runtime_error(e);
+  return o;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -90,6 +104,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> backends = {"structure", "telea", "shiftmap"};
   std::vector<fs::path> files;
   StructureInpaintOptions structure;  // --patch, --coherence, --coarse, --label-cycles ...: tuning
+  MmrpOptions mmrp;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--images" && i + 1 < argc)
@@ -112,6 +127,14 @@ int main(int argc, char** argv) {
       structure.offsets.count = std::stoi(argv[++i]);
     else if (a == "--label-cycles" && i + 1 < argc)
       structure.label_cycles = std::stoi(argv[++i]);
+    else if (a == "--mmrp-steps" && i + 1 < argc)
+      mmrp.steps = std::stoi(argv[++i]);
+    else if (a == "--mmrp-jump" && i + 1 < argc)
+      mmrp.jump_length = std::stoi(argv[++i]);
+    else if (a == "--mmrp-resamplings" && i + 1 < argc)
+      mmrp.resamplings = std::stoi(argv[++i]);
+    else if (a == "--mmrp-model" && i + 1 < argc)
+      mmrp.model = argv[++i];
     else if (a == "--speed")
       speed = true;
     else if (a == "--dump" && i + 1 < argc)
@@ -165,12 +188,10 @@ int main(int argc, char** argv) {
       const cv::Mat known = hole == 0;
       const std::vector<double> directions = DetectLineDirections(truth, known);
       for (const std::string& b : backends) {
-        InpaintOptions o;
-        o.backend = b;
-        o.structure = structure;
+        const InpaintOptions o = Options(b, structure, mmrp);
         const auto start = std::chrono::steady_clock::now();
-        const InpaintResult r =
-            Inpaint(truth, known, o, b == "structure" ? directions : std::vector<double>{});
+        const InpaintResult r = Inpaint(
+            truth, known, o, b != "telea" && b != "shiftmap" ? directions : std::vector<double>{});
         const double s =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         const InpaintMetrics m = MeasureInpainting(r.image, truth, hole);
@@ -197,15 +218,16 @@ int main(int argc, char** argv) {
                cv::INTER_CUBIC);
     cv::Mat hole(big.size(), CV_8UC1, cv::Scalar(0));
     hole(cv::Rect(512, 600, 1122, 1122)).setTo(255);  // 30.0 % of the area
-    InpaintOptions o;
     const std::vector<double> directions = DetectLineDirections(big, hole == 0);
-    const auto start = std::chrono::steady_clock::now();
-    const InpaintResult r = Inpaint(big, hole == 0, o, directions);
-    const double s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    fmt::print(
-        "speed: structure, 2048x2048, hole {:.1f} %: {:.2f} s (line detection included: no)\n",
-        100.0 * cv::countNonZero(hole) / hole.total(), s);
+    for (const std::string& b : backends) {
+      if (b == "telea" || b == "shiftmap") continue;
+      const auto start = std::chrono::steady_clock::now();
+      const InpaintResult r = Inpaint(big, hole == 0, Options(b, structure, mmrp), directions);
+      const double s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      fmt::print("speed: {}, 2048x2048, hole {:.1f} %: {:.2f} s (line detection included: no)\n", b,
+                 100.0 * cv::countNonZero(hole) / hole.total(), s);
+    }
   }
   return 0;
 }

@@ -31,5 +31,6 @@ void RegisterSynth(CLI::App* app);
 void RegisterEval(CLI::App* app);
 void RegisterTexture(CLI::App* app);
 void RegisterInpaint(CLI::App* app);
+void RegisterDataset(CLI::App* app);
 
 }  // namespace twintex::cli

@@ -20,6 +20,8 @@ struct InpaintArgs {
   fs::path image, mask, out;
   std::string backend = "structure";
   std::string lines = "auto";
+  MmrpOptions mmrp;
+  bool plain_repaint = false;
 };
 
 }  // namespace
@@ -31,8 +33,16 @@ void RegisterInpaint(CLI::App* app) {
   cmd->add_option("--mask", a->mask, "Mask: white = keep, black = fill (as the authors' release)")
       ->required();
   cmd->add_option("--out", a->out, "Output image (PNG/JPEG/TIFF; written atomically)")->required();
-  cmd->add_option("--backend", a->backend, "structure (default) | telea | shiftmap")
-      ->check(CLI::IsMember({"structure", "telea", "shiftmap"}));
+  cmd->add_option("--backend", a->backend, "structure (default) | mmrp | telea | shiftmap")
+      ->check(CLI::IsMember({"structure", "mmrp", "telea", "shiftmap"}));
+  cmd->add_option("--model", a->mmrp.model,
+                  "mmrp: TorchScript model (default: $TWINTEX_MMRP_MODEL, else the shipped one)");
+  cmd->add_option("--steps", a->mmrp.steps, "mmrp: respaced diffusion steps (default 250)");
+  cmd->add_option("--jump-length", a->mmrp.jump_length, "mmrp: RePaint jump length (default 10)");
+  cmd->add_option("--resamplings", a->mmrp.resamplings,
+                  "mmrp: RePaint resamplings per jump (default 10; 1: none)");
+  cmd->add_option("--seed", a->mmrp.seed, "mmrp: random seed (default 1)");
+  cmd->add_flag("--no-mmni", a->plain_repaint, "mmrp: plain RePaint, without MMNI");
   cmd->add_option("--lines", a->lines,
                   "Principal line directions for structure: auto (detected), none, or a file of "
                   "segments 'x1 y1 x2 y2' per line");
@@ -52,8 +62,11 @@ void RegisterInpaint(CLI::App* app) {
       throw InputError(a->out, "unsupported output format '" + ext + "'");
     InpaintOptions options;
     options.backend = a->backend;
+    options.mmrp = a->mmrp;
+    options.mmrp.mmni = !a->plain_repaint;
+    if (const std::string e = options.Check(); !e.empty()) throw CLI::ValidationError(e);
     std::vector<double> directions;
-    if (a->backend == "structure") {
+    if (a->backend == "structure" || a->backend == "mmrp") {
       if (a->lines == "auto")
         directions = DetectLineDirections(image, known);
       else if (a->lines != "none")
@@ -71,6 +84,9 @@ void RegisterInpaint(CLI::App* app) {
                  a->backend == "structure"
                      ? fmt::format(" ({} candidate shifts, {} parts, directions {})",
                                    r.structure.offsets.size(), r.structure.parts, directions.size())
+                 : a->backend == "mmrp"
+                     ? fmt::format(" ({} windows, {} model evaluations, downscale {:.1f})",
+                                   r.mmrp.windows, r.mmrp.model_evaluations, r.mmrp.max_downscale)
                      : "");
   });
 }

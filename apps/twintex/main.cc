@@ -53,6 +53,7 @@ int main(int argc, char** argv) {
   twintex::cli::RegisterSynth(&app);
   twintex::cli::RegisterEval(&app);
   twintex::cli::RegisterInpaint(&app);
+  twintex::cli::RegisterDataset(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

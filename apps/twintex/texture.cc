@@ -266,7 +266,11 @@ void RegisterTexture(CLI::App* app) {
     }
     // The output folder: OUT/work/ holds per-plane results (kept for resuming); the model files
     // appear in OUT only when complete.
-    const PlaneStore store(a->out / "work", PlaneStoreKey(scene, input, excluded, a->config));
+    std::vector<fs::path> model_files;
+    if (config.inpaint_enabled && config.inpaint.backend == "mmrp")
+      model_files.push_back(MmrpModelPath(config.inpaint.mmrp));
+    const PlaneStore store(a->out / "work",
+                           PlaneStoreKey(scene, input, excluded, a->config, model_files));
     const fs::path& work = store.dir();
     OutputFolderGuard out_guard(a->out, /*shared=*/!a->shard.empty() || queue.distributed());
     if (lead) store.Create();

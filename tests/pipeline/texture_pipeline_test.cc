@@ -5,6 +5,7 @@
 #include <opencv2/core.hpp>
 
 #include "test_util.h"
+#include "twintex/inpaint/mmrp.h"
 #include "twintex/scene/scene_loader.h"
 #include "twintex/synth/synth_scene.h"
 
@@ -74,6 +75,43 @@ TEST_F(TexturePipelineTest, APlaneTexturedAloneIsDeterministic) {
   const PlaneResult after = TexturePlane(prepared, wall, config, &fresh);
   EXPECT_TRUE(SameBytes(first.texture.image, after.texture.image));
   EXPECT_TRUE(SameBytes(first.texture.observed, after.texture.observed));
+}
+
+// inpaint.backend mmrp fills what no photo observed and nothing else: the same plane textured
+// with the structure backend has the same observed texels, bytes and unobserved mask.
+TEST_F(TexturePipelineTest, MmrpInpaintingFillsOnlyWhatNoPhotoObserved) {
+  if (!MmrpAvailable()) GTEST_SKIP() << "built without libtorch";
+  Scene scene = LoadScene(ResolveSceneFolder(dir_->path()));
+  TextureConfig config;
+  config.stitch.enabled = false;
+  const PreparedScene prepared =
+      PrepareScene(scene, nullptr, std::vector<bool>(scene.views.size(), false), config);
+  PhotoCache photos(scene, size_t(512) << 20);
+  for (size_t i = 0; i < prepared.planes.size(); ++i) {
+    const PlaneResult structure = TexturePlane(prepared, i, config, &photos);
+    if (!structure.photo_textured() || structure.report["inpaint"].value("filled_texels", 0) == 0)
+      continue;
+    TextureConfig with_mmrp = config;
+    with_mmrp.inpaint.backend = "mmrp";
+    with_mmrp.inpaint.mmrp.steps = 6, with_mmrp.inpaint.mmrp.jump_length = 2;
+    with_mmrp.inpaint.mmrp.resamplings = 2;
+    const PlaneResult mmrp = TexturePlane(prepared, i, with_mmrp, &photos);
+    EXPECT_EQ(mmrp.report["inpaint"]["backend"], "mmrp");
+    EXPECT_EQ(mmrp.report["inpaint"]["filled_texels"],
+              structure.report["inpaint"]["filled_texels"]);
+    EXPECT_GE(mmrp.report["inpaint"]["mmrp"]["windows"].get<int>(), 1);
+    EXPECT_TRUE(SameBytes(mmrp.texture.inpainted, structure.texture.inpainted));
+    const cv::Mat kept = mmrp.texture.inpainted == 0;
+    cv::Mat a, b;
+    mmrp.texture.image.copyTo(a, kept);
+    structure.texture.image.copyTo(b, kept);
+    EXPECT_TRUE(SameBytes(a, b)) << "changed a texel that was not inpainted";
+    cv::Mat in_hole;
+    cv::absdiff(mmrp.texture.image, structure.texture.image, in_hole);
+    EXPECT_GT(cv::countNonZero(cv::Mat(in_hole.reshape(1) != 0)), 0);
+    return;
+  }
+  GTEST_SKIP() << "no plane of the small building has unobserved texels";
 }
 
 // An excluded view is never a candidate of any plane.

@@ -17,16 +17,19 @@ namespace twintex {
 
 InpaintBackend ParseInpaintBackend(const std::string& name) {
   if (name == "structure") return InpaintBackend::kStructure;
+  if (name == "mmrp") return InpaintBackend::kMmrp;
   if (name == "telea") return InpaintBackend::kTelea;
   if (name == "shiftmap") return InpaintBackend::kShiftmap;
   throw std::invalid_argument("unknown inpainting backend '" + name +
-                              "' (structure, telea, shiftmap)");
+                              "' (structure, mmrp, telea, shiftmap)");
 }
 
 std::string ToString(InpaintBackend b) {
   switch (b) {
     case InpaintBackend::kStructure:
       return "structure";
+    case InpaintBackend::kMmrp:
+      return "mmrp";
     case InpaintBackend::kTelea:
       return "telea";
     case InpaintBackend::kShiftmap:
@@ -40,6 +43,12 @@ std::string InpaintOptions::Check() const {
     ParseInpaintBackend(backend);
   } catch (const std::invalid_argument& e) {
     return std::string("inpaint.backend: ") + e.what();
+  }
+  if (backend == "mmrp") {
+    if (!MmrpAvailable())
+      return "inpaint.backend: mmrp needs libtorch, and this build has none (install "
+             "libtorch-dev with scripts/install-deps.sh and rebuild)";
+    if (std::string e = mmrp.Check(); !e.empty()) return e;
   }
   if (!(telea_radius > 0)) return "inpaint.telea_radius must be positive";
   if (structure.patch < 3 || structure.patch % 2 == 0) return "inpaint.patch must be odd and >= 3";
@@ -118,6 +127,9 @@ InpaintResult Inpaint(const cv::Mat& image, const cv::Mat& known_in, const Inpai
     switch (ParseInpaintBackend(o.backend)) {
       case InpaintBackend::kStructure:
         r.image = InpaintStructure(image, known, directions, o.structure, &r.structure, hole);
+        break;
+      case InpaintBackend::kMmrp:
+        r.image = InpaintMmrp(image, known, hole, directions, o.mmrp, &r.mmrp);
         break;
       case InpaintBackend::kTelea:
         // Everything unknown is filled (so that texels outside `fill` do not act as sources).

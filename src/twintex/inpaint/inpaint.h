@@ -1,25 +1,28 @@
 // Inpainting of the texels no photo observed (paper §5.3). Backends: `structure` (ours, the
-// default: structure_inpaint), and the baselines `telea` (OpenCV, Telea 2004) and `shiftmap`
-// (OpenCV xphoto, He and Sun 2012). The known region is always returned unchanged.
+// default: structure_inpaint), `mmrp` (the paper's diffusion inpainting: mmrp), and the baselines
+// `telea` (OpenCV, Telea 2004) and `shiftmap` (OpenCV xphoto, He and Sun 2012). The known region is
+// always returned unchanged.
 #pragma once
 
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
+#include "twintex/inpaint/mmrp.h"
 #include "twintex/inpaint/structure_inpaint.h"
 #include "twintex/lines/line_segment.h"
 
 namespace twintex {
 
-enum class InpaintBackend { kStructure, kTelea, kShiftmap };
+enum class InpaintBackend { kStructure, kMmrp, kTelea, kShiftmap };
 InpaintBackend ParseInpaintBackend(const std::string& name);  // throws std::invalid_argument
 std::string ToString(InpaintBackend backend);
 
 struct InpaintOptions {
-  std::string backend = "structure";  // inpaint.backend: structure | telea | shiftmap
+  std::string backend = "structure";  // inpaint.backend: structure | mmrp | telea | shiftmap
   double telea_radius = 5;            // px
   StructureInpaintOptions structure;
+  MmrpOptions mmrp;
   std::string Check() const;
 };
 
@@ -35,11 +38,12 @@ struct InpaintResult {
   cv::Mat image;
   double seconds = 0;
   StructureInpaintReport structure;  // for the structure backend
+  MmrpReport mmrp;                   // for the mmrp backend
 };
 
 // `image` 8-bit BGR, `known` 8-bit (non-zero: keep, and the only source). `directions`: for
-// `structure` (may be empty). `fill`: the texels to fill (default: all that are not known);
-// everything else is returned unchanged.
+// `structure` and MMNI (may be empty). `fill`: the texels to fill (default: all that are not
+// known); everything else is returned unchanged.
 InpaintResult Inpaint(const cv::Mat& image, const cv::Mat& known, const InpaintOptions& options,
                       const std::vector<double>& directions = {}, const cv::Mat& fill = {});
 

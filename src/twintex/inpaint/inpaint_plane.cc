@@ -21,8 +21,9 @@ nlohmann::json InpaintPlaneTexture(PlaneTexture* t, const InpaintOptions& o) {
     r["skipped"] = "no observed texel to fill from";
     return r;
   }
-  const std::vector<double> directions =
-      o.backend == "structure" ? DetectLineDirections(t->image, known) : std::vector<double>{};
+  const std::vector<double> directions = o.backend == "structure" || o.backend == "mmrp"
+                                             ? DetectLineDirections(t->image, known)
+                                             : std::vector<double>{};
   const InpaintResult result = Inpaint(t->image, known, o, directions, hole);
   t->image = result.image;
   t->inpainted = hole;
@@ -37,6 +38,12 @@ nlohmann::json InpaintPlaneTexture(PlaneTexture* t, const InpaintOptions& o) {
                       {"parts", result.structure.parts},
                       {"label_energy_before", result.structure.label_energy_before},
                       {"label_energy_after", result.structure.label_energy_after}};
+  if (o.backend == "mmrp")
+    r["mmrp"] = {{"model", MmrpModelPath(o.mmrp)},
+                 {"windows", result.mmrp.windows},
+                 {"model_evaluations", result.mmrp.model_evaluations},
+                 {"max_downscale", result.mmrp.max_downscale},
+                 {"mmni", o.mmrp.mmni}};
   return r;
 }
 

@@ -7,7 +7,8 @@ namespace twintex {
 namespace fs = std::filesystem;
 
 std::string PlaneStoreKey(const Scene& scene, const SceneInput& input,
-                          const std::vector<bool>& excluded, const fs::path& config_file) {
+                          const std::vector<bool>& excluded, const fs::path& config_file,
+                          const std::vector<fs::path>& more_inputs) {
   ContentKey key;
   key.AddExecutable();
   key.Add(config_file.empty() ? std::string("defaults") : ReadFileBytes(config_file, true));
@@ -19,6 +20,7 @@ std::string PlaneStoreKey(const Scene& scene, const SceneInput& input,
   key.AddFile(scene.mesh_path);
   key.Add("occluders");
   if (!input.occluder_mesh.empty()) key.AddFile(input.occluder_mesh);
+  for (const fs::path& f : more_inputs) key.Add("input"), key.AddFile(f);
   return key.Hex();
 }
 

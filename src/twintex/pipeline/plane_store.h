@@ -17,10 +17,12 @@ namespace twintex {
 
 // What the per-plane results depend on: the twintex build, the configuration file's bytes (the
 // defaults when none), the excluded views and every input file (calibration, each photo, proxy,
-// occluder mesh) by path, size and modification time; as hex of a SHA-256 digest.
+// occluder mesh, and `more_inputs`: the MMRP model when it inpaints) by path, size and
+// modification time; as hex of a SHA-256 digest.
 std::string PlaneStoreKey(const Scene& scene, const SceneInput& input,
                           const std::vector<bool>& excluded,
-                          const std::filesystem::path& config_file);
+                          const std::filesystem::path& config_file,
+                          const std::vector<std::filesystem::path>& more_inputs = {});
 
 class PlaneStore {
  public:

@@ -195,6 +195,18 @@ TextureConfig ParseTextureConfig(std::string_view yaml, const fs::path& path) {
     get("illumination", "local_sigma", &c.stitch.illumination.local_sigma);
     get("inpaint", "enabled", &c.inpaint_enabled);
     get("inpaint", "backend", &c.inpaint.backend);
+    MmrpOptions& m = c.inpaint.mmrp;
+    get("inpaint", "mmrp_model", &m.model);
+    get("inpaint", "mmrp_steps", &m.steps);
+    get("inpaint", "mmrp_jump_length", &m.jump_length);
+    get("inpaint", "mmrp_resamplings", &m.resamplings);
+    get("inpaint", "mmrp_context", &m.context);
+    get("inpaint", "mmrp_seed", &m.seed);
+    get("inpaint", "mmni", &m.mmni);
+    get("inpaint", "mmni_parts", &m.mmni_parts);
+    get("inpaint", "mmni_mu_max", &m.mmni_mu_max);
+    get("inpaint", "mmni_sigma_min", &m.mmni_sigma_min);
+    get("inpaint", "mmni_sigma_max", &m.mmni_sigma_max);
     LineOptions& l = c.stitch.lines;
     get("lines", "detector", &l.detector);
     get("lines", "reference_size", &l.reference_size);
@@ -222,6 +234,11 @@ TextureConfig ParseTextureConfig(std::string_view yaml, const fs::path& path) {
        {c.planes.Check(), c.views.Check(), c.occluders.Check(), c.select.Check(), c.stitch.Check(),
         c.poses.Check(), c.atlas.Check(), c.inpaint.Check()})
     if (!p.empty()) throw InputError(path, p);
+  MmrpOptions& mmrp = c.inpaint.mmrp;
+  if (!mmrp.model.empty() && fs::path(mmrp.model).is_relative() && !path.empty())
+    mmrp.model = (path.parent_path() / mmrp.model).string();  // as written in the file
+  // A model that cannot be read ends the run before any work, naming the model file.
+  if (c.inpaint_enabled && c.inpaint.backend == "mmrp") LoadMmrpModel(MmrpModelPath(mmrp));
   return c;
 }
 

@@ -1,0 +1,1 @@
+"""twintex's MMRP tooling: the denoising UNet, its diffusion schedule, TorchScript export."""

@@ -1,0 +1,254 @@
+#include "twintex/inpaint/mmrp.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "test_util.h"
+#include "twintex/inpaint/inpaint.h"
+
+namespace twintex {
+namespace {
+
+// The exact denoiser of a distribution with one image: eps = (x_t - sqrt(acp) I) / sqrt(1 - acp).
+// RePaint with it must return I in the hole, whatever the noise: a test of the schedule, the
+// respacing, the posterior and the re-injection together.
+class OneImageModel : public EpsModel {
+ public:
+  OneImageModel(std::vector<float> image, int size, bool learn_sigma, double scale = 1)
+      : image_(std::move(image)), scale_(scale) {
+    info_.image_size = size;
+    info_.learn_sigma = learn_sigma;
+    full_ = DiffusionSchedule::Make("linear", 1000, 1000);
+  }
+  const MmrpModelInfo& info() const override { return info_; }
+  void Predict(const std::vector<float>& x, double t, std::vector<float>* eps,
+               std::vector<float>* v) const override {
+    const double acp = full_.alphas_cumprod[static_cast<int>(t)];
+    eps->resize(x.size());
+    for (size_t i = 0; i < x.size(); ++i)
+      (*eps)[i] = float(scale_ * (x[i] - std::sqrt(acp) * image_[i]) / std::sqrt(1 - acp));
+    if (info_.learn_sigma)
+      v->assign(x.size(), 0.f);
+    else
+      v->clear();
+  }
+
+ private:
+  std::vector<float> image_;
+  double scale_;
+  MmrpModelInfo info_;
+  DiffusionSchedule full_;
+};
+
+std::vector<float> Gradient(int S) {
+  std::vector<float> img(3 * S * S);
+  for (int c = 0; c < 3; ++c)
+    for (int y = 0; y < S; ++y)
+      for (int x = 0; x < S; ++x)
+        img[(c * S + y) * S + x] = -0.8f + 1.6f * float((x + 2 * y + 17 * c) % S) / S;
+  return img;
+}
+
+TEST(MmrpTest, RespacedScheduleKeepsTheCumulativeAlphas) {
+  const DiffusionSchedule full = DiffusionSchedule::Make("linear", 1000, 1000);
+  ASSERT_EQ(full.betas.size(), 1000u);
+  EXPECT_NEAR(full.betas.front(), 1e-4, 1e-12);
+  EXPECT_NEAR(full.betas.back(), 0.02, 1e-12);
+  for (const std::string schedule : {"linear", "cosine"}) {
+    const DiffusionSchedule a = DiffusionSchedule::Make(schedule, 1000, 1000);
+    const DiffusionSchedule s = DiffusionSchedule::Make(schedule, 1000, 250);
+    ASSERT_EQ(s.betas.size(), 250u);
+    EXPECT_EQ(s.timestep_map.front(), 0);
+    EXPECT_EQ(s.timestep_map.back(), 999);
+    double cumprod = 1;
+    for (size_t k = 0; k < s.betas.size(); ++k) {
+      cumprod *= 1 - s.betas[k];
+      EXPECT_NEAR(cumprod, a.alphas_cumprod[s.timestep_map[k]], 1e-9);
+      EXPECT_NEAR(s.alphas_cumprod[k], cumprod, 1e-9);
+    }
+  }
+  EXPECT_THROW(DiffusionSchedule::Make("quadratic", 1000, 10), std::invalid_argument);
+}
+
+TEST(MmrpTest, RePaintTimesGoBackAndForthAsTheSchedule) {
+  for (auto [T, J, R] : {std::tuple{250, 10, 10}, std::tuple{20, 5, 3}, std::tuple{30, 10, 1}}) {
+    const std::vector<int> t = RePaintTimes(T, J, R);
+    EXPECT_EQ(t.front(), T - 1);
+    EXPECT_EQ(t.back(), -1);
+    int down = 0, up = 0;
+    for (size_t i = 1; i < t.size(); ++i) {
+      ASSERT_EQ(std::abs(t[i] - t[i - 1]), 1);
+      (t[i] < t[i - 1] ? down : up)++;
+    }
+    // Jumps at 0, J, ... below T - J, each (R - 1) times J steps up and down again.
+    const int jumps = (T - J + J - 1) / J;
+    EXPECT_EQ(up, jumps * (R - 1) * J);
+    EXPECT_EQ(down, T + up);
+  }
+  // The authors' schedule: 2410 denoising steps (model evaluations).
+  const std::vector<int> t = RePaintTimes(250, 10, 10);
+  int down = 0;
+  for (size_t i = 1; i < t.size(); ++i) down += t[i] < t[i - 1];
+  EXPECT_EQ(down, 2410);
+}
+
+TEST(MmrpTest, MmniPartsAreStripesAlongTheSecondDirection) {
+  cv::Mat hole(40, 60, CV_8UC1, cv::Scalar(0));
+  hole(cv::Rect(10, 5, 40, 30)).setTo(255);
+  // Horizontal lines first, vertical second: the stripes are columns.
+  const cv::Mat labels = MmniPartLabels(hole, {0.0, M_PI / 2}, 4);
+  std::vector<int> width(4, 0);
+  for (int x = 10; x < 50; ++x) {
+    const int l = labels.at<int>(5, x);
+    ASSERT_GE(l, 0);
+    for (int y = 5; y < 35; ++y) ASSERT_EQ(labels.at<int>(y, x), l);
+    ++width[l];
+  }
+  for (int w : width) EXPECT_EQ(w, 10);
+  EXPECT_EQ(labels.at<int>(0, 0), -1);
+  // A tilted second direction: every part present, the borders along it.
+  const cv::Mat tilted = MmniPartLabels(hole, {0.0, M_PI / 3}, 3);
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(tilted, &lo, &hi, nullptr, nullptr, hole);
+  EXPECT_EQ(lo, 0);
+  EXPECT_EQ(hi, 2);
+}
+
+TEST(MmrpTest, ExactDenoiserRestoresTheImageInTheHole) {
+  const int S = 16;
+  const std::vector<float> truth = Gradient(S);
+  std::vector<uint8_t> known(S * S, 1);
+  cv::Mat hole(S, S, CV_8UC1, cv::Scalar(0));
+  for (int y = 4; y < 12; ++y)
+    for (int x = 3; x < 13; ++x) known[y * S + x] = 0, hole.at<uchar>(y, x) = 255;
+  std::vector<float> known_x = truth;
+  for (size_t i = 0; i < known.size(); ++i)
+    if (!known[i])
+      for (int c = 0; c < 3; ++c) known_x[c * S * S + i] = 0;  // the hole's content is unknown
+  for (bool learn_sigma : {false, true})
+    for (bool mmni : {false, true}) {
+      const OneImageModel model(truth, S, learn_sigma);
+      MmrpOptions o;
+      o.steps = 50, o.jump_length = 5, o.resamplings = 3, o.mmni = mmni;
+      RePaintStats stats;
+      const std::vector<float> x =
+          RePaint(model, known_x, known, MmniPartLabels(hole, {}, 3), o, &stats);
+      EXPECT_EQ(stats.model_evaluations, 50 + 9 * 2 * 5);
+      double worst = 0;
+      for (size_t i = 0; i < x.size(); ++i)
+        worst = std::max(worst, double(std::abs(x[i] - truth[i])));
+      EXPECT_LT(worst, 1e-4) << "learn_sigma " << learn_sigma << " mmni " << mmni;
+    }
+}
+
+TEST(MmrpTest, SamplerIsDeterministicForASeed) {
+  const int S = 16;
+  std::vector<uint8_t> known(S * S, 1);
+  cv::Mat hole(S, S, CV_8UC1, cv::Scalar(0));
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < S; ++x) known[y * S + x] = 0, hole.at<uchar>(y, x) = 255;
+  // A denoiser that is off (eps too small): the result depends on the noise drawn.
+  const OneImageModel model(Gradient(S), S, false, 0.7);
+  MmrpOptions o;
+  o.steps = 20, o.jump_length = 5, o.resamplings = 2;
+  const cv::Mat parts = MmniPartLabels(hole, {}, 4);
+  const std::vector<float> a = RePaint(model, Gradient(S), known, parts, o);
+  const std::vector<float> b = RePaint(model, Gradient(S), known, parts, o);
+  EXPECT_EQ(a, b);
+  o.seed = 2;
+  const std::vector<float> c = RePaint(model, Gradient(S), known, parts, o);
+  EXPECT_NE(a, c);
+  // The known region is the input's, exactly.
+  for (int y = 8; y < S; ++y)
+    for (int x = 0; x < S; ++x) EXPECT_EQ(c[y * S + x], Gradient(S)[y * S + x]);
+}
+
+TEST(MmrpTest, BackendNeedsLibtorchOrSaysSo) {
+  InpaintOptions o;
+  o.backend = "mmrp";
+  if (MmrpAvailable()) {
+    EXPECT_EQ(o.Check(), "");
+  } else {
+    EXPECT_NE(o.Check().find("libtorch"), std::string::npos) << o.Check();
+  }
+  test::TempDir dir;
+  cv::Mat image(32, 32, CV_8UC3, cv::Scalar(90, 120, 150)), mask(32, 32, CV_8UC1, cv::Scalar(255));
+  mask(cv::Rect(8, 8, 10, 10)).setTo(0);
+  cv::imwrite((dir / "image.png").string(), image);
+  cv::imwrite((dir / "mask.png").string(), mask);
+  const test::CommandResult r =
+      test::RunCli("inpaint --image " + (dir / "image.png").string() + " --mask " +
+                   (dir / "mask.png").string() + " --out " + (dir / "out.png").string() +
+                   " --backend mmrp --model " + (dir / "missing.pt").string());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find(MmrpAvailable() ? "missing.pt" : "libtorch"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.png"));
+}
+
+// A guided-diffusion-format checkpoint (random weights, learned sigma, attention, up/down
+// ResBlocks), made here with python/, converted by python/convert_guided_diffusion.py and run
+// through the C++ sampler.
+TEST(MmrpTest, ConvertedGuidedDiffusionCheckpointRunsInTheSampler) {
+  if (!MmrpAvailable()) GTEST_SKIP() << "built without libtorch";
+  if (std::system("/usr/bin/python3 -c 'import torch' >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "python3-torch not installed";
+  test::TempDir dir;
+  const std::string python = std::string(TWINTEX_SOURCE_DIR) + "/python";
+  const std::string make =
+      "cd " + python +
+      " && /usr/bin/python3 -c \"import torch; from mmrp.unet import UNetConfig, UNetModel; "
+      "torch.manual_seed(3); m = UNetModel(UNetConfig(image_size=32, model_channels=32, "
+      "channel_mult=[1, 2], attention_ds=[2], num_head_channels=16, learn_sigma=True, "
+      "resblock_updown=True)); [torch.nn.init.normal_(p, std=0.02) for p in m.parameters()]; "
+      "torch.save(m.state_dict(), '" +
+      (dir / "tiny.pt").string() + "')\"";
+  ASSERT_EQ(std::system(make.c_str()), 0);
+  const std::string convert = "/usr/bin/python3 " + python + "/convert_guided_diffusion.py " +
+                              (dir / "tiny.pt").string() + " " + (dir / "tiny_ts.pt").string() +
+                              " --image_size 32 --num_channels 32 --channel_mult 1,2 "
+                              "--attention_resolutions 16 --num_head_channels 16 "
+                              "--learn_sigma True --resblock_updown True > /dev/null";
+  ASSERT_EQ(std::system(convert.c_str()), 0);
+  // A wrong architecture is refused by name.
+  const std::string wrong = "/usr/bin/python3 " + python + "/convert_guided_diffusion.py " +
+                            (dir / "tiny.pt").string() + " " + (dir / "wrong.pt").string() +
+                            " --image_size 32 --num_channels 64 --channel_mult 1,2 "
+                            "> /dev/null 2>&1";
+  EXPECT_NE(std::system(wrong.c_str()), 0);
+  EXPECT_FALSE(std::filesystem::exists(dir / "wrong.pt"));
+
+  const std::shared_ptr<const EpsModel> model = LoadMmrpModel((dir / "tiny_ts.pt").string());
+  EXPECT_EQ(model->info().image_size, 32);
+  EXPECT_TRUE(model->info().learn_sigma);
+  cv::Mat image(48, 70, CV_8UC3);
+  cv::randu(image, cv::Scalar::all(0), cv::Scalar::all(255));
+  cv::GaussianBlur(image, image, cv::Size(7, 7), 2);
+  cv::Mat hole(image.size(), CV_8UC1, cv::Scalar(0));
+  hole(cv::Rect(20, 10, 30, 25)).setTo(255);
+  hole(cv::Rect(2, 40, 4, 4)).setTo(255);
+  MmrpOptions o;
+  o.model = (dir / "tiny_ts.pt").string();
+  o.steps = 10, o.jump_length = 3, o.resamplings = 2;
+  MmrpReport report;
+  const cv::Mat a = InpaintMmrp(image, hole == 0, hole, {}, o, &report);
+  const cv::Mat b = InpaintMmrp(image, hole == 0, hole, {}, o);
+  EXPECT_GE(report.windows, 1);
+  EXPECT_GT(report.max_downscale, 1.0);  // the 30 x 25 hole with context exceeds 32 px
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0) << "not deterministic";
+  cv::Mat diff;
+  cv::absdiff(a, image, diff);
+  std::vector<cv::Mat> channels;
+  cv::split(diff, channels);
+  const cv::Mat diff_gray = cv::max(cv::max(channels[0], channels[1]), channels[2]);
+  double outside = 0;
+  cv::minMaxLoc(diff_gray, nullptr, &outside, nullptr, nullptr, hole == 0);
+  EXPECT_EQ(outside, 0) << "changed outside the hole";
+  EXPECT_GT(cv::countNonZero(diff_gray & hole), 0) << "nothing filled";
+}
+
+}  // namespace
+}  // namespace twintex
