@@ -14,7 +14,7 @@ PACKAGES=(
   libspdlog-dev libfmt-dev zlib1g-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libopenmpi-dev openmpi-bin
-  libtorch-dev python3-torch python3-pil python3-numpy
+  libtorch-dev python3-torch python3-pil python3-numpy python3-opencv
   clang libclang-rt-14-dev clang-format
   nodejs npm
 )

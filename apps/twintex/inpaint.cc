@@ -21,7 +21,7 @@ struct InpaintArgs {
   std::string backend = "structure";
   std::string lines = "auto";
   MmrpOptions mmrp;
-  bool plain_repaint = false;
+  bool plain_repaint = false, large_variance = false;
 };
 
 }  // namespace
@@ -43,6 +43,9 @@ void RegisterInpaint(CLI::App* app) {
                   "mmrp: RePaint resamplings per jump (default 10; 1: none)");
   cmd->add_option("--seed", a->mmrp.seed, "mmrp: random seed (default 1)");
   cmd->add_flag("--no-mmni", a->plain_repaint, "mmrp: plain RePaint, without MMNI");
+  cmd->add_flag("--large-variance", a->large_variance,
+                "mmrp: sample a fixed-variance model with beta_t (guided-diffusion's default) "
+                "instead of the posterior variance");
   cmd->add_option("--lines", a->lines,
                   "Principal line directions for structure: auto (detected), none, or a file of "
                   "segments 'x1 y1 x2 y2' per line");
@@ -64,6 +67,7 @@ void RegisterInpaint(CLI::App* app) {
     options.backend = a->backend;
     options.mmrp = a->mmrp;
     options.mmrp.mmni = !a->plain_repaint;
+    options.mmrp.fixed_small_variance = !a->large_variance;
     if (const std::string e = options.Check(); !e.empty()) throw CLI::ValidationError(e);
     std::vector<double> directions;
     if (a->backend == "structure" || a->backend == "mmrp") {

@@ -88,7 +88,7 @@ class OutputFolderGuard {
   ~OutputFolderGuard() {
     if (!created_ || std::uncaught_exceptions() == 0) return;
     std::error_code ec;
-    if (PlaneStore(out_ / "work", "").Entries() == 0) fs::remove_all(out_, ec);
+    if (PlaneStore::Entries(out_ / "work") == 0) fs::remove_all(out_, ec);
   }
 
  private:

@@ -134,6 +134,7 @@ TEST(MmrpTest, ExactDenoiserRestoresTheImageInTheHole) {
       const OneImageModel model(truth, S, learn_sigma);
       MmrpOptions o;
       o.steps = 50, o.jump_length = 5, o.resamplings = 3, o.mmni = mmni;
+      o.fixed_small_variance = mmni;  // both variances of a fixed-variance model
       RePaintStats stats;
       const std::vector<float> x =
           RePaint(model, known_x, known, MmniPartLabels(hole, {}, 3), o, &stats);
@@ -224,6 +225,27 @@ TEST(MmrpTest, ConvertedGuidedDiffusionCheckpointRunsInTheSampler) {
   const std::shared_ptr<const EpsModel> model = LoadMmrpModel((dir / "tiny_ts.pt").string());
   EXPECT_EQ(model->info().image_size, 32);
   EXPECT_TRUE(model->info().learn_sigma);
+  // The C++ evaluation equals PyTorch's of the converted module, channel for channel.
+  const std::string reference =
+      "cd " + python + " && /usr/bin/python3 -c \"import torch; m = torch.jit.load('" +
+      (dir / "tiny_ts.pt").string() +
+      "'); x = torch.sin(torch.arange(3 * 32 * 32, dtype=torch.float32) * 0.37).reshape(1, 3, "
+      "32, 32); m(x, torch.tensor([321.0])).detach().numpy().astype('float32').tofile('" +
+      (dir / "eps.f32").string() + "')\"";
+  ASSERT_EQ(std::system(reference.c_str()), 0);
+  const std::string bytes = test::ReadText(dir / "eps.f32");
+  ASSERT_EQ(bytes.size(), 6 * 32 * 32 * sizeof(float));
+  std::vector<float> x(3 * 32 * 32), eps, v;
+  for (size_t i = 0; i < x.size(); ++i) x[i] = std::sin(float(i) * 0.37f);
+  model->Predict(x, 321, &eps, &v);
+  ASSERT_EQ(eps.size(), x.size());
+  ASSERT_EQ(v.size(), x.size());
+  const float* want = reinterpret_cast<const float*>(bytes.data());
+  double worst = 0;
+  for (size_t i = 0; i < x.size(); ++i)
+    worst = std::max(
+        {worst, double(std::abs(eps[i] - want[i])), double(std::abs(v[i] - want[x.size() + i]))});
+  EXPECT_LT(worst, 1e-4);
   cv::Mat image(48, 70, CV_8UC3);
   cv::randu(image, cv::Scalar::all(0), cv::Scalar::all(255));
   cv::GaussianBlur(image, image, cv::Size(7, 7), 2);
@@ -248,6 +270,47 @@ TEST(MmrpTest, ConvertedGuidedDiffusionCheckpointRunsInTheSampler) {
   cv::minMaxLoc(diff_gray, nullptr, &outside, nullptr, nullptr, hole == 0);
   EXPECT_EQ(outside, 0) << "changed outside the hole";
   EXPECT_GT(cv::countNonZero(diff_gray & hole), 0) << "nothing filled";
+}
+
+// python/train_mmrp.py trains on a folder of images and exports what the sampler loads, with its
+// provenance inside.
+TEST(MmrpTest, TrainingScriptExportsAModelTheSamplerRuns) {
+  if (!MmrpAvailable()) GTEST_SKIP() << "built without libtorch";
+  if (std::system("/usr/bin/python3 -c 'import torch, PIL, numpy' >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "python3-torch, -pil or -numpy not installed";
+  test::TempDir dir;
+  std::filesystem::create_directories(dir / "data");
+  for (int i = 0; i < 3; ++i)
+    cv::imwrite((dir / "data" / ("facade" + std::to_string(i) + ".png")).string(),
+                test::LatticeFacade(120 + 20 * i, 100));
+  const std::string train = "/usr/bin/python3 " + std::string(TWINTEX_SOURCE_DIR) +
+                            "/python/train_mmrp.py --data " + (dir / "data").string() + " --out " +
+                            (dir / "m.pt").string() +
+                            " --size 32 --channels 32 --channel-mult 1,2 --attention-ds 2 "
+                            "--iterations 3 --batch 2 --threads 1 > /dev/null";
+  ASSERT_EQ(std::system(train.c_str()), 0);
+  const std::shared_ptr<const EpsModel> model = LoadMmrpModel((dir / "m.pt").string());
+  EXPECT_EQ(model->info().image_size, 32);
+  EXPECT_FALSE(model->info().learn_sigma);
+  const cv::Mat image = test::LatticeFacade(64, 64);
+  cv::Mat hole(image.size(), CV_8UC1, cv::Scalar(0));
+  hole(cv::Rect(20, 20, 12, 12)).setTo(255);
+  MmrpOptions o;
+  o.model = (dir / "m.pt").string();
+  o.steps = 4, o.resamplings = 1;
+  const cv::Mat out = InpaintMmrp(image, hole == 0, hole, {}, o);
+  cv::Mat same;
+  cv::compare(out, image, same, cv::CMP_EQ);
+  cv::cvtColor(same, same, cv::COLOR_BGR2GRAY);
+  EXPECT_EQ(cv::countNonZero((same != 255) & (hole == 0)), 0);
+  // Not a libtorch file at all: refused by name.
+  test::WriteText(dir / "bad.pt", "not a model");
+  try {
+    LoadMmrpModel((dir / "bad.pt").string());
+    ADD_FAILURE() << "a text file loaded as a model";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.pt"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

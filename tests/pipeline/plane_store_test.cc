@@ -22,7 +22,7 @@ CachedPlane SolidPlane(int width, int height, unsigned char value) {
   return p;
 }
 
-TEST(PlaneStoreTest, KeyFollowsEveryInputAndTheOccluderMesh) {
+TEST(PlaneStoreTest, KeyFollowsEveryInputTheOccluderMeshAndTheModel) {
   test::TempDir dir;
   test::WriteText(dir / "cameras.txt", "calibration");
   test::WriteText(dir / "proxy.obj", "v 0 0 0\n");
@@ -47,6 +47,12 @@ TEST(PlaneStoreTest, KeyFollowsEveryInputAndTheOccluderMesh) {
   EXPECT_NE(occluded, PlaneStoreKey(scene, with_occluders, none, {}));
   test::WriteText(dir / "config.yaml", "stitch:\n  enabled: false\n");
   EXPECT_NE(key, PlaneStoreKey(scene, input, none, dir / "config.yaml"));
+  // A further input (the MMRP model of the inpainting), by content.
+  test::WriteText(dir / "model.pt", "weights");
+  const std::string with_model = PlaneStoreKey(scene, input, none, {}, {dir / "model.pt"});
+  EXPECT_NE(key, with_model);
+  test::WriteText(dir / "model.pt", "retrained weights");
+  EXPECT_NE(with_model, PlaneStoreKey(scene, input, none, {}, {dir / "model.pt"}));
   test::WriteText(dir / "photo.jpg", "other pixels");
   EXPECT_NE(key, PlaneStoreKey(scene, input, none, {}));
 }

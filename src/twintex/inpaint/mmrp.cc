@@ -1,6 +1,9 @@
 #include "twintex/inpaint/mmrp.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <map>
@@ -129,7 +132,8 @@ std::vector<float> RePaint(const EpsModel& model, const std::vector<float>& know
     // The first posterior variance is 0: guided-diffusion clips it to the second (log domain).
     const double first = T > 1 ? post_var[1] : sched.betas[0];
     log_clipped[k] = std::log(std::max(k ? post_var[k] : first, 1e-20));
-    log_fixed[k] = std::log(std::max(k ? sched.betas[k] : first, 1e-20));  // "fixed large"
+    log_fixed[k] = o.fixed_small_variance ? log_clipped[k]
+                                          : std::log(std::max(k ? sched.betas[k] : first, 1e-20));
   }
   std::mt19937_64 rng(o.seed);
   std::normal_distribution<float> normal(0.f, 1.f);
@@ -258,7 +262,11 @@ cv::Mat InpaintMmrp(const cv::Mat& image, const cv::Mat& known_in, const cv::Mat
       }
     const cv::Mat parts = o.mmni ? MmniPartLabels(small_hole, directions, o.mmni_parts) : cv::Mat();
     RePaintStats stats;
+    const auto start = std::chrono::steady_clock::now();
     const std::vector<float> x = RePaint(*model, known_x, known_mask, parts, o, &stats);
+    spdlog::debug("mmrp: window {}x{} at {}, {} evaluations in {:.2f} s", side, side, S,
+                  stats.model_evaluations,
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     cv::Mat sampled(S, S, CV_32FC3);
     for (int y = 0; y < S; ++y)
       for (int xx = 0; xx < S; ++xx) {

@@ -23,6 +23,9 @@ struct MmrpOptions {
   // sigma in [sigma_min, sigma_max].
   double mmni_mu_max = 10, mmni_sigma_min = 1, mmni_sigma_max = 50;
   double context = 0.5;  // known context around a hole's bounding box, of its longest side
+  // The sampling variance of a model that does not learn it: the posterior's ("small", ours)
+  // or beta_t ("large", guided-diffusion's default); docs/inpainting.md.
+  bool fixed_small_variance = true;
   uint64_t seed = 1;
   std::string Check() const;
 };

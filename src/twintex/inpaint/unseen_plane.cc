@@ -48,6 +48,23 @@ PlaneTexture MadeUpTexture(const Plane& plane, double texel, int max_size) {
   return t;
 }
 
+// The fallback of a plane with no sibling: the mean observed colour of all textures, at the
+// coarsest of their texels.
+struct FlatFill {
+  cv::Scalar colour;
+  double texel = 0;
+};
+FlatFill MeanObservedColour(const std::vector<const PlaneTexture*>& textures) {
+  cv::Scalar sum = cv::Scalar::all(0);
+  double count = 0, texel = 0;
+  for (const PlaneTexture* t : textures) {
+    const double n = cv::countNonZero(t->observed);
+    sum += cv::mean(t->image, t->observed) * n, count += n;
+    texel = std::max(texel, t->raster.texel);
+  }
+  return {sum / std::max(1.0, count), texel};
+}
+
 }  // namespace
 
 PlaneTexture FlatUnseenPlane(const Plane& plane, const cv::Scalar& colour, double texel,
@@ -122,14 +139,8 @@ PlaneTexture TextureUnseenPlane(const Plane& plane, const std::vector<const Plan
   const int s = SiblingTexture(plane, planes, textures);
   if (s >= 0)
     return SynthesizeUnseenPlane(plane, *textures[s], textures[s]->plane, max_size, report);
-  cv::Scalar sum = cv::Scalar::all(0);
-  double count = 0, texel = 0;
-  for (const PlaneTexture* t : textures) {
-    const double n = cv::countNonZero(t->observed);
-    sum += cv::mean(t->image, t->observed) * n, count += n;
-    texel = std::max(texel, t->raster.texel);
-  }
-  return FlatUnseenPlane(plane, sum / std::max(1.0, count), texel, max_size, report);
+  const FlatFill flat = MeanObservedColour(textures);
+  return FlatUnseenPlane(plane, flat.colour, flat.texel, max_size, report);
 }
 
 std::vector<PlaneTexture> TextureUnseenPlanes(const std::vector<const Plane*>& unseen,
@@ -154,13 +165,16 @@ std::vector<PlaneTexture> TextureUnseenPlanes(const std::vector<const Plane*>& u
     to_make[i]->second =
         MakeSiblingTile(*textures[to_make[i]->first.first], to_make[i]->first.second);
   });
+  const bool any_flat = std::find(sibling.begin(), sibling.end(), -1) != sibling.end();
+  const FlatFill flat = any_flat ? MeanObservedColour(textures) : FlatFill{};
   std::vector<PlaneTexture> out(unseen.size());
   reports->resize(unseen.size());
   tbb::parallel_for(size_t(0), unseen.size(), [&](size_t k) {
     const int s = sibling[k];
-    out[k] = s >= 0 ? TileUnseenPlane(*unseen[k], tiles.at({s, texel[k]}), texel[k],
-                                      textures[s]->plane, max_size, &(*reports)[k])
-                    : TextureUnseenPlane(*unseen[k], planes, textures, max_size, &(*reports)[k]);
+    out[k] = s >= 0
+                 ? TileUnseenPlane(*unseen[k], tiles.at({s, texel[k]}), texel[k],
+                                   textures[s]->plane, max_size, &(*reports)[k])
+                 : FlatUnseenPlane(*unseen[k], flat.colour, flat.texel, max_size, &(*reports)[k]);
   });
   return out;
 }

@@ -48,10 +48,10 @@ void PlaneStore::Write(int id, const CachedPlane& plane) const {
   WriteCachedPlane(dir_, id, key_, plane);
 }
 
-size_t PlaneStore::Entries() const {
+size_t PlaneStore::Entries(const fs::path& dir) {
   std::error_code ec;
   size_t entries = 0;
-  for (const auto& e : fs::directory_iterator(dir_, ec))
+  for (const auto& e : fs::directory_iterator(dir, ec))
     if (e.path().filename() != kMarker) ++entries;
   return entries;
 }

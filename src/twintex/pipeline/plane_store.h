@@ -40,8 +40,9 @@ class PlaneStore {
   std::optional<CachedPlane> Read(int id, int memory_cap_mb) const;
   // Plane `id`'s result, replacing any entry of it.
   void Write(int id, const CachedPlane& plane) const;
-  // Entries of any key in the folder (its marker not counted).
-  size_t Entries() const;
+  // Entries of any key in the folder (its marker not counted); of any store folder `dir`.
+  size_t Entries() const { return Entries(dir_); }
+  static size_t Entries(const std::filesystem::path& dir);
 
   const std::filesystem::path& dir() const { return dir_; }
 

@@ -202,6 +202,7 @@ TextureConfig ParseTextureConfig(std::string_view yaml, const fs::path& path) {
     get("inpaint", "mmrp_resamplings", &m.resamplings);
     get("inpaint", "mmrp_context", &m.context);
     get("inpaint", "mmrp_seed", &m.seed);
+    get("inpaint", "mmrp_small_variance", &m.fixed_small_variance);
     get("inpaint", "mmni", &m.mmni);
     get("inpaint", "mmni_parts", &m.mmni_parts);
     get("inpaint", "mmni_mu_max", &m.mmni_mu_max);
