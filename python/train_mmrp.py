@@ -101,6 +101,7 @@ def main():
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--init", default="", help="a state dict (.pt) to fine-tune from")
     p.add_argument("--save-every", type=int, default=500)
+    p.add_argument("--device", default="cpu", help="cpu, or cuda where a GPU is at hand")
     a = p.parse_args()
 
     torch.manual_seed(a.seed)
@@ -121,7 +122,9 @@ def main():
     model = UNetModel(cfg)
     if a.init:
         model.load_state_dict(torch.load(a.init, map_location="cpu"), strict=True)
-    ema = UNetModel(cfg)
+    device = torch.device(a.device)
+    model.to(device)
+    ema = UNetModel(cfg).to(device)
     ema.load_state_dict(model.state_dict())
     for q in ema.parameters():
         q.requires_grad_(False)
@@ -132,18 +135,20 @@ def main():
     start, losses, it = time.time(), [], 0
 
     def save():
-        meta = export(ema, cfg, a.out, "linear", 1000, {
+        cpu = UNetModel(cfg)
+        cpu.load_state_dict({k: v.cpu() for k, v in ema.state_dict().items()})
+        meta = export(cpu, cfg, a.out, "linear", 1000, {
             "images": len(files), "data": [os.path.abspath(d) for d in a.data],
             "iterations": it, "batch": a.batch, "lr": a.lr, "ema": a.ema, "seed": a.seed,
             "minutes": round((time.time() - start) / 60, 1),
             "final_loss": float(np.mean(losses[-200:])) if losses else None,
             "command": " ".join(sys.argv)})
-        torch.save(ema.state_dict(), a.out + ".state.pt")
+        torch.save(cpu.state_dict(), a.out + ".state.pt")
         return meta
 
     while it < a.iterations:
-        x0 = sample_batch(images, a.size, a.batch, rng)
-        t = torch.randint(0, diffusion.steps, (a.batch,))
+        x0 = sample_batch(images, a.size, a.batch, rng).to(device)
+        t = torch.randint(0, diffusion.steps, (a.batch,)).to(device)
         noise = torch.randn_like(x0)
         loss = torch.nn.functional.mse_loss(model(diffusion.q_sample(x0, t, noise), t.float()),
                                             noise)

@@ -24,5 +24,5 @@ class Diffusion:
         self.alphas_cumprod = torch.cumprod(1 - betas, dim=0).float()
 
     def q_sample(self, x0: torch.Tensor, t: torch.Tensor, noise: torch.Tensor) -> torch.Tensor:
-        a = self.alphas_cumprod[t].view(-1, 1, 1, 1)
+        a = self.alphas_cumprod.to(x0.device)[t].view(-1, 1, 1, 1)
         return a.sqrt() * x0 + (1 - a).sqrt() * noise
