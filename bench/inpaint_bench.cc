@@ -190,8 +190,8 @@ int main(int argc, char** argv) {
       for (const std::string& b : backends) {
         const InpaintOptions o = Options(b, structure, mmrp);
         const auto start = std::chrono::steady_clock::now();
-        const InpaintResult r = Inpaint(
-            truth, known, o, b != "telea" && b != "shiftmap" ? directions : std::vector<double>{});
+        const InpaintResult r =
+            Inpaint(truth, known, o, o.UsesLineDirections() ? directions : std::vector<double>{});
         const double s =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         const InpaintMetrics m = MeasureInpainting(r.image, truth, hole);

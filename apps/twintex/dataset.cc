@@ -62,14 +62,14 @@ void RegisterDataset(CLI::App* app) {
     CheckOutputLocation(a->out, inputs);
     StagedOutputDir out(a->out, a->overwrite);
     std::unique_ptr<Progress> progress;
-    size_t scene_index = 0, last = 0;
-    const nlohmann::json manifest =
-        BuildFacadeDataset(scenes, out.path(), a->options, [&](size_t done, size_t total) {
-          if (!progress || done < last)
+    size_t progress_scene = scenes.size();
+    const nlohmann::json manifest = BuildFacadeDataset(
+        scenes, out.path(), a->options, [&](size_t scene, size_t done, size_t total) {
+          if (scene != progress_scene) {
             progress = std::make_unique<Progress>(
-                fmt::format("dataset: {} planes", scenes[scene_index++ % scenes.size()].name),
-                total);
-          last = done;
+                fmt::format("dataset: {} planes", scenes[scene].name), total);
+            progress_scene = scene;
+          }
           progress->Reach(done);
         });
     WriteFileAtomically(out.path() / "manifest.json", manifest.dump(1));

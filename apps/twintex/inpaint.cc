@@ -70,7 +70,7 @@ void RegisterInpaint(CLI::App* app) {
     options.mmrp.fixed_small_variance = !a->large_variance;
     if (const std::string e = options.Check(); !e.empty()) throw CLI::ValidationError(e);
     std::vector<double> directions;
-    if (a->backend == "structure" || a->backend == "mmrp") {
+    if (options.UsesLineDirections()) {
       if (a->lines == "auto")
         directions = DetectLineDirections(image, known);
       else if (a->lines != "none")

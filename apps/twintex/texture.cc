@@ -267,8 +267,8 @@ void RegisterTexture(CLI::App* app) {
     // The output folder: OUT/work/ holds per-plane results (kept for resuming); the model files
     // appear in OUT only when complete.
     std::vector<fs::path> model_files;
-    if (config.inpaint_enabled && config.inpaint.backend == "mmrp")
-      model_files.push_back(MmrpModelPath(config.inpaint.mmrp));
+    if (const std::string model = config.MmrpModelFile(); !model.empty())
+      model_files.push_back(model);
     const PlaneStore store(a->out / "work",
                            PlaneStoreKey(scene, input, excluded, a->config, model_files));
     const fs::path& work = store.dir();

@@ -24,6 +24,8 @@ struct InpaintOptions {
   StructureInpaintOptions structure;
   MmrpOptions mmrp;
   std::string Check() const;
+  // Whether the backend uses the facade's principal line directions (structure; MMNI).
+  bool UsesLineDirections() const { return backend == "structure" || backend == "mmrp"; }
 };
 
 // The facade's principal line directions (radians) from its lines: merged into long lines,

@@ -21,9 +21,8 @@ nlohmann::json InpaintPlaneTexture(PlaneTexture* t, const InpaintOptions& o) {
     r["skipped"] = "no observed texel to fill from";
     return r;
   }
-  const std::vector<double> directions = o.backend == "structure" || o.backend == "mmrp"
-                                             ? DetectLineDirections(t->image, known)
-                                             : std::vector<double>{};
+  const std::vector<double> directions =
+      o.UsesLineDirections() ? DetectLineDirections(t->image, known) : std::vector<double>{};
   const InpaintResult result = Inpaint(t->image, known, o, directions, hole);
   t->image = result.image;
   t->inpainted = hole;

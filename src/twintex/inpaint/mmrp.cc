@@ -120,11 +120,12 @@ std::vector<float> RePaint(const EpsModel& model, const std::vector<float>& know
       DiffusionSchedule::Make(info.noise_schedule, info.diffusion_steps, o.steps);
   const int T = static_cast<int>(sched.betas.size());
   // Posterior q(x_{k-1} | x_k, x_0) of the respaced chain (Ho et al. 2020, eq. 6-7).
-  std::vector<double> coef1(T), coef2(T), post_var(T), log_fixed(T), log_clipped(T);
+  std::vector<double> coef1(T), coef2(T), post_var(T), log_beta(T), log_fixed(T), log_clipped(T);
   for (int k = 0; k < T; ++k) {
     const double acp = sched.alphas_cumprod[k], prev = k ? sched.alphas_cumprod[k - 1] : 1.0;
     const double beta = sched.betas[k];
     post_var[k] = beta * (1 - prev) / (1 - acp);
+    log_beta[k] = std::log(beta);
     coef1[k] = beta * std::sqrt(prev) / (1 - acp);
     coef2[k] = (1 - prev) * std::sqrt(1 - beta) / (1 - acp);
   }
@@ -184,7 +185,7 @@ std::vector<float> RePaint(const EpsModel& model, const std::vector<float>& know
       double log_var = log_fixed[k];
       if (info.learn_sigma) {
         const double frac = (double(var[i]) + 1) / 2;
-        log_var = frac * std::log(sched.betas[k]) + (1 - frac) * log_clipped[k];
+        log_var = frac * log_beta[k] + (1 - frac) * log_clipped[k];
       }
       x[i] = float(k > 0 ? mean + std::exp(0.5 * log_var) * normal(rng) : mean);
     }

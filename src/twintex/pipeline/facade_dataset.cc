@@ -65,11 +65,12 @@ std::string RejectCrop(const CropScores& s, const FacadeDatasetOptions& o) {
 
 nlohmann::json BuildFacadeDataset(const std::vector<FacadeSceneInput>& scenes, const fs::path& out,
                                   const FacadeDatasetOptions& o,
-                                  const std::function<void(size_t, size_t)>& progress) {
+                                  const std::function<void(size_t, size_t, size_t)>& progress) {
   if (const std::string e = o.Check(); !e.empty()) throw InputError("dataset", e);
   nlohmann::json crops = nlohmann::json::array();
   std::map<std::string, int> dropped;
-  for (const FacadeSceneInput& s : scenes) {
+  for (size_t si = 0; si < scenes.size(); ++si) {
+    const FacadeSceneInput& s = scenes[si];
     const Scene scene = LoadScene(s.input);
     if (!scene.mesh) throw InputError(s.input.images, "the scene has no proxy mesh");
     std::vector<bool> excluded(scene.views.size(), false);
@@ -145,7 +146,7 @@ nlohmann::json BuildFacadeDataset(const std::vector<FacadeSceneInput>& scenes, c
                              {"sky", scores.sky}});
           }
       }
-      if (progress) progress(pi + 1, prepared.planes.size());
+      if (progress) progress(si, pi + 1, prepared.planes.size());
     }
   }
   return {{"format", "twintex-facade-dataset"},

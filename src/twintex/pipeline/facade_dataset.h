@@ -43,10 +43,10 @@ struct FacadeSceneInput {
 
 // Writes the crops of every scene into `out` (PNG per crop, `scene/VIEW_pPLANE_N.png`) and
 // returns the manifest: every crop with its provenance and scores, counts of dropped crops by
-// reason. `progress` is called per plane (done, total).
+// reason. `progress` is called per plane (scene index, planes done, planes of that scene).
 nlohmann::json BuildFacadeDataset(const std::vector<FacadeSceneInput>& scenes,
                                   const std::filesystem::path& out,
                                   const FacadeDatasetOptions& options,
-                                  const std::function<void(size_t, size_t)>& progress = {});
+                                  const std::function<void(size_t, size_t, size_t)>& progress = {});
 
 }  // namespace twintex

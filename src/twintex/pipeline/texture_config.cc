@@ -239,7 +239,7 @@ TextureConfig ParseTextureConfig(std::string_view yaml, const fs::path& path) {
   if (!mmrp.model.empty() && fs::path(mmrp.model).is_relative() && !path.empty())
     mmrp.model = (path.parent_path() / mmrp.model).string();  // as written in the file
   // A model that cannot be read ends the run before any work, naming the model file.
-  if (c.inpaint_enabled && c.inpaint.backend == "mmrp") LoadMmrpModel(MmrpModelPath(mmrp));
+  if (const std::string model = c.MmrpModelFile(); !model.empty()) LoadMmrpModel(model);
   return c;
 }
 

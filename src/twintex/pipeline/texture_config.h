@@ -25,6 +25,10 @@ struct TextureConfig {
   AtlasOptions atlas;
   bool inpaint_enabled = true;  // inpaint.enabled
   InpaintOptions inpaint;
+  // The MMRP model file the run inpaints with; empty when it does not use one.
+  std::string MmrpModelFile() const {
+    return inpaint_enabled && inpaint.backend == "mmrp" ? MmrpModelPath(inpaint.mmrp) : "";
+  }
 };
 
 // Parses YAML text whose sections and keys map one to one onto the options structs. InputError
