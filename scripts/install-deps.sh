@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs every Debian package twintex needs to build, test and run (clang and its runtime
 # libraries: the sanitizer and libFuzzer build, CMakePresets.json "sanitize").
+# python3-skimage and python3-scipy: the benchmarks and ../shared/tools/texeval score with them.
 # Idempotent: silent when everything is present; runs `apt-get update` only when something is missing.
 set -euo pipefail
 
@@ -15,6 +16,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libopenmpi-dev openmpi-bin
   libtorch-dev python3-torch python3-pil python3-numpy python3-opencv
+  python3-skimage python3-scipy
   clang libclang-rt-14-dev clang-format
   nodejs npm
 )

@@ -30,7 +30,8 @@ class OneImageModel : public EpsModel {
     const double acp = full_.alphas_cumprod[static_cast<int>(t)];
     eps->resize(x.size());
     for (size_t i = 0; i < x.size(); ++i)
-      (*eps)[i] = float(scale_ * (x[i] - std::sqrt(acp) * image_[i]) / std::sqrt(1 - acp));
+      (*eps)[i] =
+          float(scale_ * (x[i] - std::sqrt(acp) * image_[i % image_.size()]) / std::sqrt(1 - acp));
     if (info_.learn_sigma)
       v->assign(x.size(), 0.f);
     else
@@ -166,6 +167,75 @@ TEST(MmrpTest, SamplerIsDeterministicForASeed) {
   // The known region is the input's, exactly.
   for (int y = 8; y < S; ++y)
     for (int x = 0; x < S; ++x) EXPECT_EQ(c[y * S + x], Gradient(S)[y * S + x]);
+}
+
+// Windows sampled together give what each gives alone with its seed.
+TEST(MmrpTest, BatchedSamplesEqualEachAlone) {
+  const int S = 16;
+  const OneImageModel model(Gradient(S), S, false, 0.7);  // off: the noise drawn shows
+  std::vector<RePaintInput> batch(2);
+  for (int b = 0; b < 2; ++b) {
+    batch[b].known_x = Gradient(S);
+    batch[b].known.assign(S * S, 1);
+    cv::Mat hole(S, S, CV_8UC1, cv::Scalar(0));
+    for (int y = 2 + 5 * b; y < 9 + 5 * b; ++y)
+      for (int x = 1; x < 12 + 3 * b; ++x)
+        batch[b].known[y * S + x] = 0, hole.at<uchar>(y, x) = 255;
+    batch[b].parts = MmniPartLabels(hole, {0.0, 0.3}, 3);
+    batch[b].seed = 3 + b;
+  }
+  MmrpOptions o;
+  o.steps = 20, o.jump_length = 5, o.resamplings = 2;
+  RePaintStats stats;
+  const std::vector<std::vector<float>> together = RePaintBatch(model, batch, o, &stats);
+  ASSERT_EQ(together.size(), 2u);
+  EXPECT_EQ(stats.model_evaluations, 2 * (20 + 3 * 5));
+  for (int b = 0; b < 2; ++b) {
+    o.seed = batch[b].seed;
+    EXPECT_EQ(together[b], RePaint(model, batch[b].known_x, batch[b].known, batch[b].parts, o))
+        << "image " << b;
+  }
+  EXPECT_NE(together[0], together[1]);
+}
+
+// A fill sampled at a quarter of the window's size, merged into a window whose known texture has
+// fine stripes and noise: the merge must take the low-frequency step away without carrying the
+// texture's detail into the hole (an edge-following propagation of the residual drew streaks).
+TEST(MmrpTest, MergeCarriesNoTextureDetailIntoTheHole) {
+  const int W = 256, S = 64;
+  cv::Mat truth(W, W, CV_32FC3);
+  cv::RNG rng(7);
+  for (int y = 0; y < W; ++y)
+    for (int x = 0; x < W; ++x) {
+      const float detail = (x % 4 < 2 ? 30.f : -30.f) + float(rng.gaussian(10));
+      truth.at<cv::Vec3f>(y, x) =
+          cv::Vec3f(60 + 0.3f * x, 90 + 0.2f * y, 120) + cv::Vec3f::all(detail);
+    }
+  cv::Mat image, known(W, W, CV_8UC1, cv::Scalar(255));
+  truth.convertTo(image, CV_8UC3);
+  const cv::Rect hole(64, 72, 128, 112);
+  known(hole).setTo(0);
+  cv::Mat sampled;  // the ideal fill at the model's size: the truth reduced
+  cv::resize(truth, sampled, cv::Size(S, S), 0, 0, cv::INTER_AREA);
+  const cv::Mat merged = MergeEnlargedFill(image, known, sampled);
+  cv::Mat enlarged, smooth_truth;
+  cv::resize(sampled, enlarged, cv::Size(W, W), 0, 0, cv::INTER_LINEAR);
+  cv::GaussianBlur(truth, smooth_truth, cv::Size(), 3);
+  // Inside the hole: the correction added to the enlarged fill is smooth, and the result is the
+  // truth's low frequencies.
+  cv::Scalar correction_mean, correction_deviation;
+  const cv::Rect inner(hole.x + 8, hole.y + 8, hole.width - 16, hole.height - 16);
+  cv::meanStdDev(merged(inner) - enlarged(inner), correction_mean, correction_deviation);
+  for (int c = 0; c < 3; ++c) EXPECT_LT(correction_deviation[c], 1.5) << "channel " << c;
+  cv::Mat error;
+  cv::absdiff(merged(hole), smooth_truth(hole), error);
+  const cv::Scalar mean_error = cv::mean(error);
+  for (int c = 0; c < 3; ++c) EXPECT_LT(mean_error[c], 3.0) << "channel " << c;
+  // At the border, the fill meets the known texture's local mean: no step.
+  const cv::Rect inside_ring(hole.x, hole.y + 8, 2, hole.height - 16);
+  const cv::Rect outside_ring(hole.x - 4, hole.y + 8, 4, hole.height - 16);
+  const cv::Scalar in = cv::mean(merged(inside_ring)), out = cv::mean(truth(outside_ring));
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(in[c], out[c], 3.0) << "channel " << c;
 }
 
 TEST(MmrpTest, BackendNeedsLibtorchOrSaysSo) {

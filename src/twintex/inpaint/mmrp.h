@@ -23,6 +23,7 @@ struct MmrpOptions {
   // sigma in [sigma_min, sigma_max].
   double mmni_mu_max = 10, mmni_sigma_min = 1, mmni_sigma_max = 50;
   double context = 0.5;  // known context around a hole's bounding box, of its longest side
+  int batch = 8;         // windows that do not overlap, sampled together (one model call a step)
   // The sampling variance of a model that does not learn it: the posterior's ("small", ours)
   // or beta_t ("large", guided-diffusion's default); docs/inpainting.md.
   bool fixed_small_variance = true;
@@ -46,7 +47,8 @@ class EpsModel {
  public:
   virtual ~EpsModel() = default;
   virtual const MmrpModelInfo& info() const = 0;
-  // `eps` gets 3 x S x S values; `v` as many when learn_sigma (else left empty).
+  // `x` holds a batch of images, 3 x S x S values each, all at `timestep`; `eps` gets as many
+  // values, `v` as many when learn_sigma (else left empty).
   virtual void Predict(const std::vector<float>& x, double timestep, std::vector<float>* eps,
                        std::vector<float>* v) const = 0;
 };
@@ -71,15 +73,38 @@ std::vector<int> RePaintTimes(int steps, int jump_length, int resamplings);
 // equal in width across the hole. CV_32S: part index in the hole, -1 elsewhere.
 cv::Mat MmniPartLabels(const cv::Mat& hole, const std::vector<double>& directions, int parts);
 
-// RePaint over one S x S image: `known_x` planar RGB in [-1, 1], `known` S x S (non-zero: kept).
-// `parts`: MMNI labels at S x S (CV_32S; empty or !options.mmni: plain RePaint). Returns the
-// sample (planar, [-1, 1]) with the known pixels equal to known_x. Deterministic for a seed.
-struct RePaintStats {
-  int model_evaluations = 0;
+// One image of a RePaint batch: `known_x` planar RGB in [-1, 1] (3 x S x S), `known` S x S
+// (non-zero: kept), `parts` MMNI labels at S x S (CV_32S; empty or !options.mmni: plain
+// RePaint), and the seed of its noise.
+struct RePaintInput {
+  std::vector<float> known_x;
+  std::vector<uint8_t> known;
+  cv::Mat parts;
+  uint64_t seed = 1;
 };
+struct RePaintStats {
+  int model_evaluations = 0;  // images evaluated, summed over the batches
+};
+// RePaint over a batch of S x S images sampled together (one model call per step for all):
+// each sample (planar, [-1, 1]) has its known pixels equal to its known_x, and depends only on
+// its own input and seed, not on the rest of the batch.
+std::vector<std::vector<float>> RePaintBatch(const EpsModel& model,
+                                             const std::vector<RePaintInput>& batch,
+                                             const MmrpOptions& options,
+                                             RePaintStats* stats = nullptr);
+// One image, seeded with options.seed.
 std::vector<float> RePaint(const EpsModel& model, const std::vector<float>& known_x,
                            const std::vector<uint8_t>& known, const cv::Mat& parts,
                            const MmrpOptions& options, RePaintStats* stats = nullptr);
+
+// The merge of a fill sampled at the model's size into its full-resolution window (paper §5.3:
+// "upsample bilinearly"): `sampled` (S x S, CV_32FC3, 0-255) enlarged bilinearly to the size of
+// `window_image` (CV_8UC3), plus the known texels' residual (window minus enlarged fill) low-passed
+// to the reduction's scale and carried smoothly into the unknown texels (pull-push), so the fill
+// meets the known texture without a step. Returns the window, CV_32FC3; only the texels where
+// `window_known` (CV_8UC1) is 0 are meant to be used.
+cv::Mat MergeEnlargedFill(const cv::Mat& window_image, const cv::Mat& window_known,
+                          const cv::Mat& sampled);
 
 struct MmrpReport {
   int windows = 0;  // sampler runs (a window holds one hole, or several close ones)
@@ -88,8 +113,8 @@ struct MmrpReport {
 };
 // Fills `hole` (CV_8UC1) of `image` (CV_8UC3) from `known` (CV_8UC1) with MMRP: each hole in a
 // square window with context, brought to the model's size (area averaging; the paper's resize
-// for large holes), sampled, upsampled bilinearly and merged by carrying the known border's
-// residual into the hole. Pixels outside `hole` are returned unchanged.
+// for large holes), sampled and merged (MergeEnlargedFill). Pixels outside `hole` are returned
+// unchanged.
 cv::Mat InpaintMmrp(const cv::Mat& image, const cv::Mat& known, const cv::Mat& hole,
                     const std::vector<double>& directions, const MmrpOptions& options,
                     MmrpReport* report = nullptr);

@@ -1,5 +1,6 @@
 // The MMRP denoiser as a TorchScript module (libtorch). Built without libtorch, loading a model
 // fails with a message saying so; the sampler and MMNI (mmrp.cc) do not depend on it.
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -64,26 +65,33 @@ class TorchEpsModel : public EpsModel {
                std::vector<float>* v) const override {
     const int64_t S = info_.image_size;
     const size_t n = 3 * size_t(S) * S;
+    if (x.empty() || x.size() % n) throw std::invalid_argument("MMRP batch of the wrong size");
+    const int64_t N = int64_t(x.size() / n);
     // One evaluation at a time: each already uses every core (intra-op threads).
     std::lock_guard<std::mutex> lock(mutex_);
     torch::NoGradGuard no_grad;
     const torch::Tensor input =
-        torch::from_blob(const_cast<float*>(x.data()), {1, 3, S, S}, torch::kFloat32);
-    const torch::Tensor t = torch::full({1}, timestep, torch::kFloat32);
+        torch::from_blob(const_cast<float*>(x.data()), {N, 3, S, S}, torch::kFloat32);
+    const torch::Tensor t = torch::full({N}, timestep, torch::kFloat32);
     torch::Tensor out = module_.forward({input, t}).toTensor().contiguous();
-    const int64_t channels = out.size(1);
-    if (out.dim() != 4 || out.size(2) != S || out.size(3) != S ||
-        channels != (info_.learn_sigma ? 6 : 3))
+    const int64_t channels = info_.learn_sigma ? 6 : 3;
+    if (out.dim() != 4 || out.size(0) != N || out.size(1) != channels || out.size(2) != S ||
+        out.size(3) != S)
       throw std::runtime_error("MMRP model output has shape " + std::to_string(out.size(1)) + "x" +
                                std::to_string(out.size(2)) + ", expected " +
-                               std::to_string(info_.learn_sigma ? 6 : 3) + " channels at " +
-                               std::to_string(S));
+                               std::to_string(channels) + " channels at " + std::to_string(S));
+    // Per image: eps in channels 0-2, the variance interpolation in 3-5.
     const float* p = out.data_ptr<float>();
-    eps->assign(p, p + n);
+    eps->resize(x.size());
     if (info_.learn_sigma)
-      v->assign(p + n, p + 2 * n);
+      v->resize(x.size());
     else
       v->clear();
+    for (int64_t b = 0; b < N; ++b) {
+      const float* image = p + b * channels * int64_t(n / 3);
+      std::copy(image, image + n, eps->begin() + b * n);
+      if (info_.learn_sigma) std::copy(image + n, image + 2 * n, v->begin() + b * n);
+    }
   }
 
  private:

@@ -201,6 +201,7 @@ TextureConfig ParseTextureConfig(std::string_view yaml, const fs::path& path) {
     get("inpaint", "mmrp_jump_length", &m.jump_length);
     get("inpaint", "mmrp_resamplings", &m.resamplings);
     get("inpaint", "mmrp_context", &m.context);
+    get("inpaint", "mmrp_batch", &m.batch);
     get("inpaint", "mmrp_seed", &m.seed);
     get("inpaint", "mmrp_small_variance", &m.fixed_small_variance);
     get("inpaint", "mmni", &m.mmni);
