@@ -13,6 +13,7 @@
 #include <numeric>
 #include <optional>
 #include <set>
+#include <sstream>
 
 #include "commands.h"
 #include "twintex/core/memory_budget.h"
@@ -126,6 +127,17 @@ Shard ParseShard(const std::string& text) {
   return s;
 }
 
+// --up X,Y,Z: a direction, any non-zero length.
+Eigen::Vector3d ParseUp(const std::string& text) {
+  Eigen::Vector3d up;
+  std::istringstream in(text);
+  char comma1 = 0, comma2 = 0;
+  if (!(in >> up.x() >> comma1 >> up.y() >> comma2 >> up.z()) || comma1 != ',' || comma2 != ',' ||
+      !(in >> std::ws).eof() || !up.allFinite() || up.norm() < 1e-9)
+    throw InputError("--up", fmt::format("expected a non-zero direction X,Y,Z, got '{}'", text));
+  return up;
+}
+
 // The input to blame when no photo gave a texel: the exclusion list, or the calibration.
 [[noreturn]] void ThrowNoTexture(const Scene& scene, const std::vector<bool>& excluded,
                                  const fs::path& exclude_file, size_t planes) {
@@ -146,7 +158,7 @@ void RegisterTexture(CLI::App* app) {
   struct Args {
     SceneArgs scene;
     fs::path out, config, exclude, occluder_mesh;
-    std::string stages = "all", shard;
+    std::string stages = "all", shard, up;
     int plane = -1;
     double memory_gb = 0;
     bool debug = false, overwrite = false;
@@ -174,6 +186,9 @@ void RegisterTexture(CLI::App* app) {
                               "docs/scale.md). Default: a quarter of this machine's memory, 1 to "
                               "2 GB ({:.1f} here)",
                               MemoryBudget::DefaultBytes() / double(1 << 30)));
+  cmd->add_option("--up", a->up,
+                  "X,Y,Z: the scene's up direction (plane frames, the GLB's y-up rotation). "
+                  "Default: estimated from the photos' orientation (docs/conventions.md)");
   cmd->add_flag("--debug", a->debug, "Write per-plane pictures to OUT/debug/");
   cmd->add_flag("--overwrite", a->overwrite, "Replace an existing output folder");
   cmd->callback([a] {
@@ -185,6 +200,7 @@ void RegisterTexture(CLI::App* app) {
       t0 = clock::now();
     };
     TextureConfig config = ReadTextureConfig(a->config);
+    if (!a->up.empty()) config.up = ParseUp(a->up);
     if (a->memory_gb != 0 && !(a->memory_gb >= 0.25 && a->memory_gb <= 1e6))
       throw InputError("--memory",
                        fmt::format("expected at least 0.25 (GB), got {}", a->memory_gb));
@@ -269,8 +285,12 @@ void RegisterTexture(CLI::App* app) {
     std::vector<fs::path> model_files;
     if (const std::string model = config.MmrpModelFile(); !model.empty())
       model_files.push_back(model);
-    const PlaneStore store(a->out / "work",
-                           PlaneStoreKey(scene, input, excluded, a->config, model_files));
+    const PlaneStore store(
+        a->out / "work",
+        PlaneStoreKey(scene, input, excluded, a->config, model_files,
+                      a->up.empty() ? ""
+                                    : fmt::format("up {:.17g} {:.17g} {:.17g}", config.up.x(),
+                                                  config.up.y(), config.up.z())));
     const fs::path& work = store.dir();
     OutputFolderGuard out_guard(a->out, /*shared=*/!a->shard.empty() || queue.distributed());
     if (lead) store.Create();

@@ -72,6 +72,9 @@ TEST_F(TextureCliTest, TexturesTheBuildingWithinTheIssueLimits) {
   // The GLB reads back textured; eval runs on it.
   const TexturedModel m = ReadGlb(out / "model.glb");
   EXPECT_FALSE(m.atlases.empty());
+  // The GLB stands upright in a y-up viewer: its root rotation takes the scene's up (+z, the
+  // synthetic world's) to +y. The up is estimated from the photos: within 5 degrees.
+  EXPECT_GT(m.up.z(), std::cos(5 * M_PI / 180)) << m.up.transpose();
   const auto e =
       test::RunCli("eval " + scene.string() + " --model " + (out / "model.glb").string() +
                    " --holdout " + (scene / "holdout.txt").string());
@@ -94,6 +97,17 @@ TEST_F(TextureCliTest, SinglePlaneAndBadInputs) {
                    " --out " + (*dir_ / "bad").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("select.tau"), std::string::npos) << r.err;
+  for (const char* up : {"0,0,0", "1,2", "0,0,1,", "x,0,1"}) {
+    r = test::RunCli("texture " + scene.string() + " --plane 3 --up " + up + " --out " +
+                     (*dir_ / "bad").string());
+    EXPECT_EQ(r.exit_code, 2) << up;
+    EXPECT_NE(r.err.find("--up"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(*dir_ / "bad"));
+  }
+  r = test::RunCli("texture " + scene.string() + " --plane 3 --up 0,0,2 --out " +
+                   (*dir_ / "up").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_LT((ReadGlb(*dir_ / "up" / "model.glb").up - Eigen::Vector3d::UnitZ()).norm(), 1e-9);
   test::WriteText(*dir_ / "ex.txt", "nope.jpg\n");
   r = test::RunCli("texture " + scene.string() + " --exclude-views " + (*dir_ / "ex.txt").string() +
                    " --out " + (*dir_ / "bad").string());

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <tiny_gltf.h>
 
+#include <Eigen/Geometry>
 #include <opencv2/imgcodecs.hpp>
 
 #include "test_util.h"
@@ -91,6 +92,43 @@ TEST(GlbWriterTest, RoundTripKeepsGeometryUvsAndTextures) {
     }
 }
 
+// The rotation of the scene's root node, as a viewer applies it (glTF: x, y, z, w).
+Eigen::Quaterniond SceneRootRotation(const fs::path& glb) {
+  tinygltf::Model g;
+  tinygltf::TinyGLTF loader;
+  std::string err, warn;
+  EXPECT_TRUE(loader.LoadBinaryFromFile(&g, &err, &warn, glb.string())) << err;
+  EXPECT_EQ(g.scenes.at(0).nodes.size(), 1u);
+  const tinygltf::Node& root = g.nodes.at(g.scenes.at(0).nodes.at(0));
+  if (root.rotation.size() != 4) return Eigen::Quaterniond::Identity();
+  return Eigen::Quaterniond(root.rotation[3], root.rotation[0], root.rotation[1], root.rotation[2]);
+}
+
+TEST(GlbWriterTest, RootNodeTurnsTheScenesUpIntoGltfsY) {
+  TempDir tmp;
+  for (const Eigen::Vector3d& up :
+       {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(0, 1, 0),
+        Eigen::Vector3d(0, -1, 0), Eigen::Vector3d(0.3, -0.2, 0.9).normalized()}) {
+    TexturedModel m = MakeModel(Eigen::Vector3d(512345, 5412345, 100));
+    m.up = up;
+    WriteGlb(tmp / "model.glb", m);
+    const Eigen::Quaterniond q = SceneRootRotation(tmp / "model.glb");
+    EXPECT_NEAR(q.norm(), 1, 1e-12);
+    EXPECT_LT((q * up - Eigen::Vector3d::UnitY()).norm(), 1e-9) << up.transpose();
+    // Read back in the scene's frame, with its up.
+    const TexturedModel r = ReadGlb(tmp / "model.glb");
+    EXPECT_EQ(r.origin, m.origin);
+    EXPECT_LT((r.up - up).norm(), 1e-9) << up.transpose();
+    double extent_z = 0;
+    for (const Eigen::Vector3d& v : r.mesh.vertices) extent_z = std::max(extent_z, v.z());
+    EXPECT_NEAR(extent_z, 1, 1e-6);  // vertices not rotated
+  }
+  // No up known: no rotation.
+  WriteGlb(tmp / "model.glb", MakeModel(Eigen::Vector3d::Zero()));
+  EXPECT_TRUE(SceneRootRotation(tmp / "model.glb").isApprox(Eigen::Quaterniond::Identity()));
+  EXPECT_TRUE(ReadGlb(tmp / "model.glb").up.isZero());
+}
+
 TEST(GlbWriterTest, UvOriginIsTopLeftAsGltfRequires) {
   // Read the raw TEXCOORD_0 with tinygltf: glTF's (0,0) is the image's top-left pixel.
   TempDir tmp;
@@ -118,7 +156,9 @@ TEST(GlbWriterTest, PassesKhronosValidator) {
   if (std::system("command -v node >/dev/null 2>&1") != 0 || !fs::exists(module))
     GTEST_SKIP() << "node or gltf-validator not installed (scripts/install-deps.sh installs both)";
   TempDir tmp;
-  WriteGlb(tmp / "m.glb", MakeModel(Eigen::Vector3d(512345, 5412345, 100)));
+  TexturedModel m = MakeModel(Eigen::Vector3d(512345, 5412345, 100));
+  m.up = Eigen::Vector3d(0, 0, -1);  // with the root node's rotation
+  WriteGlb(tmp / "m.glb", m);
   const std::string cmd = "node " +
                           (fs::path(TWINTEX_SOURCE_DIR) / "tests/tools/validate_gltf.js").string() +
                           " " + module.string() + " " + (tmp / "m.glb").string() + " > " +

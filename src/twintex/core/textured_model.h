@@ -15,6 +15,8 @@ struct TexturedModel {
   PolygonMesh mesh;
   std::vector<cv::Mat> atlases;                      // 8-bit BGR, one per material
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // X_world = X_local + origin
+  // The scene's up (unit length; zero: unknown). The GLB's root node turns it into glTF's +y.
+  Eigen::Vector3d up = Eigen::Vector3d::Zero();
 };
 
 }  // namespace twintex

@@ -242,6 +242,18 @@ void WriteGlb(const fs::path& path, const TexturedModel& model) {
   g.nodes.push_back(node);
   tinygltf::Scene scene;
   scene.nodes.push_back(0);
+  if (model.up.squaredNorm() > 0) {
+    // glTF is y-up: the root node turns the scene's up into +y (the smallest such rotation), so
+    // viewers show the building standing; the proxy node below keeps the scene's frame.
+    const Eigen::Quaterniond q =
+        Eigen::Quaterniond::FromTwoVectors(model.up.normalized(), Eigen::Vector3d::UnitY());
+    tinygltf::Node root;
+    root.name = "y_up";
+    root.children = {0};
+    root.rotation = {q.x(), q.y(), q.z(), q.w()};
+    g.nodes.push_back(root);
+    scene.nodes = {1};
+  }
   g.scenes.push_back(scene);
   g.defaultScene = 0;
 
@@ -436,6 +448,14 @@ TexturedModel ReadGlbFromMemory(std::string_view data, const fs::path& path) {
                     g.nodes[0].translation[2]};
     if (!model.origin.allFinite()) throw InputError(path, "root node translation is not finite");
   }
+  for (const tinygltf::Node& n : g.nodes)  // the parent's rotation to y-up, as WriteGlb writes it
+    if (n.rotation.size() == 4 &&
+        std::find(n.children.begin(), n.children.end(), 0) != n.children.end()) {
+      const Eigen::Quaterniond q(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]);
+      if (!q.coeffs().allFinite() || std::abs(q.norm() - 1) > 1e-3)
+        throw InputError(path, "a node's rotation is not a unit quaternion");
+      model.up = q.normalized().conjugate() * Eigen::Vector3d::UnitY();
+    }
   for (const auto& image : g.images) {  // BGR, as LoadGltfImage decoded them
     if (image.width <= 0 || image.height <= 0 || image.bits != 8 || image.component != 3 ||
         image.image.size() != size_t(image.width) * image.height * 3)

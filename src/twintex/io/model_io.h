@@ -23,12 +23,14 @@ TexturedModel ReadTexturedModel(const std::filesystem::path& path);
 
 // Writes a GLB: polygons triangulated, one primitive per atlas, flat normals, PNG textures in
 // the binary chunk, unlit materials (KHR_materials_unlit). Float positions are relative to the
-// local origin, which goes into the root node's translation, so georeferenced models keep
-// precision. UVs are flipped to glTF's convention (origin top-left).
+// local origin, which goes into the proxy node's translation, so georeferenced models keep
+// precision. When `model.up` is set, a root node above it rotates that up to glTF's +y
+// (docs/conventions.md). UVs are flipped to glTF's convention (origin top-left).
 void WriteGlb(const std::filesystem::path& path, const TexturedModel& model);
 
 // Reads a GLB written by WriteGlb (or any triangle glTF with TEXCOORD_0): triangles, UVs back in
-// OBJ convention, decoded textures, origin from the root node translation. InputError on failure.
+// OBJ convention, decoded textures, origin from the first node's translation; in the scene's
+// frame (a root rotation to y-up is not applied; `up` is read back from it). InputError on failure.
 // Every index, offset and count is checked against the buffers, and positions and UVs must be
 // finite: a malformed file is an InputError, never a crash.
 TexturedModel ReadGlb(const std::filesystem::path& path);

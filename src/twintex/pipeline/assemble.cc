@@ -82,7 +82,9 @@ TexturedModel AssembleModel(const PreparedScene& prepared, const std::vector<siz
   textures.clear();
   *textured = kept.size();
   const Scene& scene = *prepared.scene;
-  return PackAtlases(*scene.mesh, planes, kept, scene.origin, config.atlas);
+  TexturedModel model = PackAtlases(*scene.mesh, planes, kept, scene.origin, config.atlas);
+  model.up = prepared.up;
+  return model;
 }
 
 nlohmann::json RunSummary(const std::vector<nlohmann::json>& reports, const TextureConfig& config) {

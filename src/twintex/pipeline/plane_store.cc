@@ -8,7 +8,7 @@ namespace fs = std::filesystem;
 
 std::string PlaneStoreKey(const Scene& scene, const SceneInput& input,
                           const std::vector<bool>& excluded, const fs::path& config_file,
-                          const std::vector<fs::path>& more_inputs) {
+                          const std::vector<fs::path>& more_inputs, const std::string& settings) {
   ContentKey key;
   key.AddExecutable();
   key.Add(config_file.empty() ? std::string("defaults") : ReadFileBytes(config_file, true));
@@ -21,6 +21,7 @@ std::string PlaneStoreKey(const Scene& scene, const SceneInput& input,
   key.Add("occluders");
   if (!input.occluder_mesh.empty()) key.AddFile(input.occluder_mesh);
   for (const fs::path& f : more_inputs) key.Add("input"), key.AddFile(f);
+  if (!settings.empty()) key.Add("settings"), key.Add(settings);
   return key.Hex();
 }
 

@@ -1,6 +1,7 @@
 // The configuration of `twintex texture`: every stage's options, read from YAML (docs/config.md).
 #pragma once
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <filesystem>
 #include <string_view>
@@ -24,6 +25,8 @@ struct TextureConfig {
   PoseRefinementOptions poses;  // with stitching only: the overlay keeps the input poses
   AtlasOptions atlas;
   bool inpaint_enabled = true;  // inpaint.enabled
+  // The scene's up (`texture --up`); zero: estimated from the photos (EstimateUp).
+  Eigen::Vector3d up = Eigen::Vector3d::Zero();
   InpaintOptions inpaint;
   // The MMRP model file the run inpaints with; empty when it does not use one.
   std::string MmrpModelFile() const {

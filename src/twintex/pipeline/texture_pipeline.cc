@@ -86,7 +86,8 @@ PreparedScene PrepareScene(const Scene& scene, const PolygonMesh* occluder_mesh,
                            std::vector<bool> excluded, const TextureConfig& config) {
   PreparedScene p;
   p.scene = &scene;
-  p.planes = SegmentPlanes(*scene.mesh, EstimateUp(scene), config.planes);
+  p.up = config.up.isZero() ? EstimateUp(scene) : config.up.normalized();
+  p.planes = SegmentPlanes(*scene.mesh, p.up, config.planes);
   PolygonMesh occluding = *scene.mesh;
   if (occluder_mesh) {
     const uint32_t base = static_cast<uint32_t>(occluding.vertices.size());

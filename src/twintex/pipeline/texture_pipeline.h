@@ -26,6 +26,7 @@ struct PreparedScene {
   std::vector<Plane> planes;
   std::unique_ptr<RayCaster> occluders;  // the proxy, and the occluder mesh when given
   double scene_scale = 0;                // the proxy's bounding-box diagonal
+  Eigen::Vector3d up;                    // the scene's up: config.up, else EstimateUp
   std::vector<bool> excluded;            // per view: never used (held out)
   std::vector<bool> refined;             // per view: pose refined to the proxy's edges
   std::vector<PoseRefinement> poses;
