@@ -32,5 +32,6 @@ void RegisterEval(CLI::App* app);
 void RegisterTexture(CLI::App* app);
 void RegisterInpaint(CLI::App* app);
 void RegisterDataset(CLI::App* app);
+void RegisterConfig(CLI::App* app);
 
 }  // namespace twintex::cli

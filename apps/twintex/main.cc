@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   twintex::cli::RegisterEval(&app);
   twintex::cli::RegisterInpaint(&app);
   twintex::cli::RegisterDataset(&app);
+  twintex::cli::RegisterConfig(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

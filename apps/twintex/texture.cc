@@ -421,6 +421,10 @@ void RegisterTexture(CLI::App* app) {
     for (const PoseRefinement& p : poses) report["poses"].push_back(ToJson(p));
     report["planes_reused_from_work"] = reused.load();
     if (!mpi_report.is_null()) report["mpi"] = mpi_report;
+    // What the run used: every option as resolved (defaults, then --config), and the up.
+    report["settings"] = TextureConfigJson(config);
+    report["config_file"] = a->config.empty() ? "" : fs::absolute(a->config).string();
+    report["up"] = {prepared.up.x(), prepared.up.y(), prepared.up.z()};
     WriteReport(out.path(), report);
     // Complete: move the products into OUT (replacing an older model's files).
     out.Commit();

@@ -14,6 +14,7 @@
 #include "twintex/eval/evaluate.h"
 #include "twintex/io/mesh_io.h"
 #include "twintex/io/model_io.h"
+#include "twintex/pipeline/texture_config.h"
 #include "twintex/scene/ray_caster.h"
 #include "twintex/scene/scene_loader.h"
 #include "twintex/synth/synth_scene.h"
@@ -69,6 +70,14 @@ TEST_F(TextureCliTest, TexturesTheBuildingWithinTheIssueLimits) {
   EXPECT_GE(covered / seen, 0.97);                              // #4 acceptance: coverage
   EXPECT_LE(report["mean_selected_views"].get<double>(), 6.0);  // #4 acceptance: views per plane
   EXPECT_GT(report["planes"].size(), 15u);
+  // The settings the run used, every option resolved, and readable as the options again.
+  // The plane memory cap is the resolved one: at most the memory budget's share.
+  nlohmann::json settings = report["settings"], defaults = TextureConfigJson(TextureConfig{});
+  EXPECT_LE(settings["views"]["max_plane_memory_mb"], defaults["views"]["max_plane_memory_mb"]);
+  settings["views"].erase("max_plane_memory_mb");
+  defaults["views"].erase("max_plane_memory_mb");
+  EXPECT_EQ(settings, defaults);
+  EXPECT_EQ(report["up"].size(), 3u);
   // The GLB reads back textured; eval runs on it.
   const TexturedModel m = ReadGlb(out / "model.glb");
   EXPECT_FALSE(m.atlases.empty());

@@ -1,10 +1,12 @@
 #include "twintex/pipeline/texture_config.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <set>
 #include <string>
@@ -54,6 +56,427 @@ std::string Describe(const YAML::Node& n) {
   }
 }
 
+template <typename T>
+constexpr const char* TypeName() {
+  if constexpr (std::is_same_v<T, bool>) return "bool";
+  if constexpr (std::is_same_v<T, std::string>) return "word";
+  if constexpr (std::is_integral_v<T>) return "integer";
+  return "number";
+}
+
+// A value as YAML that reads back to the same value (numbers: fmt's shortest round trip).
+template <typename T>
+std::string YamlScalar(const T& v) {
+  if constexpr (std::is_same_v<T, bool>) {
+    return v ? "true" : "false";
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    const bool plain = !v.empty() && v.find_first_not_of(
+                                         "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMN"
+                                         "OPQRSTUVWXYZ0123456789_./-") == std::string::npos;
+    if (plain && v != "true" && v != "false" && v != "null" && v.find_first_of("0123456789") != 0)
+      return v;
+    std::string quoted = "\"";
+    for (char ch : v)
+      quoted += ch == '"' || ch == '\\' ? std::string("\\") + ch : std::string(1, ch);
+    return quoted + "\"";
+  } else {
+    return fmt::format("{}", v);
+  }
+}
+
+struct Option {
+  TextureOptionInfo info;
+  // Reads the option's node into the config; InputError naming `path` and the key.
+  std::function<void(TextureConfig&, const YAML::Node&, const fs::path&)> read;
+  std::function<std::string(TextureConfig&)> yaml;
+  std::function<nlohmann::json(TextureConfig&)> json;
+};
+
+class OptionTable {
+ public:
+  // `access` returns the option's field of a config; its type is the option's.
+  template <typename Access>
+  void Add(const char* section, const char* key, Access access, const char* help,
+           std::vector<std::string> choices = {}) {
+    using T = std::remove_reference_t<decltype(access(std::declval<TextureConfig&>()))>;
+    Option o;
+    o.info = {section, key, TypeName<T>(), help, choices, ""};
+    TextureConfig defaults;
+    o.info.default_value = YamlScalar(access(defaults));
+    const std::string name = fmt::format("{}.{}", section, key);
+    o.read = [access, name, choices](TextureConfig& c, const YAML::Node& v, const fs::path& path) {
+      if (!v.IsScalar())
+        throw InputError(path,
+                         fmt::format("{}: expected a single value, found {}", name, Describe(v)));
+      T& value = access(c);
+      try {
+        value = v.as<T>();
+      } catch (const YAML::Exception&) {
+        const char* kind = std::is_same_v<T, bool>          ? "true or false"
+                           : std::is_same_v<T, std::string> ? "a word"
+                           : std::is_integral_v<T>          ? "a whole number"
+                                                            : "a number";
+        throw InputError(path,
+                         fmt::format("{}: bad value {} (expected {})", name, Describe(v), kind));
+      }
+      if constexpr (std::is_floating_point_v<T>)
+        if (!std::isfinite(value))
+          throw InputError(path, fmt::format("{}: value {} is not finite", name, v.Scalar()));
+      if constexpr (std::is_same_v<T, std::string>)
+        if (!choices.empty() && std::find(choices.begin(), choices.end(), value) == choices.end())
+          throw InputError(path, fmt::format("{}: unknown value '{}' (one of: {})", name, value,
+                                             fmt::join(choices, ", ")));
+    };
+    o.yaml = [access](TextureConfig& c) { return YamlScalar(access(c)); };
+    o.json = [access](TextureConfig& c) { return nlohmann::json(access(c)); };
+    options.push_back(std::move(o));
+  }
+  std::vector<Option> options;
+};
+
+// The option table: every key of the configuration file, declared once. The help is one line;
+// "ours" marks what the paper does not have.
+const std::vector<Option>& Options() {
+  static const std::vector<Option> table = [] {
+    OptionTable t;
+    t.Add(
+        "planes", "normal_cos", [](auto& c) -> auto& { return c.planes.normal_cos; },
+        "region growing: cos(angle) to join");
+    t.Add(
+        "planes", "distance_factor", [](auto& c) -> auto& { return c.planes.distance_factor; },
+        "max vertex distance to the region's plane, x scene diagonal");
+    t.Add(
+        "planes", "collinear_deg", [](auto& c) -> auto& { return c.planes.collinear_deg; },
+        "boundary vertices turning less than this are merged");
+    t.Add(
+        "views", "max_view_angle_deg", [](auto& c) -> auto& { return c.views.max_view_angle_deg; },
+        "view filter");
+    t.Add(
+        "views", "max_texel_angle_deg",
+        [](auto& c) -> auto& { return c.views.max_texel_angle_deg; },
+        "per texel, for view selection and stitching");
+    t.Add(
+        "views", "max_grazing_angle_deg",
+        [](auto& c) -> auto& { return c.views.max_grazing_angle_deg; },
+        "ours: texels seen up to this angle that no selected view gave are photo-textured from the "
+        "best-resolving view (views/grazing_fill), not inpainted");
+    t.Add(
+        "views", "max_distance_factor",
+        [](auto& c) -> auto& { return c.views.max_distance_factor; }, "view filter, x scene scale");
+    t.Add(
+        "views", "max_texel_distance_factor",
+        [](auto& c) -> auto& { return c.views.max_texel_distance_factor; },
+        "per texel: distance at most this x the scene scale");
+    t.Add(
+        "views", "min_visible_fraction",
+        [](auto& c) -> auto& { return c.views.min_visible_fraction; },
+        "view filter: a view must see at least this fraction of the plane");
+    t.Add(
+        "views", "texel_size", [](auto& c) -> auto& { return c.views.texel_size; },
+        "scene units; 0 = median ground sampling distance");
+    t.Add(
+        "views", "max_texture_size", [](auto& c) -> auto& { return c.views.max_texture_size; },
+        "texels along the longer side of a plane texture, at most");
+    t.Add(
+        "views", "visibility_cell", [](auto& c) -> auto& { return c.views.visibility_cell; },
+        "texels per visibility ray, per side, at most");
+    t.Add(
+        "views", "visibility_min_cells",
+        [](auto& c) -> auto& { return c.views.visibility_min_cells; },
+        "finer cells (down to one texel) where a plane has fewer than this");
+    t.Add(
+        "views", "max_plane_memory_mb",
+        [](auto& c) -> auto& { return c.views.max_plane_memory_mb; },
+        "a plane's estimated working set (candidates over what they see, the raster's buffers), at "
+        "most the planes' share of --memory; the texel is coarsened to fit");
+    t.Add(
+        "views", "occluders", [](auto& c) -> auto& { return c.occluders.enabled; },
+        "per-texel consistency check: unmodelled occluders (docs/view_selection.md)");
+    t.Add(
+        "views", "occluder_cell", [](auto& c) -> auto& { return c.occluders.cell; },
+        "texels per cell");
+    t.Add(
+        "views", "occluder_threshold", [](auto& c) -> auto& { return c.occluders.threshold; },
+        "RGB distance (0-255) from the cell's consensus colour");
+    t.Add(
+        "views", "occluder_min_agreeing", [](auto& c) -> auto& { return c.occluders.min_agreeing; },
+        "candidates at the consensus (and more than half of them)");
+    t.Add(
+        "views", "occluder_min_cells", [](auto& c) -> auto& { return c.occluders.min_cells; },
+        "narrower disagreements (cells) are misregistration, not occluders");
+    t.Add(
+        "select", "lambda_gradient", [](auto& c) -> auto& { return c.select.lambda_gradient; },
+        "λg (Eq. 1)");
+    t.Add(
+        "select", "lambda_consistency",
+        [](auto& c) -> auto& { return c.select.lambda_consistency; }, "λc");
+    t.Add(
+        "select", "lambda_persp", [](auto& c) -> auto& { return c.select.lambda_persp; }, "λp");
+    t.Add(
+        "select", "lambda_smooth", [](auto& c) -> auto& { return c.select.lambda_smooth; }, "λs");
+    t.Add(
+        "select", "tau", [](auto& c) -> auto& { return c.select.tau; },
+        "stop when less than this fraction is unobserved");
+    t.Add("select", "resolution", [](auto& c) -> auto& { return c.select.resolution; },
+          "G: sampling (ours: the view's pixels per metre on the plane) | gradient (the paper's "
+          "mean gradient)",
+          {"sampling", "gradient"});
+    t.Add("select", "compose", [](auto& c) -> auto& { return c.select.compose; },
+          "who gives a texel: frontal (ours: the most frontal candidate of nearly the finest "
+          "resolution there) | order (the paper's overlay, first selected on top)",
+          {"frontal", "order"});
+    t.Add(
+        "select", "compose_min_resolution",
+        [](auto& c) -> auto& { return c.select.compose_min_resolution; },
+        "frontal: only views with at least this x the finest pixels per metre at the texel");
+    t.Add(
+        "stitch", "enabled", [](auto& c) -> auto& { return c.stitch.enabled; },
+        "false: the overlay of §4; with views.occluders: false and select.compose: order, issue "
+        "#4's result");
+    t.Add(
+        "stitch", "margin_fraction", [](auto& c) -> auto& { return c.stitch.margin_fraction; },
+        "projections extended by this x B_i's bounding-box diagonal");
+    t.Add(
+        "stitch", "max_icp_rms_fraction",
+        [](auto& c) -> auto& { return c.stitch.max_icp_rms_fraction; },
+        "fall back to the overlay when ICP's residual > this x icp.max_distance");
+    t.Add(
+        "stitch", "max_rotation_deg", [](auto& c) -> auto& { return c.stitch.max_rotation_deg; },
+        "... or when ICP rotates more than this (where ICP registers)");
+    t.Add("stitch", "registration", [](auto& c) -> auto& { return c.stitch.registration; },
+          "edges (ours: B_i against the photo's gradients) | icp (the paper's)", {"edges", "icp"});
+    t.Add(
+        "stitch", "guard", [](auto& c) -> auto& { return c.stitch.guard.enabled; },
+        "ours: keep the stitched plane only where it agrees better than the overlay with the "
+        "photos that did not give its texels (stitch/stitch_guard)");
+    t.Add(
+        "stitch", "guard_window", [](auto& c) -> auto& { return c.stitch.guard.window; },
+        "texels, side of the local correlation window");
+    t.Add(
+        "stitch", "guard_min_texels", [](auto& c) -> auto& { return c.stitch.guard.min_texels; },
+        "fewer compared texels: no evidence, the overlay is kept");
+    t.Add(
+        "stitch", "guard_min_gain", [](auto& c) -> auto& { return c.stitch.guard.min_gain; },
+        "stitched kept only when its mean correlation beats the overlay's by this");
+    t.Add(
+        "registration", "max_shift", [](auto& c) -> auto& { return c.stitch.edges.max_shift; },
+        "px searched each way");
+    t.Add(
+        "registration", "max_rotation_deg",
+        [](auto& c) -> auto& { return c.stitch.edges.max_rotation_deg; },
+        "searched each way, in 0.25° steps");
+    t.Add(
+        "registration", "shift_prior", [](auto& c) -> auto& { return c.stitch.edges.shift_prior; },
+        "score penalty at max_shift (quadratic): of near-equal maxima, the nearer");
+    t.Add(
+        "registration", "min_contrast",
+        [](auto& c) -> auto& { return c.stitch.edges.min_contrast; },
+        "edges weaker than this x the photo's mean gradient do not register");
+    t.Add(
+        "registration", "single_edge_max_shift",
+        [](auto& c) -> auto& { return c.stitch.edges.single_edge_max_shift; },
+        "px: one edge alone may not move the photo further (identity then)");
+    t.Add(
+        "registration", "refine_poses", [](auto& c) -> auto& { return c.poses.enabled; },
+        "each photo's pose to the proxy's edges first (ours; docs/stitching.md)");
+    t.Add(
+        "registration", "pose_tie_points",
+        [](auto& c) -> auto& { return c.poses.check_tie_points; },
+        "ours: refused where the photo's COLMAP tie points reproject worse with it (median)");
+    t.Add(
+        "registration", "pose_min_tie_points",
+        [](auto& c) -> auto& { return c.poses.min_tie_points; },
+        "observations needed for that check (fewer: the edge criteria alone)");
+    t.Add(
+        "registration", "refined_max_shift",
+        [](auto& c) -> auto& { return c.stitch.refined_max_shift; },
+        "px searched for a photo whose pose was refined; 0: not moved at all");
+    t.Add(
+        "registration", "pose_max_shift", [](auto& c) -> auto& { return c.poses.max_shift; },
+        "px of the full photo searched each way");
+    t.Add(
+        "registration", "pose_max_side", [](auto& c) -> auto& { return c.poses.max_side; },
+        "px: the photo is decoded at the reduction that brings it to this");
+    t.Add(
+        "registration", "pose_shift_prior", [](auto& c) -> auto& { return c.poses.shift_prior; },
+        "as shift_prior, for the photo's search");
+    t.Add(
+        "registration", "pose_min_agreement",
+        [](auto& c) -> auto& { return c.poses.min_agreement; },
+        "fraction of their length within 1 px of the refined pose, at least");
+    t.Add(
+        "registration", "pose_min_edges", [](auto& c) -> auto& { return c.poses.min_edges; },
+        "edges with a clear gradient peak needed to take a refined pose");
+    t.Add(
+        "registration", "pose_min_agreement_gain",
+        [](auto& c) -> auto& { return c.poses.min_agreement_gain; },
+        "... and this much more than agreed with the original pose");
+    t.Add(
+        "registration", "pose_sample_step", [](auto& c) -> auto& { return c.poses.sample_step; },
+        "px between visibility tests along a projected edge");
+    t.Add(
+        "registration", "pose_passes", [](auto& c) -> auto& { return c.poses.passes; },
+        "rotation searches (the second +-3 px around the first)");
+    t.Add(
+        "registration", "pose_position_iterations",
+        [](auto& c) -> auto& { return c.poses.position_iterations; },
+        "then rotation and position from each edge's own peak (0: rotation only)");
+    t.Add(
+        "blend", "strip_width", [](auto& c) -> auto& { return c.stitch.blend_strip; },
+        "px: Poisson blending within this distance of a seam");
+    t.Add(
+        "illumination", "enabled", [](auto& c) -> auto& { return c.stitch.illumination.enabled; },
+        "false: no colour adjustment between the selected views");
+    t.Add(
+        "illumination", "gain_bias",
+        [](auto& c) -> auto& { return c.stitch.illumination.gain_bias; },
+        "ours: joint per-image gain/bias on V over all overlaps");
+    t.Add(
+        "illumination", "histogram",
+        [](auto& c) -> auto& { return c.stitch.illumination.histogram; },
+        "the paper's histogram specification of V");
+    t.Add(
+        "illumination", "local", [](auto& c) -> auto& { return c.stitch.illumination.local; },
+        "ours: smooth local ratio field in the overlaps");
+    t.Add(
+        "illumination", "local_sigma",
+        [](auto& c) -> auto& { return c.stitch.illumination.local_sigma; }, "px");
+    t.Add(
+        "inpaint", "enabled", [](auto& c) -> auto& { return c.inpaint_enabled; },
+        "false: unobserved texels get the atlas's nearest-colour fill");
+    t.Add("inpaint", "backend", [](auto& c) -> auto& { return c.inpaint.backend; },
+          "structure | mmrp | telea | shiftmap (mmrp: docs/inpainting.md)",
+          {"structure", "mmrp", "telea", "shiftmap"});
+    t.Add(
+        "inpaint", "mmrp_model", [](auto& c) -> auto& { return c.inpaint.mmrp.model; },
+        "TorchScript model (relative: to this file); \"\": $TWINTEX_MMRP_MODEL, else "
+        "models/mmrp_facade64.pt");
+    t.Add(
+        "inpaint", "mmrp_steps", [](auto& c) -> auto& { return c.inpaint.mmrp.steps; },
+        "respaced diffusion steps (parameters.md: 250 of 1000)");
+    t.Add(
+        "inpaint", "mmrp_jump_length", [](auto& c) -> auto& { return c.inpaint.mmrp.jump_length; },
+        "RePaint's jump length");
+    t.Add(
+        "inpaint", "mmrp_resamplings", [](auto& c) -> auto& { return c.inpaint.mmrp.resamplings; },
+        "RePaint's resamplings per jump (1: none)");
+    t.Add(
+        "inpaint", "mmrp_context", [](auto& c) -> auto& { return c.inpaint.mmrp.context; },
+        "ours: known context around a hole's box, of its longest side");
+    t.Add(
+        "inpaint", "mmrp_batch", [](auto& c) -> auto& { return c.inpaint.mmrp.batch; },
+        "ours: windows that do not overlap, sampled in one model call a step");
+    t.Add(
+        "inpaint", "mmrp_seed", [](auto& c) -> auto& { return c.inpaint.mmrp.seed; },
+        "the n-th window sampled draws its noise from seed + n");
+    t.Add(
+        "inpaint", "mmrp_small_variance",
+        [](auto& c) -> auto& { return c.inpaint.mmrp.fixed_small_variance; },
+        "ours: a fixed-variance model samples with the posterior's variance (false: beta_t)");
+    t.Add(
+        "inpaint", "mmni", [](auto& c) -> auto& { return c.inpaint.mmrp.mmni; },
+        "MMNI; false: plain RePaint");
+    t.Add(
+        "inpaint", "mmni_parts", [](auto& c) -> auto& { return c.inpaint.mmrp.mmni_parts; },
+        "ours: stripes along LoL2's second principal direction");
+    t.Add(
+        "inpaint", "mmni_mu_max", [](auto& c) -> auto& { return c.inpaint.mmrp.mmni_mu_max; },
+        "MMNI mu in [0, 10], 8-bit levels");
+    t.Add(
+        "inpaint", "mmni_sigma_min", [](auto& c) -> auto& { return c.inpaint.mmrp.mmni_sigma_min; },
+        "MMNI sigma in [1, 50], 8-bit levels");
+    t.Add(
+        "inpaint", "mmni_sigma_max", [](auto& c) -> auto& { return c.inpaint.mmrp.mmni_sigma_max; },
+        "");
+    t.Add("lines", "detector", [](auto& c) -> auto& { return c.stitch.lines.detector; },
+          "elsed | lsd", {"elsed", "lsd"});
+    t.Add(
+        "lines", "reference_size", [](auto& c) -> auto& { return c.stitch.lines.reference_size; },
+        "px thresholds are for a texture this long; smaller ones scale lengths");
+    t.Add(
+        "lines", "merge_cos", [](auto& c) -> auto& { return c.stitch.lines.merge_cos; },
+        "LoL0 merging");
+    t.Add(
+        "lines", "merge_distance", [](auto& c) -> auto& { return c.stitch.lines.merge_distance; },
+        "px");
+    t.Add(
+        "lines", "merge_gap", [](auto& c) -> auto& { return c.stitch.lines.merge_gap; }, "px");
+    t.Add(
+        "lines", "min_length", [](auto& c) -> auto& { return c.stitch.lines.min_length; },
+        "LoL0 keeps global lines at least this long");
+    t.Add(
+        "lines", "match_distance", [](auto& c) -> auto& { return c.stitch.lines.match_distance; },
+        "D_l (not scaled), after ICP");
+    t.Add(
+        "lines", "match_distance_registered",
+        [](auto& c) -> auto& { return c.stitch.registered_match_distance; },
+        "D_l after the edge registration");
+    t.Add(
+        "lines", "match_angle_deg", [](auto& c) -> auto& { return c.stitch.lines.match_angle_deg; },
+        "θ");
+    t.Add(
+        "lines", "match_nonoverlap",
+        [](auto& c) -> auto& { return c.stitch.lines.match_nonoverlap; }, "N");
+    t.Add(
+        "cluster", "min_length", [](auto& c) -> auto& { return c.stitch.lines.cluster_min_length; },
+        "LoL1/LoL2 input lines");
+    t.Add(
+        "cluster", "max_center_distance",
+        [](auto& c) -> auto& { return c.stitch.lines.max_center_distance; }, "normalised");
+    t.Add(
+        "cluster", "max_radius", [](auto& c) -> auto& { return c.stitch.lines.max_radius; },
+        "normalised");
+    t.Add(
+        "icp", "max_distance", [](auto& c) -> auto& { return c.stitch.icp.max_distance; },
+        "px, not scaled");
+    t.Add(
+        "icp", "merge_point_distance",
+        [](auto& c) -> auto& { return c.stitch.icp.merge_point_distance; }, "px, scaled");
+    t.Add(
+        "icp", "trim", [](auto& c) -> auto& { return c.stitch.icp.trim; },
+        "best fraction of the pairs used");
+    t.Add(
+        "warp", "lambda_align", [](auto& c) -> auto& { return c.stitch.warp.lambda_align; },
+        "λa (Eq. 5)");
+    t.Add(
+        "warp", "lambda_preserve", [](auto& c) -> auto& { return c.stitch.warp.lambda_preserve; },
+        "λl");
+    t.Add(
+        "warp", "lambda_regular", [](auto& c) -> auto& { return c.stitch.warp.lambda_regular; },
+        "λr");
+    t.Add(
+        "warp", "lambda_smooth", [](auto& c) -> auto& { return c.stitch.warp.lambda_smooth; },
+        "ours: |ΔV_i - ΔV_j|² over mesh edges");
+    t.Add(
+        "atlas", "max_texture_size", [](auto& c) -> auto& { return c.atlas.max_texture_size; },
+        "atlas page size limit");
+    t.Add(
+        "atlas", "padding", [](auto& c) -> auto& { return c.atlas.padding; },
+        "texels of dilated colour around each plane texture");
+    return std::move(t.options);
+  }();
+  return table;
+}
+
+// A section's one-line note, where it has one.
+const char* SectionHelp(const std::string& section) {
+  static const std::map<std::string, const char*> help = {
+      {"stitch", "line-guided stitching, §5.2 (docs/stitching.md)"},
+      {"registration", "stitch.registration: edges (docs/stitching.md, step 3)"},
+      {"illumination", "§5.3, before the seams (docs/optimisation.md)"},
+      {"inpaint", "§5.3 (docs/optimisation.md, docs/inpainting.md)"},
+      {"lines", "levels of lines, §5.1"},
+  };
+  const auto it = help.find(section);
+  return it == help.end() ? "" : it->second;
+}
+
+// `text` with `comment` as a YAML comment from column 29 (at least two spaces after it).
+std::string Commented(const std::string& text, const std::string& comment) {
+  if (comment.empty()) return text;
+  return text + std::string(text.size() + 2 <= 29 ? 29 - text.size() : 2, ' ') + "# " + comment;
+}
+
 }  // namespace
 
 TextureConfig ParseTextureConfig(std::string_view yaml, const fs::path& path) {
@@ -69,168 +492,40 @@ TextureConfig ParseTextureConfig(std::string_view yaml, const fs::path& path) {
     throw InputError(path, fmt::format("the top level must be a mapping of sections (views:, "
                                        "stitch:, ...), found {}",
                                        Describe(root)));
-  // Pass one: the keys this reader knows, in the order below; pass two reads them.
-  std::map<std::string, std::set<std::string>> known;
-  bool reading = false;
-  auto get = [&](const char* section, const char* key, auto* value) {
-    if (!reading) {
-      known[section].insert(key);
-      return;
-    }
-    const YAML::Node s = root[section];
-    if (!s || !s.IsMap() || !s[key]) return;
-    const YAML::Node v = s[key];
-    using T = std::decay_t<decltype(*value)>;
-    const std::string name = fmt::format("{}.{}", section, key);
-    if (!v.IsScalar())
-      throw InputError(path,
-                       fmt::format("{}: expected a single value, found {}", name, Describe(v)));
-    try {
-      *value = v.as<T>();
-    } catch (const YAML::Exception&) {
-      const char* kind = std::is_same_v<T, bool>          ? "true or false"
-                         : std::is_same_v<T, std::string> ? "a word"
-                         : std::is_integral_v<T>          ? "a whole number"
-                                                          : "a number";
-      throw InputError(path,
-                       fmt::format("{}: bad value {} (expected {})", name, Describe(v), kind));
-    }
-    if constexpr (std::is_floating_point_v<T>)
-      if (!std::isfinite(*value))
-        throw InputError(path, fmt::format("{}: value {} is not finite", name, v.Scalar()));
-  };
-  for (int pass = 0; pass < 2; ++pass) {
-    if (pass == 1) {
-      // Structure and names before values: a typo is named, not silently ignored.
-      std::vector<std::string> sections, keys;
-      for (const auto& [s, ks] : known) {
-        sections.push_back(s);
-        for (const std::string& k : ks) keys.push_back(s + "." + k);
-      }
-      for (const auto& entry : root) {
-        if (!entry.first.IsScalar())
-          throw InputError(path, "section names must be words, found " + Describe(entry.first));
-        const std::string section = entry.first.Scalar();
-        if (!known.count(section)) {
-          const std::string near = Nearest(section, sections);
-          throw InputError(path, fmt::format("{}: unknown section{}", section,
-                                             near.empty() ? "" : " (did you mean " + near + "?)"));
-        }
-        if (entry.second.IsNull()) continue;
-        if (!entry.second.IsMap())
-          throw InputError(path, fmt::format("{}: expected a mapping of keys, found {}", section,
-                                             Describe(entry.second)));
-        for (const auto& kv : entry.second) {
-          const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : Describe(kv.first);
-          if (!known[section].count(key)) {
-            const std::string near = Nearest(section + "." + key, keys);
-            throw InputError(path,
-                             fmt::format("{}.{}: unknown key{}", section, key,
+  // Structure and names before values: a typo is named, not silently ignored.
+  std::map<std::string, std::map<std::string, const Option*>> known;
+  std::vector<std::string> sections, keys;
+  for (const Option& o : Options()) {
+    if (!known.count(o.info.section)) sections.push_back(o.info.section);
+    known[o.info.section][o.info.key] = &o;
+    keys.push_back(o.info.section + "." + o.info.key);
+  }
+  for (const auto& entry : root) {
+    if (!entry.first.IsScalar())
+      throw InputError(path, "section names must be words, found " + Describe(entry.first));
+    const std::string section = entry.first.Scalar();
+    if (!known.count(section)) {
+      const std::string near = Nearest(section, sections);
+      throw InputError(path, fmt::format("{}: unknown section{}", section,
                                          near.empty() ? "" : " (did you mean " + near + "?)"));
-          }
-        }
-      }
-      reading = true;
     }
-    get("planes", "normal_cos", &c.planes.normal_cos);
-    get("planes", "distance_factor", &c.planes.distance_factor);
-    get("planes", "collinear_deg", &c.planes.collinear_deg);
-    get("views", "max_view_angle_deg", &c.views.max_view_angle_deg);
-    get("views", "max_texel_angle_deg", &c.views.max_texel_angle_deg);
-    get("views", "max_grazing_angle_deg", &c.views.max_grazing_angle_deg);
-    get("views", "max_distance_factor", &c.views.max_distance_factor);
-    get("views", "max_texel_distance_factor", &c.views.max_texel_distance_factor);
-    get("views", "min_visible_fraction", &c.views.min_visible_fraction);
-    get("views", "texel_size", &c.views.texel_size);
-    get("views", "max_texture_size", &c.views.max_texture_size);
-    get("views", "visibility_cell", &c.views.visibility_cell);
-    get("views", "visibility_min_cells", &c.views.visibility_min_cells);
-    get("views", "max_plane_memory_mb", &c.views.max_plane_memory_mb);
-    get("views", "occluders", &c.occluders.enabled);
-    get("views", "occluder_cell", &c.occluders.cell);
-    get("views", "occluder_threshold", &c.occluders.threshold);
-    get("views", "occluder_min_agreeing", &c.occluders.min_agreeing);
-    get("views", "occluder_min_cells", &c.occluders.min_cells);
-    get("select", "lambda_gradient", &c.select.lambda_gradient);
-    get("select", "lambda_consistency", &c.select.lambda_consistency);
-    get("select", "lambda_persp", &c.select.lambda_persp);
-    get("select", "lambda_smooth", &c.select.lambda_smooth);
-    get("select", "tau", &c.select.tau);
-    get("select", "resolution", &c.select.resolution);
-    get("select", "compose", &c.select.compose);
-    get("select", "compose_min_resolution", &c.select.compose_min_resolution);
-    get("stitch", "enabled", &c.stitch.enabled);
-    get("stitch", "margin_fraction", &c.stitch.margin_fraction);
-    get("stitch", "max_icp_rms_fraction", &c.stitch.max_icp_rms_fraction);
-    get("stitch", "max_rotation_deg", &c.stitch.max_rotation_deg);
-    get("stitch", "registration", &c.stitch.registration);
-    get("stitch", "guard", &c.stitch.guard.enabled);
-    get("stitch", "guard_window", &c.stitch.guard.window);
-    get("stitch", "guard_min_texels", &c.stitch.guard.min_texels);
-    get("stitch", "guard_min_gain", &c.stitch.guard.min_gain);
-    get("registration", "max_shift", &c.stitch.edges.max_shift);
-    get("registration", "max_rotation_deg", &c.stitch.edges.max_rotation_deg);
-    get("registration", "shift_prior", &c.stitch.edges.shift_prior);
-    get("registration", "min_contrast", &c.stitch.edges.min_contrast);
-    get("registration", "single_edge_max_shift", &c.stitch.edges.single_edge_max_shift);
-    get("registration", "refine_poses", &c.poses.enabled);
-    get("registration", "pose_tie_points", &c.poses.check_tie_points);
-    get("registration", "pose_min_tie_points", &c.poses.min_tie_points);
-    get("registration", "refined_max_shift", &c.stitch.refined_max_shift);
-    get("registration", "pose_max_shift", &c.poses.max_shift);
-    get("registration", "pose_max_side", &c.poses.max_side);
-    get("registration", "pose_shift_prior", &c.poses.shift_prior);
-    get("registration", "pose_min_agreement", &c.poses.min_agreement);
-    get("registration", "pose_min_edges", &c.poses.min_edges);
-    get("registration", "pose_min_agreement_gain", &c.poses.min_agreement_gain);
-    get("registration", "pose_sample_step", &c.poses.sample_step);
-    get("registration", "pose_passes", &c.poses.passes);
-    get("registration", "pose_position_iterations", &c.poses.position_iterations);
-    get("lines", "match_distance_registered", &c.stitch.registered_match_distance);
-    get("blend", "strip_width", &c.stitch.blend_strip);
-    get("illumination", "enabled", &c.stitch.illumination.enabled);
-    get("illumination", "gain_bias", &c.stitch.illumination.gain_bias);
-    get("illumination", "histogram", &c.stitch.illumination.histogram);
-    get("illumination", "local", &c.stitch.illumination.local);
-    get("illumination", "local_sigma", &c.stitch.illumination.local_sigma);
-    get("inpaint", "enabled", &c.inpaint_enabled);
-    get("inpaint", "backend", &c.inpaint.backend);
-    MmrpOptions& m = c.inpaint.mmrp;
-    get("inpaint", "mmrp_model", &m.model);
-    get("inpaint", "mmrp_steps", &m.steps);
-    get("inpaint", "mmrp_jump_length", &m.jump_length);
-    get("inpaint", "mmrp_resamplings", &m.resamplings);
-    get("inpaint", "mmrp_context", &m.context);
-    get("inpaint", "mmrp_batch", &m.batch);
-    get("inpaint", "mmrp_seed", &m.seed);
-    get("inpaint", "mmrp_small_variance", &m.fixed_small_variance);
-    get("inpaint", "mmni", &m.mmni);
-    get("inpaint", "mmni_parts", &m.mmni_parts);
-    get("inpaint", "mmni_mu_max", &m.mmni_mu_max);
-    get("inpaint", "mmni_sigma_min", &m.mmni_sigma_min);
-    get("inpaint", "mmni_sigma_max", &m.mmni_sigma_max);
-    LineOptions& l = c.stitch.lines;
-    get("lines", "detector", &l.detector);
-    get("lines", "reference_size", &l.reference_size);
-    get("lines", "merge_cos", &l.merge_cos);
-    get("lines", "merge_distance", &l.merge_distance);
-    get("lines", "merge_gap", &l.merge_gap);
-    get("lines", "min_length", &l.min_length);
-    get("lines", "match_distance", &l.match_distance);
-    get("lines", "match_angle_deg", &l.match_angle_deg);
-    get("lines", "match_nonoverlap", &l.match_nonoverlap);
-    get("cluster", "min_length", &l.cluster_min_length);
-    get("cluster", "max_center_distance", &l.max_center_distance);
-    get("cluster", "max_radius", &l.max_radius);
-    get("icp", "max_distance", &c.stitch.icp.max_distance);
-    get("icp", "merge_point_distance", &c.stitch.icp.merge_point_distance);
-    get("icp", "trim", &c.stitch.icp.trim);
-    get("warp", "lambda_align", &c.stitch.warp.lambda_align);
-    get("warp", "lambda_preserve", &c.stitch.warp.lambda_preserve);
-    get("warp", "lambda_regular", &c.stitch.warp.lambda_regular);
-    get("warp", "lambda_smooth", &c.stitch.warp.lambda_smooth);
-    get("atlas", "max_texture_size", &c.atlas.max_texture_size);
-    get("atlas", "padding", &c.atlas.padding);
+    if (entry.second.IsNull()) continue;
+    if (!entry.second.IsMap())
+      throw InputError(path, fmt::format("{}: expected a mapping of keys, found {}", section,
+                                         Describe(entry.second)));
+    for (const auto& kv : entry.second) {
+      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : Describe(kv.first);
+      if (!known[section].count(key)) {
+        const std::string near = Nearest(section + "." + key, keys);
+        throw InputError(path, fmt::format("{}.{}: unknown key{}", section, key,
+                                           near.empty() ? "" : " (did you mean " + near + "?)"));
+      }
+    }
+  }
+  // Values in the table's order.
+  for (const Option& o : Options()) {
+    const YAML::Node s = root[o.info.section];
+    if (s && s.IsMap() && s[o.info.key]) o.read(c, s[o.info.key], path);
   }
   for (const std::string& p :
        {c.planes.Check(), c.views.Check(), c.occluders.Check(), c.select.Check(), c.stitch.Check(),
@@ -242,6 +537,35 @@ TextureConfig ParseTextureConfig(std::string_view yaml, const fs::path& path) {
   // A model that cannot be read ends the run before any work, naming the model file.
   if (const std::string model = c.MmrpModelFile(); !model.empty()) LoadMmrpModel(model);
   return c;
+}
+
+std::vector<TextureOptionInfo> TextureOptionTable() {
+  std::vector<TextureOptionInfo> infos;
+  for (const Option& o : Options()) infos.push_back(o.info);
+  return infos;
+}
+
+std::string DumpTextureConfig(const TextureConfig& config) {
+  TextureConfig c = config;
+  std::vector<std::string> sections;
+  for (const Option& o : Options())
+    if (std::find(sections.begin(), sections.end(), o.info.section) == sections.end())
+      sections.push_back(o.info.section);
+  std::string out;
+  for (const std::string& section : sections) {
+    out += Commented(section + ":", SectionHelp(section)) + "\n";
+    for (const Option& o : Options())
+      if (o.info.section == section)
+        out += Commented(fmt::format("  {}: {}", o.info.key, o.yaml(c)), o.info.help) + "\n";
+  }
+  return out;
+}
+
+nlohmann::json TextureConfigJson(const TextureConfig& config) {
+  TextureConfig c = config;
+  nlohmann::json j = nlohmann::json::object();
+  for (const Option& o : Options()) j[o.info.section][o.info.key] = o.json(c);
+  return j;
 }
 
 TextureConfig ReadTextureConfig(const fs::path& path) {

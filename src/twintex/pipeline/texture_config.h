@@ -4,7 +4,10 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
 #include <string_view>
+#include <vector>
 
 #include "twintex/atlas/atlas.h"
 #include "twintex/inpaint/inpaint.h"
@@ -34,10 +37,29 @@ struct TextureConfig {
   }
 };
 
+// One option of the configuration file, as the option table declares it (texture_config.cc):
+// every key is declared once there, and the reader, `twintex config --dump`, docs/config.md and
+// report.json's settings all come from that table.
+struct TextureOptionInfo {
+  std::string section, key;
+  std::string type;                  // bool, integer, number or word
+  std::string help;                  // one line
+  std::vector<std::string> choices;  // a word's accepted values (empty: any)
+  std::string default_value;         // as YAML
+};
+// The options in the table's order (sections in order of first appearance).
+std::vector<TextureOptionInfo> TextureOptionTable();
+
+// Every option of `config` as YAML, one `key: value  # help` line each under its section:
+// valid input for ParseTextureConfig that reads back to the same options.
+std::string DumpTextureConfig(const TextureConfig& config);
+// Every option of `config` as {section: {key: value}} (report.json's settings).
+nlohmann::json TextureConfigJson(const TextureConfig& config);
+
 // Parses YAML text whose sections and keys map one to one onto the options structs. InputError
 // naming `path` for YAML that does not parse, a top level or section that is not a mapping, an
 // unknown section or key (with the nearest valid one), a value of the wrong type or not finite,
-// and a value the options' Check() refuses.
+// a word not among its choices, and a value the options' Check() refuses.
 TextureConfig ParseTextureConfig(std::string_view yaml, const std::filesystem::path& path);
 
 // Reads and parses `path`; the defaults when `path` is empty.

@@ -1,0 +1,82 @@
+#include "twintex/pipeline/texture_config.h"
+
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "test_util.h"
+#include "twintex/core/error.h"
+#include "twintex/inpaint/mmrp.h"
+
+namespace twintex {
+namespace {
+
+TEST(TextureConfigTest, DumpReadsBackToTheSameOptions) {
+  const std::string defaults = DumpTextureConfig(TextureConfig{});
+  EXPECT_EQ(DumpTextureConfig(ParseTextureConfig(defaults, "dump.yaml")), defaults);
+  // Every option changed, the dump keeps the changes.
+  TextureConfig c;
+  c.views.texel_size = 0.0123456789012345;
+  c.stitch.enabled = false;
+  c.select.compose = "order";
+  c.inpaint.mmrp.seed = 18446744073709551615ull;
+  c.inpaint.mmrp.model = "my models/a \"b\".pt";
+  c.atlas.padding = 7;
+  const TextureConfig r = ParseTextureConfig(DumpTextureConfig(c), "");
+  EXPECT_EQ(r.views.texel_size, c.views.texel_size);
+  EXPECT_FALSE(r.stitch.enabled);
+  EXPECT_EQ(r.select.compose, "order");
+  EXPECT_EQ(r.inpaint.mmrp.seed, c.inpaint.mmrp.seed);
+  EXPECT_EQ(r.inpaint.mmrp.model, c.inpaint.mmrp.model);
+  EXPECT_EQ(r.atlas.padding, 7);
+  EXPECT_EQ(DumpTextureConfig(r), DumpTextureConfig(c));
+  EXPECT_EQ(TextureConfigJson(r), TextureConfigJson(c));
+}
+
+TEST(TextureConfigTest, TableDeclaresEachKeyOnceWithHelpAndItsDefault) {
+  std::set<std::string> keys;
+  const nlohmann::json json = TextureConfigJson(TextureConfig{});
+  size_t with_help = 0;
+  for (const TextureOptionInfo& o : TextureOptionTable()) {
+    EXPECT_TRUE(keys.insert(o.section + "." + o.key).second) << o.section << "." << o.key;
+    EXPECT_TRUE(json.contains(o.section) && json[o.section].contains(o.key)) << o.key;
+    EXPECT_FALSE(o.default_value.empty()) << o.key;
+    with_help += !o.help.empty();
+    for (const std::string& choice : o.choices) {          // every choice is accepted
+      if (choice == "mmrp" && !MmrpAvailable()) continue;  // needs libtorch: its own test
+      const std::string yaml = o.section + ":\n  " + o.key + ": " + choice + "\n";
+      EXPECT_NO_THROW(ParseTextureConfig(yaml, "choice.yaml")) << yaml;
+    }
+  }
+  EXPECT_GT(keys.size(), 90u);
+  EXPECT_GE(with_help, keys.size() - 2);
+  EXPECT_EQ(json["inpaint"]["backend"], "structure");
+  EXPECT_EQ(json["views"]["max_texel_angle_deg"], 75.0);
+}
+
+TEST(TextureConfigTest, AWordOutsideItsChoicesIsNamed) {
+  try {
+    ParseTextureConfig("inpaint:\n  backend: diffusion\n", "c.yaml");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "inpaint.backend: unknown value 'diffusion' (one of: structure, mmrp, telea, "
+                  "shiftmap)"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// docs/config.md is generated from the table (scripts/config-doc.sh): its YAML block is the dump.
+TEST(ConfigDocTest, CommittedDocIsCurrent) {
+  const std::string doc =
+      test::ReadText(std::filesystem::path(TWINTEX_SOURCE_DIR) / "docs" / "config.md");
+  const size_t begin = doc.find("```yaml\n"), end = doc.rfind("```");
+  ASSERT_NE(begin, std::string::npos);
+  ASSERT_GT(end, begin);
+  EXPECT_EQ(doc.substr(begin + 8, end - begin - 8), DumpTextureConfig(TextureConfig{}))
+      << "docs/config.md is not current: run scripts/config-doc.sh after building";
+}
+
+}  // namespace
+}  // namespace twintex
