@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <regex>
 #include <set>
+#include <sstream>
 
 #include "test_util.h"
 #include "twintex/core/error.h"
@@ -65,6 +68,38 @@ TEST(TextureConfigTest, AWordOutsideItsChoicesIsNamed) {
               std::string::npos)
         << e.what();
   }
+}
+
+// The options' Check() messages name keys a user can set: every `section.key` in a message of a
+// Check() in src/ whose section is the configuration's is a key of the table.
+TEST(TextureConfigTest, CheckMessagesNameOnlyKeysThatExist) {
+  std::set<std::string> keys, sections;
+  for (const TextureOptionInfo& o : TextureOptionTable())
+    keys.insert(o.section + "." + o.key), sections.insert(o.section);
+  const std::regex literal("\"([^\"]*)\""), token("\\b([a-z_]+)\\.([a-z_0-9]+)(\\*?)");
+  size_t checks = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(
+           std::filesystem::path(TWINTEX_SOURCE_DIR) / "src")) {
+    if (e.path().extension() != ".cc") continue;
+    std::istringstream in(test::ReadText(e.path()));
+    bool inside = false;
+    for (std::string line; std::getline(in, line);) {
+      if (line.find("::Check() const {") != std::string::npos) inside = true, ++checks;
+      if (line == "}") inside = false;
+      if (!inside) continue;
+      for (std::sregex_iterator l(line.begin(), line.end(), literal), end; l != end; ++l) {
+        const std::string text = (*l)[1];
+        for (std::sregex_iterator t(text.begin(), text.end(), token); t != end; ++t) {
+          const std::string section = (*t)[1], key = (*t)[2];
+          if (!sections.count(section) || (*t)[3] == "*") continue;  // "select.lambda_*"
+          EXPECT_TRUE(keys.count(section + "." + key))
+              << e.path().filename().string() << ": \"" << text << "\" names " << section << "."
+              << key << ", which is not a configuration key";
+        }
+      }
+    }
+  }
+  EXPECT_GT(checks, 10u);
 }
 
 // docs/config.md is generated from the table (scripts/config-doc.sh): its YAML block is the dump.

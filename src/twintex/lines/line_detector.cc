@@ -10,13 +10,13 @@
 namespace twintex {
 
 std::string ElsedOptions::Check() const {
-  if (!(sigma >= 0)) return "lines.elsed.sigma must be >= 0";
+  if (!(sigma >= 0)) return "ELSED: sigma must be >= 0";
   if (gradient_threshold < 1 || anchor_threshold < 0 || scan_interval < 1)
-    return "lines.elsed thresholds must be positive";
+    return "ELSED: thresholds must be positive";
   if (!(min_length >= 2) || !(pixel_to_line > 0) || max_outliers < 1 || max_jump < 0)
-    return "lines.elsed: bad fitting parameters";
+    return "ELSED: bad fitting parameters";
   if (!(validation_threshold >= 0 && validation_threshold <= 1))
-    return "lines.elsed.validation_threshold must be in [0, 1]";
+    return "ELSED: validation_threshold must be in [0, 1]";
   return {};
 }
 

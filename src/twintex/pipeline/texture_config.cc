@@ -217,6 +217,9 @@ const std::vector<Option>& Options() {
     t.Add(
         "select", "tau", [](auto& c) -> auto& { return c.select.tau; },
         "stop when less than this fraction is unobserved");
+    t.Add(
+        "select", "consistency_cell", [](auto& c) -> auto& { return c.select.consistency_cell; },
+        "texels per cell of the photo-consistency term C");
     t.Add("select", "resolution", [](auto& c) -> auto& { return c.select.resolution; },
           "G: sampling (ours: the view's pixels per metre on the plane) | gradient (the paper's "
           "mean gradient)",
@@ -276,6 +279,9 @@ const std::vector<Option>& Options() {
         "registration", "single_edge_max_shift",
         [](auto& c) -> auto& { return c.stitch.edges.single_edge_max_shift; },
         "px: one edge alone may not move the photo further (identity then)");
+    t.Add(
+        "registration", "min_samples", [](auto& c) -> auto& { return c.stitch.edges.min_samples; },
+        "edge samples per direction; fewer: that direction is not registered");
     t.Add(
         "registration", "refine_poses", [](auto& c) -> auto& { return c.poses.enabled; },
         "each photo's pose to the proxy's edges first (ours; docs/stitching.md)");
@@ -342,11 +348,24 @@ const std::vector<Option>& Options() {
         "illumination", "local_sigma",
         [](auto& c) -> auto& { return c.stitch.illumination.local_sigma; }, "px");
     t.Add(
+        "illumination", "regularisation",
+        [](auto& c) -> auto& { return c.stitch.illumination.regularisation; },
+        "pull of the gain to 1 and the bias to 0, per sample");
+    t.Add(
         "inpaint", "enabled", [](auto& c) -> auto& { return c.inpaint_enabled; },
         "false: unobserved texels get the atlas's nearest-colour fill");
     t.Add("inpaint", "backend", [](auto& c) -> auto& { return c.inpaint.backend; },
           "structure | mmrp | telea | shiftmap (mmrp: docs/inpainting.md)",
           {"structure", "mmrp", "telea", "shiftmap"});
+    t.Add(
+        "inpaint", "patch", [](auto& c) -> auto& { return c.inpaint.structure.patch; },
+        "structure: px, odd, the patch compared when choosing shifts");
+    t.Add(
+        "inpaint", "coarse_size", [](auto& c) -> auto& { return c.inpaint.structure.coarse_size; },
+        "structure: longer side of the coarsest level, px");
+    t.Add(
+        "inpaint", "telea_radius", [](auto& c) -> auto& { return c.inpaint.telea_radius; },
+        "telea: px");
     t.Add(
         "inpaint", "mmrp_model", [](auto& c) -> auto& { return c.inpaint.mmrp.model; },
         "TorchScript model (relative: to this file); \"\": $TWINTEX_MMRP_MODEL, else "
@@ -435,6 +454,12 @@ const std::vector<Option>& Options() {
     t.Add(
         "icp", "trim", [](auto& c) -> auto& { return c.stitch.icp.trim; },
         "best fraction of the pairs used");
+    t.Add(
+        "icp", "max_iterations", [](auto& c) -> auto& { return c.stitch.icp.max_iterations; },
+        "iterations at most");
+    t.Add(
+        "icp", "min_pairs", [](auto& c) -> auto& { return c.stitch.icp.min_pairs; },
+        "fewer matched point pairs: no registration");
     t.Add(
         "warp", "lambda_align", [](auto& c) -> auto& { return c.stitch.warp.lambda_align; },
         "λa (Eq. 5)");

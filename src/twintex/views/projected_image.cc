@@ -30,7 +30,7 @@ std::string ViewOptions::Check() const {
   if (visibility_min_cells < 0) return "views.visibility_min_cells must be >= 0";
   if (max_plane_memory_mb < 64) return "views.max_plane_memory_mb must be at least 64";
   if (!(margin_fraction >= 0 && margin_fraction <= 0.5))
-    return "views.margin_fraction must be in [0, 0.5]";
+    return "stitch.margin_fraction must be in [0, 0.5]";
   return {};
 }
 
