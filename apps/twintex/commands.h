@@ -33,5 +33,6 @@ void RegisterTexture(CLI::App* app);
 void RegisterInpaint(CLI::App* app);
 void RegisterDataset(CLI::App* app);
 void RegisterConfig(CLI::App* app);
+void RegisterReport(CLI::App* app);
 
 }  // namespace twintex::cli

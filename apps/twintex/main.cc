@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
   twintex::cli::RegisterInpaint(&app);
   twintex::cli::RegisterDataset(&app);
   twintex::cli::RegisterConfig(&app);
+  twintex::cli::RegisterReport(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -21,6 +21,7 @@
 #include "twintex/io/file_util.h"
 #include "twintex/io/mesh_io.h"
 #include "twintex/pipeline/assemble.h"
+#include "twintex/pipeline/html_report.h"
 #include "twintex/pipeline/plane_queue.h"
 #include "twintex/pipeline/plane_store.h"
 #include "twintex/pipeline/texture_config.h"
@@ -161,7 +162,7 @@ void RegisterTexture(CLI::App* app) {
     std::string stages = "all", shard, up;
     int plane = -1;
     double memory_gb = 0;
-    bool debug = false, overwrite = false;
+    bool debug = false, overwrite = false, html_report = false;
   };
   auto a = std::make_shared<Args>();
   a->scene.Add(cmd);
@@ -190,6 +191,8 @@ void RegisterTexture(CLI::App* app) {
                   "X,Y,Z: the scene's up direction (plane frames, the GLB's y-up rotation). "
                   "Default: estimated from the photos' orientation (docs/conventions.md)");
   cmd->add_flag("--debug", a->debug, "Write per-plane pictures to OUT/debug/");
+  cmd->add_flag("--report", a->html_report,
+                "Also write OUT/report.html, with the per-plane pictures (implies --debug)");
   cmd->add_flag("--overwrite", a->overwrite, "Replace an existing output folder");
   cmd->callback([a] {
     using clock = std::chrono::steady_clock;
@@ -348,8 +351,9 @@ void RegisterTexture(CLI::App* app) {
                                                  "first, with the same inputs and configuration)",
                                                  plane.id));
             photos.Started(*next);
-            PlaneResult result = TexturePlane(prepared, todo[k], config, &photos,
-                                              a->debug ? a->out / "debug" : fs::path());
+            PlaneResult result =
+                TexturePlane(prepared, todo[k], config, &photos,
+                             a->debug || a->html_report ? a->out / "debug" : fs::path());
             photos.Finished(*next);
             CachedPlane finished{std::move(result.texture), std::move(result.report)};
             store.Write(plane.id, finished);
@@ -435,7 +439,9 @@ void RegisterTexture(CLI::App* app) {
     for (const auto& entry : fs::directory_iterator(a->out / ".model"))
       fs::rename(entry.path(), a->out / entry.path().filename());
     fs::remove(a->out / ".model");
-    WriteOutputMarker(a->out);  // last: the folder now holds a complete result
+    fs::remove(a->out / "report.html");  // an earlier run's, now stale
+    WriteOutputMarker(a->out);           // last: the folder now holds a complete result
+    if (a->html_report) WriteHtmlReport(a->out);
     spdlog::info("textured {} of {} planes ({} photo decodes); model in {}", textured, todo.size(),
                  photo_decodes, (a->out / "model.glb").string());
   });

@@ -1,0 +1,29 @@
+// twintex report OUT: OUT/report.html from a finished texture run (html_report).
+#include <spdlog/spdlog.h>
+
+#include "commands.h"
+#include "twintex/pipeline/html_report.h"
+
+namespace twintex::cli {
+
+void RegisterReport(CLI::App* app) {
+  auto* cmd = app->add_subcommand(
+      "report",
+      "Write OUT/report.html (self-contained) from a texture run's report.json and, "
+      "with texture --debug, its pictures");
+  struct Args {
+    std::filesystem::path out;
+    HtmlReportOptions options;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("OUT", a->out, "The output folder of twintex texture")->required();
+  cmd->add_option("--picture-side", a->options.picture_side,
+                  "Longest side of an embedded picture, px (0: from the number of planes)");
+  cmd->callback([a] {
+    const HtmlReportSummary s = WriteHtmlReport(a->out, a->options);
+    spdlog::info("{}: {} planes, {} pictures, {:.1f} MB", (a->out / "report.html").string(),
+                 s.planes, s.pictures, s.bytes / 1e6);
+  });
+}
+
+}  // namespace twintex::cli
