@@ -19,6 +19,9 @@ void RegisterReport(CLI::App* app) {
   cmd->add_option("OUT", a->out, "The output folder of twintex texture")->required();
   cmd->add_option("--picture-side", a->options.picture_side,
                   "Longest side of an embedded picture, px (0: from the number of planes)");
+  cmd->add_option("--eval", a->options.eval_dir,
+                  "twintex eval's output folder (metrics.json, and renders/ from its --renders): "
+                  "the held-out views' section. Default: OUT/eval when it is there");
   cmd->callback([a] {
     const HtmlReportSummary s = WriteHtmlReport(a->out, a->options);
     spdlog::info("{}: {} planes, {} pictures, {:.1f} MB", (a->out / "report.html").string(),

@@ -20,30 +20,44 @@ namespace fs = std::filesystem;
 TEST(HtmlReportTest, EveryPlaneWithPicturesThatDecodeAndLinksThatLand) {
   test::TempDir dir;
   synth::SynthOptions o = test::SmallPreset("building", 400, 300, 12);
-  WriteSynthScene(o, dir / "scene");
-  const fs::path out = dir / "out";
-  const test::CommandResult r =
-      test::RunCli("texture " + (dir / "scene").string() + " --report --out " + out.string());
+  o.holdout_fraction = 0.2;
+  const fs::path scene = dir / "scene", out = dir / "out", holdout = scene / "holdout.txt";
+  WriteSynthScene(o, scene);
+  const test::CommandResult r = test::RunCli("texture " + scene.string() + " --exclude-views " +
+                                             holdout.string() + " --report --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(test::ReadText(out / "report.html").find("id=held-out"), std::string::npos);
+  // With twintex eval's results in OUT/eval, the held-out views' section.
+  const test::CommandResult e = test::RunCli(
+      "eval " + scene.string() + " --model " + (out / "model.glb").string() + " --holdout " +
+      holdout.string() + " --out " + (out / "eval" / "metrics.json").string() + " --renders " +
+      (out / "eval" / "renders").string());
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  ASSERT_EQ(test::RunCli("report " + out.string()).exit_code, 0);
   ASSERT_TRUE(fs::exists(out / "report.html"));
   EXPECT_FALSE(fs::exists(out / "report.html.partial"));
   const std::string html = test::ReadText(out / "report.html");
   const auto report = nlohmann::json::parse(test::ReadText(out / "report.json"));
 
   std::set<std::string> ids;
-  const std::regex id("id=(plane-[0-9]+)"), link("href=\"#([a-z0-9-]+)\""),
-      img("src=\"data:image/jpeg;base64,([A-Za-z0-9+/=]+)\"");
+  const std::regex id("id=([a-z0-9-]+)"), link("href=\"#([a-z0-9-]+)\"");
   for (std::sregex_iterator m(html.begin(), html.end(), id), end; m != end; ++m)
     ids.insert((*m)[1]);
-  EXPECT_EQ(ids.size(), report["planes"].size());
-  ids.insert("top");
+  EXPECT_EQ(std::count_if(ids.begin(), ids.end(),
+                          [](const std::string& i) { return i.rfind("plane-", 0) == 0; }),
+            report["planes"].size());
   size_t links = 0;
   for (std::sregex_iterator m(html.begin(), html.end(), link), end; m != end; ++m, ++links)
     EXPECT_TRUE(ids.count((*m)[1])) << "broken link #" << (*m)[1];
   EXPECT_GE(links, 2 * report["planes"].size());
   size_t pictures = 0;
-  for (std::sregex_iterator m(html.begin(), html.end(), img), end; m != end; ++m, ++pictures) {
-    const std::string b64 = (*m)[1];
+  // (Found by hand: std::regex recurses per character and overflows on a picture's base64.)
+  const std::string prefix = "src=\"data:image/jpeg;base64,";
+  for (size_t at = html.find(prefix); at != std::string::npos;
+       at = html.find(prefix, at + 1), ++pictures) {
+    const size_t begin = at + prefix.size(), end = html.find('"', begin);
+    ASSERT_NE(end, std::string::npos);
+    const std::string b64 = html.substr(begin, end - begin);
     std::vector<uchar> bytes(b64.size());
     const int n = EVP_DecodeBlock(bytes.data(), reinterpret_cast<const uchar*>(b64.data()),
                                   static_cast<int>(b64.size()));
@@ -51,10 +65,17 @@ TEST(HtmlReportTest, EveryPlaneWithPicturesThatDecodeAndLinksThatLand) {
     bytes.resize(n);
     const cv::Mat picture = cv::imdecode(bytes, cv::IMREAD_COLOR);
     ASSERT_FALSE(picture.empty()) << "picture " << pictures << " does not decode";
-    EXPECT_LE(std::max(picture.cols, picture.rows), 640);
+    EXPECT_LE(std::max(picture.cols, picture.rows), 3 * 640);
   }
   // At least each plane's coverage, selection, occluder and texture pictures.
   EXPECT_GE(pictures, 4 * report["planes"].size());
+  const auto metrics = nlohmann::json::parse(test::ReadText(out / "eval" / "metrics.json"));
+  ASSERT_GE(metrics["views"].size(), 1u);
+  EXPECT_NE(html.find("id=held-out"), std::string::npos);
+  for (const auto& v : metrics["views"])
+    EXPECT_NE(html.find("alt=\"" + v["view"].get<std::string>() + ": photo | render"),
+              std::string::npos)
+        << v["view"];
   EXPECT_NE(html.find("<svg class=chart"), std::string::npos);  // the timings
   EXPECT_NE(html.find("inpaint.backend"), std::string::npos);   // the settings
   EXPECT_LT(html.size(), size_t(30) << 20);

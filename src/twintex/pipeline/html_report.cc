@@ -63,11 +63,13 @@ class Page {
 
   // The picture debug/NAME as an <img>, reduced and embedded; empty when it is not there.
   std::string Picture(const std::string& name, const std::string& caption) {
-    const fs::path file = debug_ / name;
-    if (debug_.empty() || !fs::exists(file)) return {};
+    return debug_.empty() ? std::string() : PictureFile(debug_ / name, caption, o_.picture_side);
+  }
+  std::string PictureFile(const fs::path& file, const std::string& caption, int side) {
+    if (!fs::exists(file)) return {};
     cv::Mat image = cv::imread(file.string(), cv::IMREAD_COLOR);
     if (image.empty()) return {};
-    const double scale = double(o_.picture_side) / std::max(image.cols, image.rows);
+    const double scale = double(side) / std::max(image.cols, image.rows);
     if (scale < 1) cv::resize(image, image, cv::Size(), scale, scale, cv::INTER_AREA);
     std::vector<uchar> jpeg;
     cv::imencode(".jpg", image, jpeg, {cv::IMWRITE_JPEG_QUALITY, o_.jpeg_quality});
@@ -179,6 +181,44 @@ std::string PlaneSection(const nlohmann::json& p, Page* page) {
   return html + "<p><a href=\"#top\">top</a></p></section>";
 }
 
+// twintex eval's metrics.json and --renders pictures (photo | render | difference), where a
+// run left them in `dir`.
+std::string HeldOutSection(const fs::path& dir, const HtmlReportOptions& o, Page* page) {
+  const fs::path metrics_path = dir / "metrics.json";
+  if (!fs::exists(metrics_path)) return {};
+  nlohmann::json metrics;
+  try {
+    metrics = nlohmann::json::parse(ReadFileBytes(metrics_path));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(metrics_path, std::string("not a twintex eval result: ") + e.what());
+  }
+  std::string html = "<section id=held-out><h2>Held-out views (twintex eval)</h2>";
+  if (metrics.contains("mean"))
+    html += fmt::format("<p>mean PSNR {} dB, SSIM {}, textured {}</p>",
+                        Cell(metrics["mean"].value("psnr", nlohmann::json())),
+                        Cell(metrics["mean"].value("ssim", nlohmann::json())),
+                        Cell(metrics["mean"].value("textured_fraction", nlohmann::json())));
+  html +=
+      "<table><tr><th>view</th><th>PSNR</th><th>SSIM</th><th>textured</th><th>straight "
+      "lines found / of</th></tr>";
+  std::string pictures;
+  for (const auto& v : metrics.value("views", nlohmann::json::array())) {
+    const std::string view = v.value("view", std::string());
+    const nlohmann::json lines = v.value("lines", nlohmann::json::object());
+    html += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{} / {}</td></tr>",
+                        Escape(view), Cell(v.value("psnr", nlohmann::json())),
+                        Cell(v.value("ssim", nlohmann::json())),
+                        Cell(v.value("textured_fraction", nlohmann::json())),
+                        Cell(lines.value("lines", nlohmann::json())),
+                        Cell(lines.value("truth_lines", nlohmann::json())));
+    pictures += page->PictureFile(dir / "renders" / (fs::path(view).stem().string() + ".jpg"),
+                                  view + ": photo | render | difference", 3 * o.picture_side);
+  }
+  html += "</table>";
+  if (!pictures.empty()) html += "<div class=pictures>" + pictures + "</div>";
+  return html + "</section>";
+}
+
 }  // namespace
 
 std::string HtmlReportOptions::Check() const {
@@ -209,7 +249,8 @@ HtmlReportSummary WriteHtmlReport(const fs::path& out, const HtmlReportOptions& 
       "<style>body{font:14px sans-serif;margin:2em;max-width:1400px}"
       "table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #ccc;padding:2px 6px;"
       "text-align:left}figure{display:inline-block;margin:4px;vertical-align:top}"
-      "figure img{max-width:420px;display:block}figcaption{font-size:12px;color:#555}"
+      "figure img{max-width:420px;display:block}#held-out figure "
+      "img{max-width:1300px}figcaption{font-size:12px;color:#555}"
       ".fallbacks{color:#a40}.chart rect{fill:#4a7ab5}.chart text{font-size:12px}"
       "section{border-top:1px solid #999;margin-top:1.5em}</style></head><body id=top>";
   html += "<h1>twintex report</h1><table>";
@@ -233,6 +274,8 @@ HtmlReportSummary WriteHtmlReport(const fs::path& out, const HtmlReportOptions& 
                             Cell(v));
     html += "</table></details>";
   }
+  if (fs::exists((o.eval_dir.empty() ? out / "eval" : o.eval_dir) / "metrics.json"))
+    html += "<p><a href=\"#held-out\">Held-out views</a></p>";
   html +=
       "<h3>Planes</h3><table><tr><th>plane</th><th>area</th><th>views</th><th>stitched</th>"
       "<th>notes</th></tr>";
@@ -247,6 +290,7 @@ HtmlReportSummary WriteHtmlReport(const fs::path& out, const HtmlReportOptions& 
         Escape(fmt::format("{}", fmt::join(Fallbacks(p), "; "))));
   }
   html += "</table>";
+  html += HeldOutSection(o.eval_dir.empty() ? out / "eval" : o.eval_dir, o, &page);
   for (const auto& p : planes) html += PlaneSection(p, &page);
   html += "</body></html>\n";
 

@@ -3,8 +3,9 @@
 // pipeline order, the pictures `texture --debug` wrote (candidates' coverage, the selection
 // order as the paper's Fig. 7, the levels of lines and the adaptive mesh before and after the
 // warp per stitched photo, what the occluder check removed, the final texture) with the plane's
-// figures and every fallback with its reason. Pictures are embedded (JPEG, reduced), so the
-// file reads offline and alone.
+// figures and every fallback with its reason; with twintex eval's results in OUT/eval/, the
+// held-out views' figures and photo | render | difference pictures. Pictures are embedded (JPEG,
+// reduced), so the file reads offline and alone.
 #pragma once
 
 #include <filesystem>
@@ -17,6 +18,8 @@ struct HtmlReportOptions {
   // 150-plane model stays under about 30 MB.
   int picture_side = 0;
   int jpeg_quality = 80;
+  // twintex eval's output (metrics.json, renders/ from --renders); empty: OUT/eval. Optional.
+  std::filesystem::path eval_dir;
   std::string Check() const;
 };
 
