@@ -53,7 +53,7 @@ r = json.load(open(f"{out}/{mode}/report.json"))
 e = json.load(open(f"{out}/eval-{mode}.json"))["mean"]
 # /usr/bin/time's KB; under mpirun it measures mpirun, so the ranks' own peaks count too.
 peak = max(int(open(f"{out}/{mode}.time").read().split()[-1]) / 1024, r["peak_memory_mb"])
-decodes = sum(r["mpi"]["photo_decodes_per_rank"]) if "mpi" in r else r["photo_decodes"]
+decodes = int(sum(r["mpi"]["photo_decodes_per_rank"]) if "mpi" in r else r["photo_decodes"])
 coarsened = sum(p.get("texel_limited_by") == "memory" for p in r["planes"])
 d = ("n/a", "n/a")
 ref = f"{out}/eval-unlimited.json"
