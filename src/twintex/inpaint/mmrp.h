@@ -107,7 +107,7 @@ cv::Mat MergeEnlargedFill(const cv::Mat& window_image, const cv::Mat& window_kno
                           const cv::Mat& sampled);
 
 struct MmrpReport {
-  int windows = 0;  // sampler runs (a window holds one hole, or several close ones)
+  int windows = 0;  // windows sampled, in batches (a window holds one hole, or several close ones)
   int model_evaluations = 0;
   double max_downscale = 1;  // window side / model size, largest over windows
 };

@@ -49,6 +49,15 @@ std::string Base64(const std::vector<uchar>& bytes) {
   return out;
 }
 
+// The JSON file at `path`; InputError "`what`: ..." when it does not parse.
+nlohmann::json ReadJson(const fs::path& path, const char* what) {
+  try {
+    return nlohmann::json::parse(ReadFileBytes(path));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path, std::string(what) + ": " + e.what());
+  }
+}
+
 // A JSON value in a table cell: numbers to 4 significant digits.
 std::string Cell(const nlohmann::json& v) {
   if (v.is_number_float()) return fmt::format("{:.4g}", v.get<double>());
@@ -186,12 +195,7 @@ std::string PlaneSection(const nlohmann::json& p, Page* page) {
 std::string HeldOutSection(const fs::path& dir, const HtmlReportOptions& o, Page* page) {
   const fs::path metrics_path = dir / "metrics.json";
   if (!fs::exists(metrics_path)) return {};
-  nlohmann::json metrics;
-  try {
-    metrics = nlohmann::json::parse(ReadFileBytes(metrics_path));
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(metrics_path, std::string("not a twintex eval result: ") + e.what());
-  }
+  const nlohmann::json metrics = ReadJson(metrics_path, "not a twintex eval result");
   std::string html = "<section id=held-out><h2>Held-out views (twintex eval)</h2>";
   if (metrics.contains("mean"))
     html += fmt::format("<p>mean PSNR {} dB, SSIM {}, textured {}</p>",
@@ -231,12 +235,7 @@ std::string HtmlReportOptions::Check() const {
 HtmlReportSummary WriteHtmlReport(const fs::path& out, const HtmlReportOptions& options) {
   if (const std::string e = options.Check(); !e.empty()) throw InputError(out, e);
   const fs::path json_path = out / "report.json";
-  nlohmann::json report;
-  try {
-    report = nlohmann::json::parse(ReadFileBytes(json_path));
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(json_path, std::string("not a JSON report: ") + e.what());
-  }
+  const nlohmann::json report = ReadJson(json_path, "not a JSON report");
   if (!report.is_object() || !report.contains("planes") || !report["planes"].is_array())
     throw InputError(json_path, "not a twintex texture report (no planes)");
   const nlohmann::json& planes = report["planes"];
@@ -274,7 +273,8 @@ HtmlReportSummary WriteHtmlReport(const fs::path& out, const HtmlReportOptions& 
                             Cell(v));
     html += "</table></details>";
   }
-  if (fs::exists((o.eval_dir.empty() ? out / "eval" : o.eval_dir) / "metrics.json"))
+  if (o.eval_dir.empty()) o.eval_dir = out / "eval";
+  if (fs::exists(o.eval_dir / "metrics.json"))
     html += "<p><a href=\"#held-out\">Held-out views</a></p>";
   html +=
       "<h3>Planes</h3><table><tr><th>plane</th><th>area</th><th>views</th><th>stitched</th>"
@@ -290,7 +290,7 @@ HtmlReportSummary WriteHtmlReport(const fs::path& out, const HtmlReportOptions& 
         Escape(fmt::format("{}", fmt::join(Fallbacks(p), "; "))));
   }
   html += "</table>";
-  html += HeldOutSection(o.eval_dir.empty() ? out / "eval" : o.eval_dir, o, &page);
+  html += HeldOutSection(o.eval_dir, o, &page);
   for (const auto& p : planes) html += PlaneSection(p, &page);
   html += "</body></html>\n";
 

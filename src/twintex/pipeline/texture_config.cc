@@ -483,6 +483,15 @@ const std::vector<Option>& Options() {
   return table;
 }
 
+// The table's sections, in order of first appearance.
+std::vector<std::string> Sections() {
+  std::vector<std::string> sections;
+  for (const Option& o : Options())
+    if (std::find(sections.begin(), sections.end(), o.info.section) == sections.end())
+      sections.push_back(o.info.section);
+  return sections;
+}
+
 // A section's one-line note, where it has one.
 const char* SectionHelp(const std::string& section) {
   static const std::map<std::string, const char*> help = {
@@ -518,11 +527,11 @@ TextureConfig ParseTextureConfig(std::string_view yaml, const fs::path& path) {
                                        "stitch:, ...), found {}",
                                        Describe(root)));
   // Structure and names before values: a typo is named, not silently ignored.
-  std::map<std::string, std::map<std::string, const Option*>> known;
-  std::vector<std::string> sections, keys;
+  const std::vector<std::string> sections = Sections();
+  std::map<std::string, std::set<std::string>> known;
+  std::vector<std::string> keys;
   for (const Option& o : Options()) {
-    if (!known.count(o.info.section)) sections.push_back(o.info.section);
-    known[o.info.section][o.info.key] = &o;
+    known[o.info.section].insert(o.info.key);
     keys.push_back(o.info.section + "." + o.info.key);
   }
   for (const auto& entry : root) {
@@ -572,12 +581,8 @@ std::vector<TextureOptionInfo> TextureOptionTable() {
 
 std::string DumpTextureConfig(const TextureConfig& config) {
   TextureConfig c = config;
-  std::vector<std::string> sections;
-  for (const Option& o : Options())
-    if (std::find(sections.begin(), sections.end(), o.info.section) == sections.end())
-      sections.push_back(o.info.section);
   std::string out;
-  for (const std::string& section : sections) {
+  for (const std::string& section : Sections()) {
     out += Commented(section + ":", SectionHelp(section)) + "\n";
     for (const Option& o : Options())
       if (o.info.section == section)
