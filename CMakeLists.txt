@@ -64,6 +64,7 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 add_subdirectory(src/twintex)
 add_subdirectory(apps/twintex)
+add_subdirectory(apps/viewer)
 
 if(TWINTEX_BUILD_TESTS)
   enable_testing()

@@ -22,11 +22,12 @@ test: build
 demo: build
 	@$(BUILD)/bin/twintex synth --preset building --seed 1 --out demo/building --overwrite
 	@$(BUILD)/bin/twintex texture demo/building --exclude-views demo/building/holdout.txt \
-	  --out demo/textured --overwrite
+	  --out demo/textured --overwrite --report
 	@$(BUILD)/bin/twintex eval demo/building --model demo/textured/model.glb \
-	  --holdout demo/building/holdout.txt --gt demo/building/gt --out demo/metrics.json \
-	  --renders demo/renders
-	@echo "demo: model demo/textured/model.glb (and model.obj), report demo/textured/report.json, metrics demo/metrics.json"
+	  --holdout demo/building/holdout.txt --gt demo/building/gt \
+	  --out demo/textured/eval/metrics.json --renders demo/textured/eval/renders
+	@$(BUILD)/bin/twintex report demo/textured
+	@echo "demo: model demo/textured/model.glb (and model.obj), report demo/textured/report.html and report.json, metrics demo/textured/eval/metrics.json; look at it with: $(BUILD)/bin/twintex view demo/textured"
 
 bench: build
 	@bash bench/run.sh

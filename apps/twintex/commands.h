@@ -34,5 +34,6 @@ void RegisterInpaint(CLI::App* app);
 void RegisterDataset(CLI::App* app);
 void RegisterConfig(CLI::App* app);
 void RegisterReport(CLI::App* app);
+void RegisterView(CLI::App* app);
 
 }  // namespace twintex::cli

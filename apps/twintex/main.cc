@@ -56,6 +56,7 @@ int main(int argc, char** argv) {
   twintex::cli::RegisterDataset(&app);
   twintex::cli::RegisterConfig(&app);
   twintex::cli::RegisterReport(&app);
+  twintex::cli::RegisterView(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

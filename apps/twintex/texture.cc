@@ -140,6 +140,17 @@ Eigen::Vector3d ParseUp(const std::string& text) {
 }
 
 // The input to blame when no photo gave a texel: the exclusion list, or the calibration.
+// OUT/debug/plane_NNN_*: the pictures TexturePlane wrote for plane `id`.
+void RemovePlanePictures(const fs::path& debug_dir, int id) {
+  std::error_code ec;
+  if (!fs::is_directory(debug_dir, ec)) return;
+  const std::string prefix = fmt::format("plane_{:03d}_", id);
+  std::vector<fs::path> stale;
+  for (const auto& e : fs::directory_iterator(debug_dir, ec))
+    if (e.path().filename().string().starts_with(prefix)) stale.push_back(e.path());
+  for (const fs::path& p : stale) fs::remove(p, ec);
+}
+
 [[noreturn]] void ThrowNoTexture(const Scene& scene, const std::vector<bool>& excluded,
                                  const fs::path& exclude_file, size_t planes) {
   if (std::all_of(excluded.begin(), excluded.end(), [](bool e) { return e; }))
@@ -303,6 +314,7 @@ void RegisterTexture(CLI::App* app) {
                     "resumes from them",
                     work.string()));
     const int memory_cap_mb = config.views.max_plane_memory_mb;
+    const fs::path debug_dir = a->debug || a->html_report ? a->out / "debug" : fs::path();
     nlohmann::json mpi_report;  // rank 0 of an MPI job: what each rank did
     std::vector<nlohmann::json> reports(todo.size());
     std::atomic<size_t> reused{0};
@@ -340,6 +352,12 @@ void RegisterTexture(CLI::App* app) {
             handled[k] = 1;
             const Plane& plane = planes[todo[k]];
             auto cached = store.Read(plane.id, memory_cap_mb);
+            // Pictures asked for: a plane whose entry has none (computed without --debug) is
+            // computed again rather than shown without them.
+            if (cached && !debug_dir.empty() && stages != "atlas" &&
+                !cached->texture.image.empty() &&
+                !fs::exists(debug_dir / fmt::format("plane_{:03d}_texture.png", plane.id)))
+              cached.reset();
             if (cached) {
               take(k, std::move(*cached));
               ++reused;
@@ -351,9 +369,10 @@ void RegisterTexture(CLI::App* app) {
                                                  "first, with the same inputs and configuration)",
                                                  plane.id));
             photos.Started(*next);
-            PlaneResult result =
-                TexturePlane(prepared, todo[k], config, &photos,
-                             a->debug || a->html_report ? a->out / "debug" : fs::path());
+            // An earlier run's pictures of this plane are not this result's (OUT/debug then
+            // holds only pictures of the entries in OUT/work).
+            RemovePlanePictures(a->out / "debug", plane.id);
+            PlaneResult result = TexturePlane(prepared, todo[k], config, &photos, debug_dir);
             photos.Finished(*next);
             CachedPlane finished{std::move(result.texture), std::move(result.report)};
             store.Write(plane.id, finished);
@@ -407,6 +426,7 @@ void RegisterTexture(CLI::App* app) {
     lap("atlas");
     StagedOutputDir out(a->out / ".model", /*overwrite=*/true, /*marker=*/false);
     WriteModel(out.path(), model);
+    WriteCameras(out.path(), scene, excluded);
     lap("write");
 
     rusage usage{};

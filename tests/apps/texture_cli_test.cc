@@ -338,6 +338,42 @@ TEST_F(TextureCliTest, AtlasStageAfterAnotherConfigurationReadsNoStaleEntry) {
   }
 }
 
+// OUT/debug (and so report.html) shows only pictures of the results in OUT/work: a plane
+// computed again without --debug loses its old pictures, and --debug computes again a plane
+// whose entry has none.
+TEST_F(TextureCliTest, DebugPicturesAreThoseOfTheResultsInWork) {
+  const fs::path scene = *dir_ / "scene", out = *dir_ / "pictures";
+  test::WriteText(*dir_ / "a.yaml", "stitch:\n  enabled: false\n");
+  test::WriteText(*dir_ / "b.yaml", "stitch:\n  enabled: false\nviews:\n  texel_size: 0.3\n");
+  const std::string base = "texture " + scene.string() + " --out " + out.string() + " --overwrite";
+  auto pictures = [&] {
+    size_t n = 0;
+    if (fs::exists(out / "debug"))
+      for (const auto& e : fs::directory_iterator(out / "debug"))
+        n += e.path().filename().string().ends_with("_texture.png");
+    return n;
+  };
+  auto reused = [&] {
+    return nlohmann::json::parse(test::ReadText(out / "report.json"))["planes_reused_from_work"]
+        .get<size_t>();
+  };
+  auto r = test::RunCli(base + " --config " + (*dir_ / "a.yaml").string() + " --debug");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const size_t textured = pictures();
+  ASSERT_GT(textured, 10u);
+  r = test::RunCli(base + " --config " + (*dir_ / "b.yaml").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(pictures(), 0u) << "pictures of another configuration's results are left";
+  r = test::RunCli(base + " --config " + (*dir_ / "b.yaml").string() + " --debug");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(pictures(), textured);
+  const size_t untextured = reused();  // entries without a texture have no pictures to make
+  r = test::RunCli(base + " --config " + (*dir_ / "b.yaml").string() + " --debug");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(reused(), nlohmann::json::parse(test::ReadText(out / "report.json"))["planes"].size());
+  EXPECT_LT(untextured, textured);
+}
+
 }  // namespace
 }  // namespace twintex
 

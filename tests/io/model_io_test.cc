@@ -31,6 +31,7 @@ TexturedModel MakeModel(const Eigen::Vector3d& origin) {
   cv::Mat a(64, 128, CV_8UC3, cv::Scalar(255, 0, 0));      // BGR blue
   a(cv::Rect(0, 0, 64, 32)).setTo(cv::Scalar(0, 0, 255));  // red top-left
   m.atlases = {a, cv::Mat(32, 32, CV_8UC3, cv::Scalar(0, 255, 0))};
+  m.face_plane = {7, 3};
   return m;
 }
 
@@ -73,6 +74,9 @@ TEST(GlbWriterTest, RoundTripKeepsGeometryUvsAndTextures) {
   EXPECT_EQ(cv::sum(diff), cv::Scalar(0, 0, 0, 0));
   // Triangulated: pentagon -> 3 triangles, quad -> 2; the area is preserved.
   EXPECT_EQ(r.mesh.NumFaces(), 5u);
+  // Each triangle keeps its polygon's plane (_PLANE); a mesh primitive per material, so the
+  // pentagon's three come first.
+  EXPECT_EQ(r.face_plane, (std::vector<int32_t>{7, 7, 7, 3, 3}));
   double area_in = 0, area_out = 0;
   for (size_t f = 0; f < m.mesh.NumFaces(); ++f) area_in += m.mesh.FaceAreaNormal(f).norm();
   for (size_t f = 0; f < r.mesh.NumFaces(); ++f) area_out += r.mesh.FaceAreaNormal(f).norm();

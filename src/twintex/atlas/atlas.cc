@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
@@ -66,10 +68,13 @@ cv::Mat FillFromNearest(const cv::Mat& image, const cv::Mat& valid) {
     for (int c = 0; c < valid.cols; ++c)
       if (valid.at<uchar>(r, c)) where[labels.at<int>(r, c)] = {c, r};
   cv::Mat out = image.clone();
+  const size_t bytes = image.elemSize();
   for (int r = 0; r < valid.rows; ++r)
     for (int c = 0; c < valid.cols; ++c)
-      if (!valid.at<uchar>(r, c))
-        out.at<cv::Vec3b>(r, c) = image.at<cv::Vec3b>(where[labels.at<int>(r, c)]);
+      if (!valid.at<uchar>(r, c)) {
+        const cv::Point from = where[labels.at<int>(r, c)];
+        std::memcpy(out.ptr(r, c), image.ptr(from.y, from.x), bytes);
+      }
   return out;
 }
 
@@ -132,6 +137,13 @@ TexturedModel PackAtlases(const PolygonMesh& mesh, const std::vector<Plane>& pla
     model.atlases.emplace_back(s, CV_8UC3, cv::Scalar::all(0));
     model.mesh.material_names.push_back(fmt::format("atlas_{}", model.atlases.size() - 1));
   }
+  // The selection order behind each texel, for viewers (twintex view's tint): only when a
+  // plane knows it.
+  const bool ranks = std::any_of(textures.begin(), textures.end(),
+                                 [](const PlaneTexture& t) { return !t.selection_rank.empty(); });
+  if (ranks)
+    for (const cv::Size& s : page_size)
+      model.selection_atlases.emplace_back(s, CV_8UC1, cv::Scalar(0));
   std::vector<int> texture_of_plane(planes.size(), -1);
   for (size_t i = 0; i < textures.size(); ++i)
     texture_of_plane[textures[i].plane] = static_cast<int>(i);
@@ -144,9 +156,20 @@ TexturedModel PackAtlases(const PolygonMesh& mesh, const std::vector<Plane>& pla
     if (!t.inpainted.empty()) valid(cv::Rect(pad, pad, t.image.cols, t.image.rows)) |= t.inpainted;
     padded = FillFromNearest(padded, valid);
     padded.copyTo(model.atlases[page_of[i]](cv::Rect(at[i], padded.size())));
+    if (!t.selection_rank.empty()) {
+      cv::Mat rank(padded.size(), CV_8UC1, cv::Scalar(0)),
+          in_region(padded.size(), CV_8UC1, cv::Scalar(0));
+      const cv::Rect inner(pad, pad, t.image.cols, t.image.rows);
+      t.selection_rank.copyTo(rank(inner));
+      t.region.copyTo(in_region(inner));
+      FillFromNearest(rank, in_region)
+          .copyTo(model.selection_atlases[page_of[i]](cv::Rect(at[i], padded.size())));
+    }
   }
   // UVs: each textured face's corners through its plane's raster.
+  model.face_plane.assign(mesh.NumFaces(), -1);
   for (const Plane& p : planes) {
+    for (uint32_t f : p.faces) model.face_plane[f] = p.id;
     const int ti = texture_of_plane[p.id];
     if (ti < 0) continue;
     const PlaneTexture& t = textures[ti];

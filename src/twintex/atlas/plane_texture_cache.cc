@@ -29,7 +29,8 @@ Eigen::Vector3d FromJson(const nlohmann::json& j) {
 }
 
 // The pictures of an entry, in the order they are written.
-constexpr const char* kPictures[] = {"texture.png", "observed.png", "region.png", "inpainted.png"};
+constexpr const char* kPictures[] = {"texture.png", "observed.png", "region.png", "inpainted.png",
+                                     "selection.png"};
 
 }  // namespace
 
@@ -46,7 +47,7 @@ void WriteCachedPlane(const fs::path& work, int id, const std::string& key, cons
   nlohmann::json files = nlohmann::json::object();
   if (textured) {
     const cv::Mat* images[] = {&p.texture.image, &p.texture.observed, &p.texture.region,
-                               &p.texture.inpainted};
+                               &p.texture.inpainted, &p.texture.selection_rank};
     for (size_t i = 0; i < std::size(kPictures); ++i) {
       const cv::Mat& image = *images[i];
       if (image.empty()) continue;
@@ -103,7 +104,7 @@ std::optional<CachedPlane> ReadCachedPlane(const fs::path& work, int id, const s
       // Only the entry's own pictures, each as large as when written and of the raster's size.
       const nlohmann::json& files = meta.at("files");
       cv::Mat* images[] = {&p.texture.image, &p.texture.observed, &p.texture.region,
-                           &p.texture.inpainted};
+                           &p.texture.inpainted, &p.texture.selection_rank};
       for (size_t i = 0; i < std::size(kPictures); ++i) {
         const bool required = i < 3;
         if (!files.contains(kPictures[i])) {

@@ -18,6 +18,11 @@ struct PlaneTexture {
   // CV_16S: the candidate (index into PlaneCandidates::images) whose photo gave the texel, -1
   // none; empty when not known (a texture read back from OUT/work).
   cv::Mat source;
+  // CV_8UC1, the selection order of the view that gave the texel (Fig. 7): 1 the first view §4
+  // selected, 2 the second, ...; kGrazingRank a candidate that only the grazing fill used; 0 no
+  // photo. Empty when not known (an older OUT/work entry).
+  cv::Mat selection_rank;
+  static constexpr uchar kGrazingRank = 255;
 };
 
 // The texture without a margin of `margin` texels on every side (the raster moves with it).
@@ -30,6 +35,7 @@ inline PlaneTexture CropMargin(const PlaneTexture& t, int margin) {
   out.region = t.region(inner).clone();
   if (!t.inpainted.empty()) out.inpainted = t.inpainted(inner).clone();
   if (!t.source.empty()) out.source = t.source(inner).clone();
+  if (!t.selection_rank.empty()) out.selection_rank = t.selection_rank(inner).clone();
   out.raster.corner = t.raster.corner + margin * t.raster.texel * (t.raster.u - t.raster.v);
   out.raster.width = inner.width;
   out.raster.height = inner.height;

@@ -190,9 +190,10 @@ void WriteGlb(const fs::path& path, const TexturedModel& model) {
     faces_by_material[m.face_material.empty() ? -1 : m.face_material[f]].push_back(f);
   tinygltf::Mesh mesh;
   for (const auto& [material, faces] : faces_by_material) {
-    std::vector<float> pos, nrm, uv;
+    std::vector<float> pos, nrm, uv, plane;
     std::vector<uint32_t> idx;
     const bool textured = material >= 0 && m.HasTexcoords();
+    const bool planes = model.face_plane.size() == m.NumFaces();
     for (size_t f : faces) {
       const auto face = m.Face(f);
       std::vector<Eigen::Vector3d> corners;
@@ -209,6 +210,7 @@ void WriteGlb(const fs::path& path, const TexturedModel& model) {
           uv.push_back(static_cast<float>(t.x()));
           uv.push_back(static_cast<float>(1.0 - t.y()));  // glTF: origin top-left
         }
+        if (planes) plane.push_back(static_cast<float>(model.face_plane[f]));
       }
       for (const auto& tri : TriangulatePolygon(corners))
         for (uint32_t c : tri) idx.push_back(base + c);
@@ -225,6 +227,12 @@ void WriteGlb(const fs::path& path, const TexturedModel& model) {
     if (textured)
       prim.attributes["TEXCOORD_0"] =
           AddAccessor(&g, uv, 2, TINYGLTF_TYPE_VEC2, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                      TINYGLTF_TARGET_ARRAY_BUFFER, false);
+    // The proxy plane of each vertex (an application-specific attribute, glTF 2.0 §3.7.2.1):
+    // a viewer names the plane under the cursor. Float: exact for ids below 2^24.
+    if (planes)
+      prim.attributes["_PLANE"] =
+          AddAccessor(&g, plane, 1, TINYGLTF_TYPE_SCALAR, TINYGLTF_COMPONENT_TYPE_FLOAT,
                       TINYGLTF_TARGET_ARRAY_BUFFER, false);
     prim.indices =
         AddAccessor(&g, idx, 1, TINYGLTF_TYPE_SCALAR, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT,
@@ -467,6 +475,7 @@ TexturedModel ReadGlbFromMemory(std::string_view data, const fs::path& path) {
   const int index_kinds[] = {TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
                              TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,
                              TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT};
+  bool any_plane = false;
   for (const auto& mesh : g.meshes)
     for (const auto& prim : mesh.primitives) {
       if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1)
@@ -477,9 +486,15 @@ TexturedModel ReadGlbFromMemory(std::string_view data, const fs::path& path) {
       std::vector<float> uv;
       if (const auto t = prim.attributes.find("TEXCOORD_0"); t != prim.attributes.end())
         uv = ReadFloats(g, t->second, TINYGLTF_TYPE_VEC2, path, "TEXCOORD_0");
+      std::vector<float> plane;  // twintex's own: the proxy plane of each vertex
+      if (const auto t = prim.attributes.find("_PLANE"); t != prim.attributes.end())
+        plane = ReadFloats(g, t->second, TINYGLTF_TYPE_SCALAR, path, "_PLANE");
       const size_t num_vertices = pos.size() / 3;
       if (!uv.empty() && uv.size() / 2 != num_vertices)
         throw InputError(path, "TEXCOORD_0 and POSITION have different counts");
+      if (!plane.empty() && plane.size() != num_vertices)
+        throw InputError(path, "_PLANE and POSITION have different counts");
+      any_plane |= !plane.empty();
       if (model.mesh.vertices.size() + num_vertices > UINT32_MAX)
         throw InputError(path, "too many vertices");
       const uint32_t base = static_cast<uint32_t>(model.mesh.vertices.size());
@@ -520,9 +535,12 @@ TexturedModel ReadGlbFromMemory(std::string_view data, const fs::path& path) {
         model.mesh.AddFace(
             ids, uv.empty() ? std::span<const uint32_t>() : std::span<const uint32_t>(uvs), -1,
             material);
+        const float id = plane.empty() ? -1.0f : plane[tri[0]];
+        model.face_plane.push_back(std::isfinite(id) ? static_cast<int32_t>(std::lround(id)) : -1);
       }
     }
   if (model.mesh.NumFaces() == 0) throw InputError(path, "the model has no triangles");
+  if (!any_plane) model.face_plane.clear();
   return model;
 }
 

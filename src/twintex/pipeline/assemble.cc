@@ -5,12 +5,14 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <opencv2/imgcodecs.hpp>
 
 #include "twintex/inpaint/unseen_plane.h"
 #include "twintex/io/file_util.h"
 #include "twintex/io/model_io.h"
 
 namespace twintex {
+namespace fs = std::filesystem;
 
 FinishedTextures::FinishedTextures(size_t count, size_t budget_bytes)
     : textures_(count), photo_textured_(count, 0), budget_bytes_(budget_bytes) {}
@@ -103,6 +105,41 @@ nlohmann::json RunSummary(const std::vector<nlohmann::json>& reports, const Text
 void WriteModel(const std::filesystem::path& dir, const TexturedModel& model) {
   WriteTexturedObj(dir, "model", model);
   WriteGlb(dir / "model.glb", model);
+  for (size_t k = 0; k < model.selection_atlases.size(); ++k) {
+    const fs::path path = dir / fmt::format("model_selection_{}.png", k);
+    if (!cv::imwrite(path.string(), model.selection_atlases[k]))
+      throw InputError(path, "cannot write the picture");
+  }
+}
+
+void WriteCameras(const std::filesystem::path& dir, const Scene& scene,
+                  const std::vector<bool>& excluded) {
+  nlohmann::json views = nlohmann::json::array();
+  for (size_t i = 0; i < scene.views.size(); ++i) {
+    const View& v = scene.views[i];
+    const Camera& c = scene.CameraOf(v);
+    const Eigen::Vector3d center = v.Center();
+    nlohmann::json rows = nlohmann::json::array();
+    for (int r = 0; r < 3; ++r) rows.push_back({v.R(r, 0), v.R(r, 1), v.R(r, 2)});
+    views.push_back({{"name", v.name},
+                     {"width", c.width},
+                     {"height", c.height},
+                     {"fx", c.FocalX()},
+                     {"fy", c.FocalY()},
+                     {"cx", c.PrincipalX()},
+                     {"cy", c.PrincipalY()},
+                     {"center", {center.x(), center.y(), center.z()}},
+                     {"R", rows},
+                     {"held_out", i < excluded.size() && excluded[i]}});
+  }
+  const nlohmann::json j = {
+      {"frame",
+       "local: X_world = X_local + origin; x_cam = R X_local + t, t = -R center; pixels from "
+       "the top-left, y down (COLMAP)"},
+      {"origin", {scene.origin.x(), scene.origin.y(), scene.origin.z()}},
+      {"views", views}};
+  auto f = fmt::output_file((dir / "cameras.json").string());
+  f.print("{}\n", j.dump(1));
 }
 
 void WriteReport(const std::filesystem::path& dir, const nlohmann::json& report) {

@@ -50,8 +50,14 @@ TexturedModel AssembleModel(const PreparedScene& prepared, const std::vector<siz
 // report.json's summary of the planes' entries: the stages run and the mean selected views.
 nlohmann::json RunSummary(const std::vector<nlohmann::json>& reports, const TextureConfig& config);
 
-// model.obj/.mtl with its atlas PNGs, and model.glb, into `dir`.
+// model.obj/.mtl with its atlas PNGs, and model.glb, into `dir`; with the selection order known,
+// model_selection_K.png beside each atlas K (8-bit, PlaneTexture::selection_rank per texel).
 void WriteModel(const std::filesystem::path& dir, const TexturedModel& model);
+// cameras.json into `dir`: every view's pinhole camera and pose as the run used them (poses
+// refined in memory included), in the model's local frame, and whether it was held out. For
+// viewers (twintex view); the frame is the GLB's "proxy" node's (docs/conventions.md).
+void WriteCameras(const std::filesystem::path& dir, const Scene& scene,
+                  const std::vector<bool>& excluded);
 // report.json into `dir`.
 void WriteReport(const std::filesystem::path& dir, const nlohmann::json& report);
 

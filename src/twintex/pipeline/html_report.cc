@@ -187,7 +187,10 @@ std::string PlaneSection(const nlohmann::json& p, Page* page) {
   pictures += page->Picture(stem + "_occluders.png", "removed by the occluder check (magenta)") +
               page->Picture(stem + "_texture.png", "final texture");
   if (!pictures.empty()) html += "<div class=pictures>" + pictures + "</div>";
-  return html + "<p><a href=\"#top\">top</a></p></section>";
+  return html + fmt::format(
+                    "<p><a href=\"viewer/index.html?plane={}\">in the viewer</a> · <a "
+                    "href=\"#top\">top</a></p></section>",
+                    id);
 }
 
 // twintex eval's metrics.json and --renders pictures (photo | render | difference), where a
@@ -258,6 +261,11 @@ HtmlReportSummary WriteHtmlReport(const fs::path& out, const HtmlReportOptions& 
     if (report.contains(key))
       html += fmt::format("<tr><th>{}</th><td>{}</td></tr>", key, Cell(report[key]));
   html += "</table>";
+  // The viewer's pages are served beside OUT by `twintex view OUT` (not there for a report
+  // opened from disk, so the link says how).
+  html +=
+      "<p><a href=\"viewer/index.html\">The model in the viewer</a> (served by <code>twintex "
+      "view OUT</code>, which opens this report at http://127.0.0.1:8642/report.html)</p>";
   if (report.contains("memory_budget")) {
     html += "<h3>Memory budget (MB)</h3><table>";
     for (const auto& [k, v] : report["memory_budget"].items())

@@ -160,6 +160,27 @@ std::vector<size_t> PhotoSharingOrder(const PreparedScene& prepared,
 
 namespace {
 
+// Each texel's view as its place in §4's selection order (PlaneTexture::selection_rank), from
+// the texel sources the overlay or the stitching left.
+cv::Mat SelectionRank(const PlaneTexture& t, const Selection& selection) {
+  if (t.source.empty()) return {};
+  std::vector<uchar> rank_of;  // by candidate index
+  for (size_t k = 0; k < selection.steps.size(); ++k) {
+    const size_t j = static_cast<size_t>(selection.steps[k].candidate);
+    if (rank_of.size() <= j) rank_of.resize(j + 1, PlaneTexture::kGrazingRank);
+    rank_of[j] = static_cast<uchar>(std::min<size_t>(k + 1, PlaneTexture::kGrazingRank - 1));
+  }
+  cv::Mat rank(t.source.size(), CV_8UC1, cv::Scalar(0));
+  for (int y = 0; y < rank.rows; ++y) {
+    const int16_t* from = t.source.ptr<int16_t>(y);
+    uchar* to = rank.ptr<uchar>(y);
+    for (int x = 0; x < rank.cols; ++x)
+      if (from[x] >= 0)
+        to[x] = size_t(from[x]) < rank_of.size() ? rank_of[from[x]] : PlaneTexture::kGrazingRank;
+  }
+  return rank;
+}
+
 // TexturePlane once the plane's candidates are projected.
 PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& plane,
                                   PlaneCandidates& candidates, const TextureConfig& config,
@@ -260,6 +281,7 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
   lap("grazing_fill");
   r["photo_textured_fraction"] =
       cv::countNonZero(texture.observed & texture.region) / region_texels;
+  texture.selection_rank = SelectionRank(texture, selection);
   PlaneResult result;
   if (cv::countNonZero(texture.observed) > 0) {
     result.texture = std::move(texture);
