@@ -69,6 +69,21 @@ TEST(HtmlReportTest, EveryPlaneWithPicturesThatDecodeAndLinksThatLand) {
   }
   // At least each plane's coverage, selection, occluder and texture pictures.
   EXPECT_GE(pictures, 4 * report["planes"].size());
+  // Seams where a plane took several photos, the inpainted texels where inpainting filled any.
+  auto count = [&](const std::string& s) {
+    size_t n = 0;
+    for (size_t at = html.find(s); at != std::string::npos; at = html.find(s, at + 1)) ++n;
+    return n;
+  };
+  size_t several = 0, inpainted = 0;
+  for (const auto& p : report["planes"]) {
+    several += p.value("selected", nlohmann::json::array()).size() >= 2;
+    inpainted += p.contains("inpaint") && p["inpaint"].value("unobserved_fraction", 0.0) > 0 &&
+                 !p["inpaint"].contains("synthesized_from");
+  }
+  ASSERT_GT(several, 0u);
+  EXPECT_GE(count("alt=\"seams between photos"), several);
+  EXPECT_GE(count("alt=\"inpainted (cyan)"), inpainted > 0 ? 1u : 0u);
   const auto metrics = nlohmann::json::parse(test::ReadText(out / "eval" / "metrics.json"));
   ASSERT_GE(metrics["views"].size(), 1u);
   EXPECT_NE(html.find("id=held-out"), std::string::npos);

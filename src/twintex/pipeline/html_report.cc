@@ -185,6 +185,8 @@ std::string PlaneSection(const nlohmann::json& p, Page* page) {
         page->Picture(s + "_mesh_after.png", fmt::format("photo {}: mesh after the warp", image));
   }
   pictures += page->Picture(stem + "_occluders.png", "removed by the occluder check (magenta)") +
+              page->Picture(stem + "_seams.png", "seams between photos (yellow)") +
+              page->Picture(stem + "_inpainted.png", "inpainted (cyan)") +
               page->Picture(stem + "_texture.png", "final texture");
   if (!pictures.empty()) html += "<div class=pictures>" + pictures + "</div>";
   return html + fmt::format(

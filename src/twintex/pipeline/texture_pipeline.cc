@@ -77,6 +77,34 @@ void WriteDebugPictures(const fs::path& dir, const Plane& plane, const PlaneCand
     shown |= m;
   }
   cv::imwrite((dir / fmt::format("plane_{:03d}_occluders.png", plane.id)).string(), hidden);
+  // Seams (§5.2's graph cut, or the overlay's boundaries): where neighbouring texels come from
+  // different photos, in yellow over the final texture.
+  if (!t.source.empty()) {
+    cv::Mat seam(t.source.size(), CV_8UC1, cv::Scalar(0));
+    for (int y = 0; y < t.source.rows; ++y)
+      for (int x = 0; x < t.source.cols; ++x) {
+        const int16_t here = t.source.at<int16_t>(y, x);
+        if (here < 0) continue;
+        const bool right = x + 1 < t.source.cols && t.source.at<int16_t>(y, x + 1) >= 0 &&
+                           t.source.at<int16_t>(y, x + 1) != here;
+        const bool below = y + 1 < t.source.rows && t.source.at<int16_t>(y + 1, x) >= 0 &&
+                           t.source.at<int16_t>(y + 1, x) != here;
+        if (right || below) seam.at<uchar>(y, x) = 255;
+      }
+    const int width = std::max(1, std::max(seam.cols, seam.rows) / 400);
+    if (width > 1) cv::dilate(seam, seam, cv::Mat::ones(width, width, CV_8U));
+    cv::Mat seams = t.image.clone();
+    seams.setTo(cv::Scalar(0, 230, 255), seam);
+    cv::imwrite((dir / fmt::format("plane_{:03d}_seams.png", plane.id)).string(), seams);
+  }
+  // What inpainting filled (§5.3), tinted cyan.
+  if (!t.inpainted.empty() && cv::countNonZero(t.inpainted) > 0) {
+    cv::Mat filled = t.image.clone(), blended;
+    cv::addWeighted(t.image, 0.5, cv::Mat(t.image.size(), CV_8UC3, cv::Scalar(255, 255, 0)), 0.5, 0,
+                    blended);
+    blended.copyTo(filled, t.inpainted);
+    cv::imwrite((dir / fmt::format("plane_{:03d}_inpainted.png", plane.id)).string(), filled);
+  }
   cv::imwrite((dir / fmt::format("plane_{:03d}_texture.png", plane.id)).string(), t.image);
 }
 
