@@ -1,7 +1,10 @@
 #include "twintex/pipeline/texture_config.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <regex>
 #include <set>
@@ -55,6 +58,50 @@ TEST(TextureConfigTest, TableDeclaresEachKeyOnceWithHelpAndItsDefault) {
   EXPECT_GE(with_help, keys.size() - 2);
   EXPECT_EQ(json["inpaint"]["backend"], "structure");
   EXPECT_EQ(json["views"]["max_texel_angle_deg"], 75.0);
+}
+
+// Each number's range, as the table declares it: its default lies inside, and a value just past
+// either end is refused with the range in the message.
+TEST(TextureConfigTest, ANumberOutsideItsRangeIsRefusedWithTheRange) {
+  size_t ranged = 0;
+  for (const TextureOptionInfo& o : TextureOptionTable()) {
+    if (o.range.empty()) continue;
+    ++ranged;
+    double lo = -INFINITY, hi = INFINITY;
+    bool lo_open = false, hi_open = false;
+    char open_bracket = 0, close_bracket = 0;
+    if (std::sscanf(o.range.c_str(), "in %c%lf, %lf%c", &open_bracket, &lo, &hi, &close_bracket) ==
+        4) {
+      lo_open = open_bracket == '(', hi_open = close_bracket == ')';
+    } else if (o.range.rfind(">= ", 0) == 0) {
+      lo = std::stod(o.range.substr(3));
+    } else if (o.range.rfind("> ", 0) == 0) {
+      lo = std::stod(o.range.substr(2)), lo_open = true;
+    } else {
+      ADD_FAILURE() << o.key << ": unread range " << o.range;
+      continue;
+    }
+    const double value = std::stod(o.default_value);
+    EXPECT_TRUE((lo_open ? value > lo : value >= lo) && (hi_open ? value < hi : value <= hi))
+        << o.section << "." << o.key << " default " << value << " outside " << o.range;
+    const bool integer = o.type == "integer";
+    std::vector<double> outside;
+    if (std::isfinite(lo)) outside.push_back(lo_open ? lo : lo - (integer ? 1 : 1e-3));
+    if (std::isfinite(hi)) outside.push_back(hi_open ? hi : hi + (integer ? 1 : 1e-3));
+    for (double v : outside) {
+      const std::string yaml = fmt::format("{}:\n  {}: {}\n", o.section, o.key, v);
+      try {
+        ParseTextureConfig(yaml, "range.yaml");
+        ADD_FAILURE() << "accepted " << yaml;
+      } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find(fmt::format("{}.{}: {} is out of range (must be {})",
+                                                         o.section, o.key, v, o.range)),
+                  std::string::npos)
+            << e.what();
+      }
+    }
+  }
+  EXPECT_GT(ranged, 80u);
 }
 
 TEST(TextureConfigTest, AWordOutsideItsChoicesIsNamed) {

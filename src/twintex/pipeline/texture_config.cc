@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <map>
 #include <set>
 #include <string>
@@ -84,6 +85,32 @@ std::string YamlScalar(const T& v) {
   }
 }
 
+// A number's accepted values: an interval, each end open or closed (infinite: unbounded).
+struct Range {
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_open = false, hi_open = false;
+  bool Contains(double v) const {
+    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  }
+  // "in (0, 90]", ">= 0", "> 0"; empty when unbounded.
+  std::string Text() const {
+    const bool low = std::isfinite(lo), high = std::isfinite(hi);
+    if (low && high)
+      return fmt::format("in {}{}, {}{}", lo_open ? '(' : '[', lo, hi, hi_open ? ')' : ']');
+    if (low) return fmt::format("{} {}", lo_open ? ">" : ">=", lo);
+    if (high) return fmt::format("{} {}", hi_open ? "<" : "<=", hi);
+    return {};
+  }
+};
+constexpr double kInf = std::numeric_limits<double>::infinity();
+Range Closed(double lo, double hi) { return {lo, hi, false, false}; }
+Range Open(double lo, double hi) { return {lo, hi, true, true}; }
+Range OpenClosed(double lo, double hi) { return {lo, hi, true, false}; }
+Range ClosedOpen(double lo, double hi) { return {lo, hi, false, true}; }
+Range AtLeast(double lo) { return {lo, kInf, false, false}; }
+Range Above(double lo) { return {lo, kInf, true, false}; }
+
 struct Option {
   TextureOptionInfo info;
   // Reads the option's node into the config; InputError naming `path` and the key.
@@ -95,16 +122,24 @@ struct Option {
 class OptionTable {
  public:
   // `access` returns the option's field of a config; its type is the option's.
+  // A word among `choices`.
   template <typename Access>
   void Add(const char* section, const char* key, Access access, const char* help,
+           std::vector<std::string> choices) {
+    Add(section, key, access, help, Range{}, std::move(choices));
+  }
+  // A number in `range` (any value of its type by default).
+  template <typename Access>
+  void Add(const char* section, const char* key, Access access, const char* help, Range range = {},
            std::vector<std::string> choices = {}) {
     using T = std::remove_reference_t<decltype(access(std::declval<TextureConfig&>()))>;
     Option o;
-    o.info = {section, key, TypeName<T>(), help, choices, ""};
+    o.info = {section, key, TypeName<T>(), help, choices, "", range.Text()};
     TextureConfig defaults;
     o.info.default_value = YamlScalar(access(defaults));
     const std::string name = fmt::format("{}.{}", section, key);
-    o.read = [access, name, choices](TextureConfig& c, const YAML::Node& v, const fs::path& path) {
+    o.read = [access, name, choices, range](TextureConfig& c, const YAML::Node& v,
+                                            const fs::path& path) {
       if (!v.IsScalar())
         throw InputError(path,
                          fmt::format("{}: expected a single value, found {}", name, Describe(v)));
@@ -122,6 +157,10 @@ class OptionTable {
       if constexpr (std::is_floating_point_v<T>)
         if (!std::isfinite(value))
           throw InputError(path, fmt::format("{}: value {} is not finite", name, v.Scalar()));
+      if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>)
+        if (!range.Contains(static_cast<double>(value)))
+          throw InputError(path, fmt::format("{}: {} is out of range (must be {})", name,
+                                             v.Scalar(), range.Text()));
       if constexpr (std::is_same_v<T, std::string>)
         if (!choices.empty() && std::find(choices.begin(), choices.end(), value) == choices.end())
           throw InputError(path, fmt::format("{}: unknown value '{}' (one of: {})", name, value,
@@ -141,85 +180,90 @@ const std::vector<Option>& Options() {
     OptionTable t;
     t.Add(
         "planes", "normal_cos", [](auto& c) -> auto& { return c.planes.normal_cos; },
-        "region growing: cos(angle) to join");
+        "region growing: cos(angle) to join", OpenClosed(0, 1));
     t.Add(
         "planes", "distance_factor", [](auto& c) -> auto& { return c.planes.distance_factor; },
-        "max vertex distance to the region's plane, x scene diagonal");
+        "max vertex distance to the region's plane, x scene diagonal", AtLeast(0));
     t.Add(
         "planes", "collinear_deg", [](auto& c) -> auto& { return c.planes.collinear_deg; },
-        "boundary vertices turning less than this are merged");
+        "boundary vertices turning less than this are merged", ClosedOpen(0, 45));
     t.Add(
         "views", "max_view_angle_deg", [](auto& c) -> auto& { return c.views.max_view_angle_deg; },
-        "view filter");
+        "view filter", OpenClosed(0, 90));
     t.Add(
         "views", "max_texel_angle_deg",
         [](auto& c) -> auto& { return c.views.max_texel_angle_deg; },
-        "per texel, for view selection and stitching");
+        "per texel, for view selection and stitching", OpenClosed(0, 90));
     t.Add(
         "views", "max_grazing_angle_deg",
         [](auto& c) -> auto& { return c.views.max_grazing_angle_deg; },
         "ours: texels seen up to this angle that no selected view gave are photo-textured from the "
-        "best-resolving view (views/grazing_fill), not inpainted");
+        "best-resolving view (views/grazing_fill), not inpainted",
+        ClosedOpen(0, 90));
     t.Add(
         "views", "max_distance_factor",
-        [](auto& c) -> auto& { return c.views.max_distance_factor; }, "view filter, x scene scale");
+        [](auto& c) -> auto& { return c.views.max_distance_factor; }, "view filter, x scene scale",
+        Above(0));
     t.Add(
         "views", "max_texel_distance_factor",
         [](auto& c) -> auto& { return c.views.max_texel_distance_factor; },
-        "per texel: distance at most this x the scene scale");
+        "per texel: distance at most this x the scene scale", Above(0));
     t.Add(
         "views", "min_visible_fraction",
         [](auto& c) -> auto& { return c.views.min_visible_fraction; },
-        "view filter: a view must see at least this fraction of the plane");
+        "view filter: a view must see at least this fraction of the plane", ClosedOpen(0, 1));
     t.Add(
         "views", "texel_size", [](auto& c) -> auto& { return c.views.texel_size; },
-        "scene units; 0 = median ground sampling distance");
+        "scene units; 0 = median ground sampling distance", AtLeast(0));
     t.Add(
         "views", "max_texture_size", [](auto& c) -> auto& { return c.views.max_texture_size; },
-        "texels along the longer side of a plane texture, at most");
+        "texels along the longer side of a plane texture, at most", Closed(16, 32768));
     t.Add(
         "views", "visibility_cell", [](auto& c) -> auto& { return c.views.visibility_cell; },
-        "texels per visibility ray, per side, at most");
+        "texels per visibility ray, per side, at most", Closed(1, 64));
     t.Add(
         "views", "visibility_min_cells",
         [](auto& c) -> auto& { return c.views.visibility_min_cells; },
-        "finer cells (down to one texel) where a plane has fewer than this");
+        "finer cells (down to one texel) where a plane has fewer than this", AtLeast(0));
     t.Add(
         "views", "max_plane_memory_mb",
         [](auto& c) -> auto& { return c.views.max_plane_memory_mb; },
         "a plane's estimated working set (candidates over what they see, the raster's buffers), at "
-        "most the planes' share of --memory; the texel is coarsened to fit");
+        "most the planes' share of --memory; the texel is coarsened to fit",
+        AtLeast(64));
     t.Add(
         "views", "occluders", [](auto& c) -> auto& { return c.occluders.enabled; },
         "per-texel consistency check: unmodelled occluders (docs/view_selection.md)");
     t.Add(
         "views", "occluder_cell", [](auto& c) -> auto& { return c.occluders.cell; },
-        "texels per cell");
+        "texels per cell", Closed(1, 256));
     t.Add(
         "views", "occluder_threshold", [](auto& c) -> auto& { return c.occluders.threshold; },
-        "RGB distance (0-255) from the cell's consensus colour");
+        "RGB distance (0-255) from the cell's consensus colour", Above(0));
     t.Add(
         "views", "occluder_min_agreeing", [](auto& c) -> auto& { return c.occluders.min_agreeing; },
-        "candidates at the consensus (and more than half of them)");
+        "candidates at the consensus (and more than half of them)", AtLeast(2));
     t.Add(
         "views", "occluder_min_cells", [](auto& c) -> auto& { return c.occluders.min_cells; },
-        "narrower disagreements (cells) are misregistration, not occluders");
+        "narrower disagreements (cells) are misregistration, not occluders", Closed(1, 64));
     t.Add(
         "select", "lambda_gradient", [](auto& c) -> auto& { return c.select.lambda_gradient; },
-        "λg (Eq. 1)");
+        "λg (Eq. 1)", AtLeast(0));
     t.Add(
         "select", "lambda_consistency",
-        [](auto& c) -> auto& { return c.select.lambda_consistency; }, "λc");
+        [](auto& c) -> auto& { return c.select.lambda_consistency; }, "λc", AtLeast(0));
     t.Add(
-        "select", "lambda_persp", [](auto& c) -> auto& { return c.select.lambda_persp; }, "λp");
+        "select", "lambda_persp", [](auto& c) -> auto& { return c.select.lambda_persp; }, "λp",
+        AtLeast(0));
     t.Add(
-        "select", "lambda_smooth", [](auto& c) -> auto& { return c.select.lambda_smooth; }, "λs");
+        "select", "lambda_smooth", [](auto& c) -> auto& { return c.select.lambda_smooth; }, "λs",
+        AtLeast(0));
     t.Add(
         "select", "tau", [](auto& c) -> auto& { return c.select.tau; },
-        "stop when less than this fraction is unobserved");
+        "stop when less than this fraction is unobserved", ClosedOpen(0, 1));
     t.Add(
         "select", "consistency_cell", [](auto& c) -> auto& { return c.select.consistency_cell; },
-        "texels per cell of the photo-consistency term C");
+        "texels per cell of the photo-consistency term C", AtLeast(1));
     t.Add("select", "resolution", [](auto& c) -> auto& { return c.select.resolution; },
           "G: sampling (ours: the view's pixels per metre on the plane) | gradient (the paper's "
           "mean gradient)",
@@ -231,21 +275,22 @@ const std::vector<Option>& Options() {
     t.Add(
         "select", "compose_min_resolution",
         [](auto& c) -> auto& { return c.select.compose_min_resolution; },
-        "frontal: only views with at least this x the finest pixels per metre at the texel");
+        "frontal: only views with at least this x the finest pixels per metre at the texel",
+        Closed(0, 1));
     t.Add(
         "stitch", "enabled", [](auto& c) -> auto& { return c.stitch.enabled; },
         "false: the overlay of §4; with views.occluders: false and select.compose: order, issue "
         "#4's result");
     t.Add(
         "stitch", "margin_fraction", [](auto& c) -> auto& { return c.stitch.margin_fraction; },
-        "projections extended by this x B_i's bounding-box diagonal");
+        "projections extended by this x B_i's bounding-box diagonal", Closed(0, 0.5));
     t.Add(
         "stitch", "max_icp_rms_fraction",
         [](auto& c) -> auto& { return c.stitch.max_icp_rms_fraction; },
-        "fall back to the overlay when ICP's residual > this x icp.max_distance");
+        "fall back to the overlay when ICP's residual > this x icp.max_distance", Above(0));
     t.Add(
         "stitch", "max_rotation_deg", [](auto& c) -> auto& { return c.stitch.max_rotation_deg; },
-        "... or when ICP rotates more than this (where ICP registers)");
+        "... or when ICP rotates more than this (where ICP registers)", Above(0));
     t.Add("stitch", "registration", [](auto& c) -> auto& { return c.stitch.registration; },
           "edges (ours: B_i against the photo's gradients) | icp (the paper's)", {"edges", "icp"});
     t.Add(
@@ -254,34 +299,35 @@ const std::vector<Option>& Options() {
         "photos that did not give its texels (stitch/stitch_guard)");
     t.Add(
         "stitch", "guard_window", [](auto& c) -> auto& { return c.stitch.guard.window; },
-        "texels, side of the local correlation window");
+        "texels, side of the local correlation window", Closed(3, 63));
     t.Add(
         "stitch", "guard_min_texels", [](auto& c) -> auto& { return c.stitch.guard.min_texels; },
-        "fewer compared texels: no evidence, the overlay is kept");
+        "fewer compared texels: no evidence, the overlay is kept", AtLeast(0));
     t.Add(
         "stitch", "guard_min_gain", [](auto& c) -> auto& { return c.stitch.guard.min_gain; },
-        "stitched kept only when its mean correlation beats the overlay's by this");
+        "stitched kept only when its mean correlation beats the overlay's by this",
+        ClosedOpen(0, 1));
     t.Add(
         "registration", "max_shift", [](auto& c) -> auto& { return c.stitch.edges.max_shift; },
-        "px searched each way");
+        "px searched each way", Above(0));
     t.Add(
         "registration", "max_rotation_deg",
         [](auto& c) -> auto& { return c.stitch.edges.max_rotation_deg; },
-        "searched each way, in 0.25° steps");
+        "searched each way, in 0.25° steps", AtLeast(0));
     t.Add(
         "registration", "shift_prior", [](auto& c) -> auto& { return c.stitch.edges.shift_prior; },
-        "score penalty at max_shift (quadratic): of near-equal maxima, the nearer");
+        "score penalty at max_shift (quadratic): of near-equal maxima, the nearer", AtLeast(0));
     t.Add(
         "registration", "min_contrast",
         [](auto& c) -> auto& { return c.stitch.edges.min_contrast; },
-        "edges weaker than this x the photo's mean gradient do not register");
+        "edges weaker than this x the photo's mean gradient do not register", AtLeast(0));
     t.Add(
         "registration", "single_edge_max_shift",
         [](auto& c) -> auto& { return c.stitch.edges.single_edge_max_shift; },
-        "px: one edge alone may not move the photo further (identity then)");
+        "px: one edge alone may not move the photo further (identity then)", AtLeast(0));
     t.Add(
         "registration", "min_samples", [](auto& c) -> auto& { return c.stitch.edges.min_samples; },
-        "edge samples per direction; fewer: that direction is not registered");
+        "edge samples per direction; fewer: that direction is not registered", AtLeast(2));
     t.Add(
         "registration", "refine_poses", [](auto& c) -> auto& { return c.poses.enabled; },
         "each photo's pose to the proxy's edges first (ours; docs/stitching.md)");
@@ -292,44 +338,44 @@ const std::vector<Option>& Options() {
     t.Add(
         "registration", "pose_min_tie_points",
         [](auto& c) -> auto& { return c.poses.min_tie_points; },
-        "observations needed for that check (fewer: the edge criteria alone)");
+        "observations needed for that check (fewer: the edge criteria alone)", AtLeast(1));
     t.Add(
         "registration", "refined_max_shift",
         [](auto& c) -> auto& { return c.stitch.refined_max_shift; },
-        "px searched for a photo whose pose was refined; 0: not moved at all");
+        "px searched for a photo whose pose was refined; 0: not moved at all", AtLeast(0));
     t.Add(
         "registration", "pose_max_shift", [](auto& c) -> auto& { return c.poses.max_shift; },
-        "px of the full photo searched each way");
+        "px of the full photo searched each way", Above(0));
     t.Add(
         "registration", "pose_max_side", [](auto& c) -> auto& { return c.poses.max_side; },
-        "px: the photo is decoded at the reduction that brings it to this");
+        "px: the photo is decoded at the reduction that brings it to this", AtLeast(64));
     t.Add(
         "registration", "pose_shift_prior", [](auto& c) -> auto& { return c.poses.shift_prior; },
-        "as shift_prior, for the photo's search");
+        "as shift_prior, for the photo's search", AtLeast(0));
     t.Add(
         "registration", "pose_min_agreement",
         [](auto& c) -> auto& { return c.poses.min_agreement; },
-        "fraction of their length within 1 px of the refined pose, at least");
+        "fraction of their length within 1 px of the refined pose, at least", Closed(0, 1));
     t.Add(
         "registration", "pose_min_edges", [](auto& c) -> auto& { return c.poses.min_edges; },
-        "edges with a clear gradient peak needed to take a refined pose");
+        "edges with a clear gradient peak needed to take a refined pose", AtLeast(1));
     t.Add(
         "registration", "pose_min_agreement_gain",
         [](auto& c) -> auto& { return c.poses.min_agreement_gain; },
-        "... and this much more than agreed with the original pose");
+        "... and this much more than agreed with the original pose", AtLeast(0));
     t.Add(
         "registration", "pose_sample_step", [](auto& c) -> auto& { return c.poses.sample_step; },
-        "px between visibility tests along a projected edge");
+        "px between visibility tests along a projected edge", Above(0));
     t.Add(
         "registration", "pose_passes", [](auto& c) -> auto& { return c.poses.passes; },
-        "rotation searches (the second +-3 px around the first)");
+        "rotation searches (the second +-3 px around the first)", Closed(1, 4));
     t.Add(
         "registration", "pose_position_iterations",
         [](auto& c) -> auto& { return c.poses.position_iterations; },
-        "then rotation and position from each edge's own peak (0: rotation only)");
+        "then rotation and position from each edge's own peak (0: rotation only)", AtLeast(0));
     t.Add(
         "blend", "strip_width", [](auto& c) -> auto& { return c.stitch.blend_strip; },
-        "px: Poisson blending within this distance of a seam");
+        "px: Poisson blending within this distance of a seam", AtLeast(0));
     t.Add(
         "illumination", "enabled", [](auto& c) -> auto& { return c.stitch.illumination.enabled; },
         "false: no colour adjustment between the selected views");
@@ -346,11 +392,11 @@ const std::vector<Option>& Options() {
         "ours: smooth local ratio field in the overlaps");
     t.Add(
         "illumination", "local_sigma",
-        [](auto& c) -> auto& { return c.stitch.illumination.local_sigma; }, "px");
+        [](auto& c) -> auto& { return c.stitch.illumination.local_sigma; }, "px", Above(0));
     t.Add(
         "illumination", "regularisation",
         [](auto& c) -> auto& { return c.stitch.illumination.regularisation; },
-        "pull of the gain to 1 and the bias to 0, per sample");
+        "pull of the gain to 1 and the bias to 0, per sample", AtLeast(0));
     t.Add(
         "inpaint", "enabled", [](auto& c) -> auto& { return c.inpaint_enabled; },
         "false: unobserved texels get the atlas's nearest-colour fill");
@@ -359,32 +405,32 @@ const std::vector<Option>& Options() {
           {"structure", "mmrp", "telea", "shiftmap"});
     t.Add(
         "inpaint", "patch", [](auto& c) -> auto& { return c.inpaint.structure.patch; },
-        "structure: px, odd, the patch compared when choosing shifts");
+        "structure: px, odd, the patch compared when choosing shifts", AtLeast(3));
     t.Add(
         "inpaint", "coarse_size", [](auto& c) -> auto& { return c.inpaint.structure.coarse_size; },
-        "structure: longer side of the coarsest level, px");
+        "structure: longer side of the coarsest level, px", AtLeast(32));
     t.Add(
         "inpaint", "telea_radius", [](auto& c) -> auto& { return c.inpaint.telea_radius; },
-        "telea: px");
+        "telea: px", Above(0));
     t.Add(
         "inpaint", "mmrp_model", [](auto& c) -> auto& { return c.inpaint.mmrp.model; },
         "TorchScript model (relative: to this file); \"\": $TWINTEX_MMRP_MODEL, else "
         "models/mmrp_facade64.pt");
     t.Add(
         "inpaint", "mmrp_steps", [](auto& c) -> auto& { return c.inpaint.mmrp.steps; },
-        "respaced diffusion steps (parameters.md: 250 of 1000)");
+        "respaced diffusion steps (parameters.md: 250 of 1000)", AtLeast(1));
     t.Add(
         "inpaint", "mmrp_jump_length", [](auto& c) -> auto& { return c.inpaint.mmrp.jump_length; },
-        "RePaint's jump length");
+        "RePaint's jump length", AtLeast(1));
     t.Add(
         "inpaint", "mmrp_resamplings", [](auto& c) -> auto& { return c.inpaint.mmrp.resamplings; },
-        "RePaint's resamplings per jump (1: none)");
+        "RePaint's resamplings per jump (1: none)", AtLeast(1));
     t.Add(
         "inpaint", "mmrp_context", [](auto& c) -> auto& { return c.inpaint.mmrp.context; },
-        "ours: known context around a hole's box, of its longest side");
+        "ours: known context around a hole's box, of its longest side", Closed(0, 4));
     t.Add(
         "inpaint", "mmrp_batch", [](auto& c) -> auto& { return c.inpaint.mmrp.batch; },
-        "ours: windows that do not overlap, sampled in one model call a step");
+        "ours: windows that do not overlap, sampled in one model call a step", Closed(1, 256));
     t.Add(
         "inpaint", "mmrp_seed", [](auto& c) -> auto& { return c.inpaint.mmrp.seed; },
         "the n-th window sampled draws its noise from seed + n");
@@ -397,87 +443,90 @@ const std::vector<Option>& Options() {
         "MMNI; false: plain RePaint");
     t.Add(
         "inpaint", "mmni_parts", [](auto& c) -> auto& { return c.inpaint.mmrp.mmni_parts; },
-        "ours: stripes along LoL2's second principal direction");
+        "ours: stripes along LoL2's second principal direction", Closed(1, 64));
     t.Add(
         "inpaint", "mmni_mu_max", [](auto& c) -> auto& { return c.inpaint.mmrp.mmni_mu_max; },
-        "MMNI mu in [0, 10], 8-bit levels");
+        "MMNI mu in [0, 10], 8-bit levels", AtLeast(0));
     t.Add(
         "inpaint", "mmni_sigma_min", [](auto& c) -> auto& { return c.inpaint.mmrp.mmni_sigma_min; },
-        "MMNI sigma in [1, 50], 8-bit levels");
+        "MMNI sigma in [1, 50], 8-bit levels", Above(0));
     t.Add(
         "inpaint", "mmni_sigma_max", [](auto& c) -> auto& { return c.inpaint.mmrp.mmni_sigma_max; },
-        "");
+        "", Above(0));
     t.Add("lines", "detector", [](auto& c) -> auto& { return c.stitch.lines.detector; },
           "elsed | lsd", {"elsed", "lsd"});
     t.Add(
         "lines", "reference_size", [](auto& c) -> auto& { return c.stitch.lines.reference_size; },
-        "px thresholds are for a texture this long; smaller ones scale lengths");
+        "px thresholds are for a texture this long; smaller ones scale lengths", AtLeast(64));
     t.Add(
         "lines", "merge_cos", [](auto& c) -> auto& { return c.stitch.lines.merge_cos; },
-        "LoL0 merging");
+        "LoL0 merging", OpenClosed(0, 1));
     t.Add(
         "lines", "merge_distance", [](auto& c) -> auto& { return c.stitch.lines.merge_distance; },
-        "px");
+        "px", AtLeast(0));
     t.Add(
-        "lines", "merge_gap", [](auto& c) -> auto& { return c.stitch.lines.merge_gap; }, "px");
+        "lines", "merge_gap", [](auto& c) -> auto& { return c.stitch.lines.merge_gap; }, "px",
+        AtLeast(0));
     t.Add(
         "lines", "min_length", [](auto& c) -> auto& { return c.stitch.lines.min_length; },
-        "LoL0 keeps global lines at least this long");
+        "LoL0 keeps global lines at least this long", AtLeast(0));
     t.Add(
         "lines", "match_distance", [](auto& c) -> auto& { return c.stitch.lines.match_distance; },
-        "D_l (not scaled), after ICP");
+        "D_l (not scaled), after ICP", AtLeast(0));
     t.Add(
         "lines", "match_distance_registered",
         [](auto& c) -> auto& { return c.stitch.registered_match_distance; },
-        "D_l after the edge registration");
+        "D_l after the edge registration", Above(0));
     t.Add(
         "lines", "match_angle_deg", [](auto& c) -> auto& { return c.stitch.lines.match_angle_deg; },
-        "θ");
+        "θ", Open(0, 90));
     t.Add(
         "lines", "match_nonoverlap",
-        [](auto& c) -> auto& { return c.stitch.lines.match_nonoverlap; }, "N");
+        [](auto& c) -> auto& { return c.stitch.lines.match_nonoverlap; }, "N", AtLeast(0));
     t.Add(
         "cluster", "min_length", [](auto& c) -> auto& { return c.stitch.lines.cluster_min_length; },
-        "LoL1/LoL2 input lines");
+        "LoL1/LoL2 input lines", AtLeast(0));
     t.Add(
         "cluster", "max_center_distance",
-        [](auto& c) -> auto& { return c.stitch.lines.max_center_distance; }, "normalised");
+        [](auto& c) -> auto& { return c.stitch.lines.max_center_distance; }, "normalised",
+        Above(0));
     t.Add(
         "cluster", "max_radius", [](auto& c) -> auto& { return c.stitch.lines.max_radius; },
-        "normalised");
+        "normalised", Above(0));
     t.Add(
         "icp", "max_distance", [](auto& c) -> auto& { return c.stitch.icp.max_distance; },
-        "px, not scaled");
+        "px, not scaled", Above(0));
     t.Add(
         "icp", "merge_point_distance",
-        [](auto& c) -> auto& { return c.stitch.icp.merge_point_distance; }, "px, scaled");
+        [](auto& c) -> auto& { return c.stitch.icp.merge_point_distance; }, "px, scaled",
+        AtLeast(0));
     t.Add(
         "icp", "trim", [](auto& c) -> auto& { return c.stitch.icp.trim; },
-        "best fraction of the pairs used");
+        "best fraction of the pairs used", OpenClosed(0, 1));
     t.Add(
         "icp", "max_iterations", [](auto& c) -> auto& { return c.stitch.icp.max_iterations; },
-        "iterations at most");
+        "iterations at most", AtLeast(1));
     t.Add(
         "icp", "min_pairs", [](auto& c) -> auto& { return c.stitch.icp.min_pairs; },
-        "fewer matched point pairs: no registration");
+        "fewer matched point pairs: no registration", AtLeast(2));
     t.Add(
         "warp", "lambda_align", [](auto& c) -> auto& { return c.stitch.warp.lambda_align; },
-        "λa (Eq. 5)");
+        "λa (Eq. 5)", AtLeast(0));
     t.Add(
         "warp", "lambda_preserve", [](auto& c) -> auto& { return c.stitch.warp.lambda_preserve; },
-        "λl");
+        "λl", AtLeast(0));
     t.Add(
         "warp", "lambda_regular", [](auto& c) -> auto& { return c.stitch.warp.lambda_regular; },
-        "λr");
+        "λr", AtLeast(0));
     t.Add(
         "warp", "lambda_smooth", [](auto& c) -> auto& { return c.stitch.warp.lambda_smooth; },
-        "ours: |ΔV_i - ΔV_j|² over mesh edges");
+        "ours: |ΔV_i - ΔV_j|² over mesh edges", AtLeast(0));
     t.Add(
         "atlas", "max_texture_size", [](auto& c) -> auto& { return c.atlas.max_texture_size; },
-        "atlas page size limit");
+        "atlas page size limit", Closed(64, 32768));
     t.Add(
         "atlas", "padding", [](auto& c) -> auto& { return c.atlas.padding; },
-        "texels of dilated colour around each plane texture");
+        "texels of dilated colour around each plane texture", Closed(0, 64));
     return std::move(t.options);
   }();
   return table;
@@ -586,7 +635,11 @@ std::string DumpTextureConfig(const TextureConfig& config) {
     out += Commented(section + ":", SectionHelp(section)) + "\n";
     for (const Option& o : Options())
       if (o.info.section == section)
-        out += Commented(fmt::format("  {}: {}", o.info.key, o.yaml(c)), o.info.help) + "\n";
+        out += Commented(fmt::format("  {}: {}", o.info.key, o.yaml(c)),
+                         o.info.range.empty()  ? o.info.help
+                         : o.info.help.empty() ? o.info.range
+                                               : fmt::format("{}; {}", o.info.help, o.info.range)) +
+               "\n";
   }
   return out;
 }

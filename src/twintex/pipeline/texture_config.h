@@ -46,6 +46,7 @@ struct TextureOptionInfo {
   std::string help;                  // one line
   std::vector<std::string> choices;  // a word's accepted values (empty: any)
   std::string default_value;         // as YAML
+  std::string range;                 // a number's accepted values: "in (0, 90]", ">= 0" (empty: any)
 };
 // The options in the table's order (sections in order of first appearance).
 std::vector<TextureOptionInfo> TextureOptionTable();
