@@ -18,7 +18,8 @@ void RegisterReport(CLI::App* app) {
   auto a = std::make_shared<Args>();
   cmd->add_option("OUT", a->out, "The output folder of twintex texture")->required();
   cmd->add_option("--picture-side", a->options.picture_side,
-                  "Longest side of an embedded picture, px (0: from the number of planes)");
+                  "Longest side of an embedded picture, px (0: from the number of pictures, so "
+                  "that the page stays near 24 MB)");
   cmd->add_option("--eval", a->options.eval_dir,
                   "twintex eval's output folder (metrics.json, and renders/ from its --renders): "
                   "the held-out views' section. Default: OUT/eval when it is there");

@@ -4,6 +4,7 @@
 #include <openssl/evp.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -245,7 +246,18 @@ HtmlReportSummary WriteHtmlReport(const fs::path& out, const HtmlReportOptions& 
     throw InputError(json_path, "not a twintex texture report (no planes)");
   const nlohmann::json& planes = report["planes"];
   HtmlReportOptions o = options;
-  if (o.picture_side == 0) o.picture_side = planes.size() <= 40 ? 640 : 384;
+  if (o.picture_side == 0) {
+    // The report stays near 24 MB: an embedded JPEG (quality 80, base64) takes about 0.17 bytes
+    // per pixel of its side squared at 384 px and more when smaller (the synthetic block's 1643
+    // pictures: 40.7 MB at 384 px, 29.6 MB at 296), so 0.25; at most 640 px, at least 160.
+    size_t pictures = 0;
+    std::error_code ec;
+    if (fs::is_directory(out / "debug", ec))
+      for (const auto& e : fs::directory_iterator(out / "debug", ec))
+        pictures += e.path().extension() == ".png";
+    const double side = std::sqrt(24e6 / (0.25 * std::max<size_t>(pictures, 1)));
+    o.picture_side = static_cast<int>(std::clamp(side, 160.0, 640.0));
+  }
   Page page(fs::exists(out / "debug") ? out / "debug" : fs::path(), o);
 
   std::string html =

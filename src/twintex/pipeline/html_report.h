@@ -14,8 +14,8 @@
 namespace twintex {
 
 struct HtmlReportOptions {
-  // Longest side of an embedded picture, px; 0: chosen from the number of planes so that a
-  // 150-plane model stays under about 30 MB.
+  // Longest side of an embedded picture, px; 0: chosen from the number of pictures so that the
+  // page stays near 24 MB (a 150-plane model included), 160 to 640 px.
   int picture_side = 0;
   int jpeg_quality = 80;
   // twintex eval's output (metrics.json, renders/ from --renders); empty: OUT/eval. Optional.
