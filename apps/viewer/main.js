@@ -5,15 +5,14 @@
 //
 // URL parameters: ?view=NAME looks through photo NAME (its pose and intrinsics, the canvas at the
 // photo's aspect); ?plane=ID opens with plane ID picked and in view; ?tint=1 starts tinted;
-// ?panel=0 hides the side panel (screenshots of the canvas alone); ?base=URL reads the run
-// from URL instead of the folder above the viewer.
+// ?panel=0 hides the side panel (screenshots of the canvas alone).
 import * as THREE from 'three';
 import {GLTFLoader} from 'three/addons/loaders/GLTFLoader.js';
 import {OrbitControls} from 'three/addons/controls/OrbitControls.js';
 
 const params = new URLSearchParams(location.search);
 if (params.get('panel') === '0') document.getElementById('panel').style.display = 'none';
-const base = new URL(params.get('base') || '../', location.href);
+const base = new URL('../', location.href);  // the run's folder, as twintex view serves it
 // For scripts and the browser tests: what the page shows and what a click found.
 const state = (window.twintex = {ready: false, error: null, picked: null, tinted: false});
 
@@ -363,7 +362,7 @@ async function main() {
 
   const held = cameras.filter(v => v.held_out).length;
   statusLine.textContent = `${planesById.size} planes, ${cameras.length} photos` +
-      (held ? ` (${held} held out)` : '') + (manifest.report_html ? '' : '');
+      (held ? ` (${held} held out)` : '');
   if (manifest.report_html)
     statusLine.innerHTML += ` · <a href="${new URL(manifest.report_html, base).href}">report</a>`;
 
