@@ -87,7 +87,7 @@ struct Sum {
 InpaintOptions Options(const std::string& name, const StructureInpaintOptions& structure,
                        const MmrpOptions& mmrp) {
   InpaintOptions o;
-  o.backend = name == "mmrp-plain" ? "mmrp" : name;
+  o.backend = ParseInpaintBackend(name == "mmrp-plain" ? "mmrp" : name);
   o.structure = structure;
   o.mmrp = mmrp;
   o.mmrp.mmni = name != "mmrp-plain";

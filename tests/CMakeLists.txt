@@ -12,4 +12,6 @@ if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
 endif()
 add_dependencies(twintex_tests twintex_cli)
 include(GoogleTest)
-gtest_discover_tests(twintex_tests DISCOVERY_TIMEOUT 60)
+# A GTEST_SKIP (a tool or dataset missing) shows as skipped in ctest, not as passed.
+gtest_discover_tests(twintex_tests DISCOVERY_TIMEOUT 60
+                     PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

@@ -64,7 +64,7 @@ void RegisterInpaint(CLI::App* app) {
     if (!cv::haveImageWriter(a->out.string()))
       throw InputError(a->out, "unsupported output format '" + ext + "'");
     InpaintOptions options;
-    options.backend = a->backend;
+    options.backend = ParseInpaintBackend(a->backend);
     options.mmrp = a->mmrp;
     options.mmrp.mmni = !a->plain_repaint;
     options.mmrp.fixed_small_variance = !a->large_variance;

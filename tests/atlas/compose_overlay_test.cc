@@ -48,7 +48,7 @@ class ComposeOverlayTest : public ::testing::Test {
 TEST_F(ComposeOverlayTest, OrderPutsTheFirstSelectedOnTop) {
   c_.images = {Candidate(whole_, 100, 0.6f, 50), Candidate(whole_, 100, 0.95f, 200)};
   SelectOptions o;
-  o.compose = "order";
+  o.compose = SelectOptions::Compose::kOrder;
   const PlaneTexture t = ComposeOverlay(plane_, c_, Selected({0, 1}), o);
   EXPECT_EQ(t.plane, 7);
   EXPECT_EQ(TexelsFrom(t, 0), 120 * 80);
@@ -94,12 +94,9 @@ TEST_F(ComposeOverlayTest, TiesGoToTheEarlierSelected) {
   EXPECT_EQ(TexelsFrom(ComposeOverlay(plane_, c_, Selected({0, 1}), SelectOptions()), 0), 120 * 80);
 }
 
-TEST(ComposeOptionsTest, CheckRejectsUnknownModesAndOutOfRangeBounds) {
+TEST(ComposeOptionsTest, CheckRejectsOutOfRangeBounds) {
   SelectOptions o;
   EXPECT_EQ(o.Check(), "");
-  o.compose = "front";
-  EXPECT_NE(o.Check(), "");
-  o = SelectOptions();
   o.compose_min_resolution = 1.5;
   EXPECT_NE(o.Check(), "");
 }

@@ -65,7 +65,7 @@ TEST_P(InpaintBackendTest, FillsTheHoleAndKeepsTheRest) {
   cv::Mat input = img.clone();
   input.setTo(cv::Scalar(0, 0, 255), known == 0);
   InpaintOptions o;
-  o.backend = GetParam();
+  o.backend = ParseInpaintBackend(GetParam());
   const InpaintResult r = Inpaint(input, known, o, {}, fill);
   cv::Mat diff;
   cv::absdiff(r.image, input, diff);
@@ -91,7 +91,7 @@ TEST(StructureInpaintTest, RepeatsTheLatticeWhereDiffusionBlurs) {
   const std::vector<double> directions = DetectLineDirections(truth, known);
   ASSERT_EQ(directions.size(), 2u);
   const InpaintResult s = Inpaint(truth, known, o, directions);
-  o.backend = "telea";
+  o.backend = InpaintBackend::kTelea;
   const InpaintResult t = Inpaint(truth, known, o);
   const InpaintMetrics ms = MeasureInpainting(s.image, truth, known == 0);
   const InpaintMetrics mt = MeasureInpainting(t.image, truth, known == 0);
@@ -122,9 +122,12 @@ TEST(InpaintMetricsTest, IdenticalIsPerfectAndBlurIsNotSharp) {
 TEST(InpaintOptionsTest, RejectsAnUnknownBackend) {
   InpaintOptions o;
   EXPECT_TRUE(o.Check().empty());
-  o.backend = "magic";
-  EXPECT_NE(o.Check().find("magic"), std::string::npos);
-  EXPECT_THROW(ParseInpaintBackend("magic"), std::invalid_argument);
+  try {
+    ParseInpaintBackend("magic");
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("magic"), std::string::npos);
+  }
 }
 
 }  // namespace

@@ -240,7 +240,7 @@ TEST(MmrpTest, MergeCarriesNoTextureDetailIntoTheHole) {
 
 TEST(MmrpTest, BackendNeedsLibtorchOrSaysSo) {
   InpaintOptions o;
-  o.backend = "mmrp";
+  o.backend = InpaintBackend::kMmrp;
   if (MmrpAvailable()) {
     EXPECT_EQ(o.Check(), "");
   } else {

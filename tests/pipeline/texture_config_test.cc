@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -24,14 +25,14 @@ TEST(TextureConfigTest, DumpReadsBackToTheSameOptions) {
   TextureConfig c;
   c.views.texel_size = 0.0123456789012345;
   c.stitch.enabled = false;
-  c.select.compose = "order";
+  c.select.compose = SelectOptions::Compose::kOrder;
   c.inpaint.mmrp.seed = 18446744073709551615ull;
   c.inpaint.mmrp.model = "my models/a \"b\".pt";
   c.atlas.padding = 7;
   const TextureConfig r = ParseTextureConfig(DumpTextureConfig(c), "");
   EXPECT_EQ(r.views.texel_size, c.views.texel_size);
   EXPECT_FALSE(r.stitch.enabled);
-  EXPECT_EQ(r.select.compose, "order");
+  EXPECT_EQ(r.select.compose, SelectOptions::Compose::kOrder);
   EXPECT_EQ(r.inpaint.mmrp.seed, c.inpaint.mmrp.seed);
   EXPECT_EQ(r.inpaint.mmrp.model, c.inpaint.mmrp.model);
   EXPECT_EQ(r.atlas.padding, 7);
@@ -102,6 +103,26 @@ TEST(TextureConfigTest, ANumberOutsideItsRangeIsRefusedWithTheRange) {
     }
   }
   EXPECT_GT(ranged, 80u);
+}
+
+// A word among its choices is parsed once, into its option's enum.
+TEST(TextureConfigTest, ChoicesAreParsedIntoTheirEnums) {
+  const TextureConfig c = ParseTextureConfig(
+      "select:\n  resolution: gradient\n  compose: order\nstitch:\n  registration: icp\n"
+      "inpaint:\n  backend: telea\nlines:\n  detector: lsd\n",
+      "choices.yaml");
+  EXPECT_EQ(c.select.resolution, SelectOptions::Resolution::kGradient);
+  EXPECT_EQ(c.select.compose, SelectOptions::Compose::kOrder);
+  EXPECT_EQ(c.stitch.registration, StitchOptions::Registration::kIcp);
+  EXPECT_EQ(c.inpaint.backend, InpaintBackend::kTelea);
+  EXPECT_EQ(c.stitch.lines.detector, LineDetector::kLsd);
+  const nlohmann::json j = TextureConfigJson(c);
+  EXPECT_EQ(j["inpaint"]["backend"], "telea");
+  EXPECT_EQ(j["lines"]["detector"], "lsd");
+  EXPECT_EQ(j["select"]["compose"], "order");
+  const TextureConfig defaults;
+  EXPECT_EQ(defaults.inpaint.backend, InpaintBackend::kStructure);
+  EXPECT_EQ(TextureConfigJson(defaults)["stitch"]["registration"], "edges");
 }
 
 TEST(TextureConfigTest, AWordOutsideItsChoicesIsNamed) {

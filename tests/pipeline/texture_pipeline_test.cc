@@ -92,7 +92,7 @@ TEST_F(TexturePipelineTest, MmrpInpaintingFillsOnlyWhatNoPhotoObserved) {
     if (!structure.photo_textured() || structure.report["inpaint"].value("filled_texels", 0) == 0)
       continue;
     TextureConfig with_mmrp = config;
-    with_mmrp.inpaint.backend = "mmrp";
+    with_mmrp.inpaint.backend = InpaintBackend::kMmrp;
     with_mmrp.inpaint.mmrp.steps = 6, with_mmrp.inpaint.mmrp.jump_length = 2;
     with_mmrp.inpaint.mmrp.resamplings = 2;
     const PlaneResult mmrp = TexturePlane(prepared, i, with_mmrp, &photos);

@@ -30,7 +30,7 @@ PlaneTexture ComposeOverlay(const Plane& plane, const PlaneCandidates& c, const 
   t.image = cv::Mat(c.region.size(), CV_8UC3, cv::Scalar::all(0));
   t.observed = cv::Mat(c.region.size(), CV_8UC1, cv::Scalar(0));
   t.source = cv::Mat(c.region.size(), CV_16S, cv::Scalar(-1));
-  if (o.compose == "order" || s.steps.size() < 2) {
+  if (o.compose == SelectOptions::Compose::kOrder || s.steps.size() < 2) {
     for (auto it = s.steps.rbegin(); it != s.steps.rend(); ++it) {
       const ProjectedImage& p = c.images[it->candidate];
       p.image.copyTo(t.image(p.Roi()), p.mask);

@@ -39,12 +39,7 @@ std::string ToString(InpaintBackend b) {
 }
 
 std::string InpaintOptions::Check() const {
-  try {
-    ParseInpaintBackend(backend);
-  } catch (const std::invalid_argument& e) {
-    return std::string("inpaint.backend: ") + e.what();
-  }
-  if (backend == "mmrp") {
+  if (backend == InpaintBackend::kMmrp) {
     if (!MmrpAvailable())
       return "inpaint.backend: mmrp needs libtorch, and this build has none (install "
              "libtorch-dev with scripts/install-deps.sh and rebuild)";
@@ -124,7 +119,7 @@ InpaintResult Inpaint(const cv::Mat& image, const cv::Mat& known_in, const Inpai
   if (cv::countNonZero(hole) == 0 || cv::countNonZero(known) == 0) {
     r.image = image.clone();  // nothing to fill, or nothing to fill from
   } else {
-    switch (ParseInpaintBackend(o.backend)) {
+    switch (o.backend) {
       case InpaintBackend::kStructure:
         r.image = InpaintStructure(image, known, directions, o.structure, &r.structure, hole);
         break;

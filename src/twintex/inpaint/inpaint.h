@@ -19,13 +19,15 @@ InpaintBackend ParseInpaintBackend(const std::string& name);  // throws std::inv
 std::string ToString(InpaintBackend backend);
 
 struct InpaintOptions {
-  std::string backend = "structure";  // inpaint.backend: structure | mmrp | telea | shiftmap
-  double telea_radius = 5;            // px
+  InpaintBackend backend = InpaintBackend::kStructure;  // inpaint.backend
+  double telea_radius = 5;                              // px
   StructureInpaintOptions structure;
   MmrpOptions mmrp;
   std::string Check() const;
   // Whether the backend uses the facade's principal line directions (structure; MMNI).
-  bool UsesLineDirections() const { return backend == "structure" || backend == "mmrp"; }
+  bool UsesLineDirections() const {
+    return backend == InpaintBackend::kStructure || backend == InpaintBackend::kMmrp;
+  }
 };
 
 // The facade's principal line directions (radians) from its lines: merged into long lines,

@@ -8,7 +8,7 @@ nlohmann::json InpaintPlaneTexture(PlaneTexture* t, const InpaintOptions& o) {
   const cv::Mat known = (t->observed != 0) & (t->region != 0);
   const cv::Mat hole = (t->region != 0) & (t->observed == 0);
   const int holes = cv::countNonZero(hole), region = cv::countNonZero(t->region);
-  nlohmann::json r = {{"backend", o.backend},
+  nlohmann::json r = {{"backend", ToString(o.backend)},
                       {"unobserved_texels", holes},
                       {"unobserved_fraction", region ? double(holes) / region : 0.0}};
   t->inpainted = cv::Mat(t->image.size(), CV_8UC1, cv::Scalar(0));
@@ -31,13 +31,13 @@ nlohmann::json InpaintPlaneTexture(PlaneTexture* t, const InpaintOptions& o) {
   std::vector<double> degrees;
   for (double d : directions) degrees.push_back(d * 180 / M_PI);
   r["directions_deg"] = degrees;
-  if (o.backend == "structure")
+  if (o.backend == InpaintBackend::kStructure)
     r["structure"] = {{"levels", result.structure.levels},
                       {"candidate_shifts", result.structure.offsets.size()},
                       {"parts", result.structure.parts},
                       {"label_energy_before", result.structure.label_energy_before},
                       {"label_energy_after", result.structure.label_energy_after}};
-  if (o.backend == "mmrp")
+  if (o.backend == InpaintBackend::kMmrp)
     r["mmrp"] = {{"model", MmrpModelPath(o.mmrp)},
                  {"windows", result.mmrp.windows},
                  {"model_evaluations", result.mmrp.model_evaluations},

@@ -9,11 +9,6 @@
 namespace twintex {
 
 std::string LineOptions::Check() const {
-  try {
-    ParseLineDetector(detector);
-  } catch (const std::exception& e) {
-    return e.what();
-  }
   if (const std::string p = elsed.Check(); !p.empty()) return p;
   if (!(reference_size >= 64)) return "lines.reference_size must be >= 64";
   if (!(merge_cos > 0 && merge_cos <= 1)) return "lines.merge_cos must be in (0, 1]";

@@ -15,7 +15,7 @@ namespace twintex {
 // Pixel thresholds are the released values (parameters.md) for a texture whose longer side is
 // `reference_size` texels; a smaller texture scales them down (never below 1.5 px).
 struct LineOptions {
-  std::string detector = "elsed";  // lines.detector: elsed | lsd
+  LineDetector detector = LineDetector::kElsed;  // lines.detector: elsed | lsd
   ElsedOptions elsed;
   double reference_size = 4000;      // lines.reference_size
   double merge_cos = 0.95;           // lines.merge_cos

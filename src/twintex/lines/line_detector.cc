@@ -284,6 +284,10 @@ LineDetector ParseLineDetector(const std::string& name) {
   throw std::invalid_argument("lines.detector must be elsed or lsd, not '" + name + "'");
 }
 
+std::string ToString(LineDetector detector) {
+  return detector == LineDetector::kLsd ? "lsd" : "elsed";
+}
+
 LineSet DetectSegments(const cv::Mat& gray, LineDetector detector, const ElsedOptions& elsed) {
   return detector == LineDetector::kElsed ? DetectElsed(gray, elsed) : DetectLsd(gray);
 }

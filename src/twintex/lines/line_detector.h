@@ -32,6 +32,7 @@ LineSet DetectLsd(const cv::Mat& gray);
 
 enum class LineDetector { kElsed, kLsd };
 LineDetector ParseLineDetector(const std::string& name);  // "elsed" | "lsd"; throws otherwise
+std::string ToString(LineDetector detector);
 LineSet DetectSegments(const cv::Mat& gray, LineDetector detector, const ElsedOptions& elsed = {});
 
 }  // namespace twintex

@@ -93,13 +93,14 @@ nlohmann::json RunSummary(const std::vector<nlohmann::json>& reports, const Text
   size_t selected = 0, with_views = 0;
   for (const auto& r : reports)
     if (r.contains("selected")) selected += r["selected"].size(), ++with_views;
-  return {
-      {"stages",
-       fmt::format("planes, view selection, {}, {}atlas",
-                   config.stitch.enabled ? "line-guided stitching with illumination adjustment"
-                                         : "overlay (stitch.enabled: false)",
-                   config.inpaint_enabled ? "inpainting (" + config.inpaint.backend + "), " : "")},
-      {"mean_selected_views", with_views ? double(selected) / with_views : 0.0}};
+  return {{"stages",
+           fmt::format("planes, view selection, {}, {}atlas",
+                       config.stitch.enabled ? "line-guided stitching with illumination adjustment"
+                                             : "overlay (stitch.enabled: false)",
+                       config.inpaint_enabled
+                           ? "inpainting (" + ToString(config.inpaint.backend) + "), "
+                           : "")},
+          {"mean_selected_views", with_views ? double(selected) / with_views : 0.0}};
 }
 
 void WriteModel(const std::filesystem::path& dir, const TexturedModel& model) {

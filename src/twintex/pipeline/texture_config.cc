@@ -136,38 +136,61 @@ class OptionTable {
     Option o;
     o.info = {section, key, TypeName<T>(), help, choices, "", range.Text()};
     TextureConfig defaults;
-    o.info.default_value = YamlScalar(access(defaults));
     const std::string name = fmt::format("{}.{}", section, key);
-    o.read = [access, name, choices, range](TextureConfig& c, const YAML::Node& v,
-                                            const fs::path& path) {
-      if (!v.IsScalar())
-        throw InputError(path,
-                         fmt::format("{}: expected a single value, found {}", name, Describe(v)));
-      T& value = access(c);
-      try {
-        value = v.as<T>();
-      } catch (const YAML::Exception&) {
-        const char* kind = std::is_same_v<T, bool>          ? "true or false"
-                           : std::is_same_v<T, std::string> ? "a word"
-                           : std::is_integral_v<T>          ? "a whole number"
-                                                            : "a number";
-        throw InputError(path,
-                         fmt::format("{}: bad value {} (expected {})", name, Describe(v), kind));
-      }
-      if constexpr (std::is_floating_point_v<T>)
-        if (!std::isfinite(value))
-          throw InputError(path, fmt::format("{}: value {} is not finite", name, v.Scalar()));
-      if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>)
-        if (!range.Contains(static_cast<double>(value)))
-          throw InputError(path, fmt::format("{}: {} is out of range (must be {})", name,
-                                             v.Scalar(), range.Text()));
-      if constexpr (std::is_same_v<T, std::string>)
-        if (!choices.empty() && std::find(choices.begin(), choices.end(), value) == choices.end())
-          throw InputError(path, fmt::format("{}: unknown value '{}' (one of: {})", name, value,
-                                             fmt::join(choices, ", ")));
-    };
-    o.yaml = [access](TextureConfig& c) { return YamlScalar(access(c)); };
-    o.json = [access](TextureConfig& c) { return nlohmann::json(access(c)); };
+    if constexpr (std::is_enum_v<T>) {
+      // A word parsed once, into the field's enum (`choices` in the enum's order).
+      o.info.type = "word";
+      o.info.default_value = choices.at(static_cast<size_t>(access(defaults)));
+      o.read = [access, name, choices](TextureConfig& c, const YAML::Node& v,
+                                       const fs::path& path) {
+        if (!v.IsScalar())
+          throw InputError(path,
+                           fmt::format("{}: expected a single value, found {}", name, Describe(v)));
+        const auto it = std::find(choices.begin(), choices.end(), v.Scalar());
+        if (it == choices.end())
+          throw InputError(path, fmt::format("{}: unknown value '{}' (one of: {})", name,
+                                             v.Scalar(), fmt::join(choices, ", ")));
+        access(c) = static_cast<T>(it - choices.begin());
+      };
+      o.yaml = [access, choices](TextureConfig& c) {
+        return choices.at(static_cast<size_t>(access(c)));
+      };
+      o.json = [access, choices](TextureConfig& c) {
+        return nlohmann::json(choices.at(static_cast<size_t>(access(c))));
+      };
+    } else {
+      o.info.default_value = YamlScalar(access(defaults));
+      o.read = [access, name, choices, range](TextureConfig& c, const YAML::Node& v,
+                                              const fs::path& path) {
+        if (!v.IsScalar())
+          throw InputError(path,
+                           fmt::format("{}: expected a single value, found {}", name, Describe(v)));
+        T& value = access(c);
+        try {
+          value = v.as<T>();
+        } catch (const YAML::Exception&) {
+          const char* kind = std::is_same_v<T, bool>          ? "true or false"
+                             : std::is_same_v<T, std::string> ? "a word"
+                             : std::is_integral_v<T>          ? "a whole number"
+                                                              : "a number";
+          throw InputError(path,
+                           fmt::format("{}: bad value {} (expected {})", name, Describe(v), kind));
+        }
+        if constexpr (std::is_floating_point_v<T>)
+          if (!std::isfinite(value))
+            throw InputError(path, fmt::format("{}: value {} is not finite", name, v.Scalar()));
+        if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>)
+          if (!range.Contains(static_cast<double>(value)))
+            throw InputError(path, fmt::format("{}: {} is out of range (must be {})", name,
+                                               v.Scalar(), range.Text()));
+        if constexpr (std::is_same_v<T, std::string>)
+          if (!choices.empty() && std::find(choices.begin(), choices.end(), value) == choices.end())
+            throw InputError(path, fmt::format("{}: unknown value '{}' (one of: {})", name, value,
+                                               fmt::join(choices, ", ")));
+      };
+      o.yaml = [access](TextureConfig& c) { return YamlScalar(access(c)); };
+      o.json = [access](TextureConfig& c) { return nlohmann::json(access(c)); };
+    }
     options.push_back(std::move(o));
   }
   std::vector<Option> options;

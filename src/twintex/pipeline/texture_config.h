@@ -33,7 +33,8 @@ struct TextureConfig {
   InpaintOptions inpaint;
   // The MMRP model file the run inpaints with; empty when it does not use one.
   std::string MmrpModelFile() const {
-    return inpaint_enabled && inpaint.backend == "mmrp" ? MmrpModelPath(inpaint.mmrp) : "";
+    return inpaint_enabled && inpaint.backend == InpaintBackend::kMmrp ? MmrpModelPath(inpaint.mmrp)
+                                                                       : "";
   }
 };
 
@@ -46,7 +47,7 @@ struct TextureOptionInfo {
   std::string help;                  // one line
   std::vector<std::string> choices;  // a word's accepted values (empty: any)
   std::string default_value;         // as YAML
-  std::string range;                 // a number's accepted values: "in (0, 90]", ">= 0" (empty: any)
+  std::string range;  // a number's accepted values: "in (0, 90]", ">= 0" (empty: any)
 };
 // The options in the table's order (sections in order of first appearance).
 std::vector<TextureOptionInfo> TextureOptionTable();

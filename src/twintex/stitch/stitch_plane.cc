@@ -21,8 +21,6 @@ std::string StitchOptions::Check() const {
   if (!(blend_strip >= 0)) return "blend.strip_width must be >= 0";
   if (!(max_icp_rms_fraction > 0) || !(max_rotation_deg > 0))
     return "stitch fallback limits must be positive";
-  if (registration != "edges" && registration != "icp")
-    return "stitch.registration must be edges or icp";
   if (!(registered_match_distance > 0)) return "lines.match_distance_registered must be positive";
   if (!(refined_max_shift >= 0)) return "registration.refined_max_shift must be >= 0";
   for (const std::string& p : {lines.Check(), icp.Check(), warp.Check(), edges.Check(),
@@ -204,13 +202,14 @@ Registration RegisterImage(const ProjectedImage& p, size_t n, const ImageLines& 
   // another is registered to the refined ones stitched before it where it overlaps them.
   reg.trusted = p.pose_refined && o.refined_max_shift == 0;
   ReferenceRegistration by_reference;
-  if (!reg.trusted && o.registration == "edges" && !reference.empty()) {
+  if (!reg.trusted && o.registration == StitchOptions::Registration::kEdges && !reference.empty()) {
     by_reference = RegisterToReference(lines.gray, p.mask, reference, reference_mask,
                                        static_cast<int>(std::ceil(o.edges.max_shift)));
     ir->reference = by_reference;
   }
   EdgeRegistration by_edges;
-  if (o.registration == "edges" && !reg.trusted && !by_reference.determined) {
+  if (o.registration == StitchOptions::Registration::kEdges && !reg.trusted &&
+      !by_reference.determined) {
     // The first image is registered to B_i alone, so one edge may not move it far
     // (single_edge_max_shift); the later ones are also matched to the lines stitched before
     // them, and holding them at identity measured worse (bench/RESULTS.md).
@@ -535,10 +534,10 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
   StitchReport& rep = *report;
   rep = StitchReport();
   const StitchFrame f = MakeStitchFrame(plane, c, o);
-  const LineDetector detector = ParseLineDetector(o.lines.detector);
+  const LineDetector detector = o.lines.detector;
   rep.texel_px_scale =
       o.lines.Scale(cv::Size(f.size.width - 2 * f.margin, f.size.height - 2 * f.margin));
-  rep.detector = o.lines.detector;
+  rep.detector = ToString(o.lines.detector);
   rep.margin = f.margin;
   rep.raster = c.raster;
   auto fail = [&](StitchFallback why, const std::string& detail) -> std::optional<PlaneTexture> {

@@ -31,9 +31,10 @@ struct StitchOptions {
   double max_icp_rms_fraction =
       0.5;                      // fall back when the ICP residual exceeds this x icp.max_distance
   double max_rotation_deg = 5;  // fall back when ICP rotates more than this
-  // stitch.registration: "edges" (ours, stitch/edge_registration; ICP where B_i is not seen
-  // enough) or "icp" (the paper's).
-  std::string registration = "edges";
+  // stitch.registration: edges (ours, stitch/edge_registration; ICP where B_i is not seen
+  // enough) or icp (the paper's).
+  enum class Registration { kEdges, kIcp };
+  Registration registration = Registration::kEdges;
   EdgeRegistrationOptions edges;
   // registration.refined_max_shift (px): the search radius instead of registration.max_shift
   // for a photo whose pose was refined to the proxy's edges (stitch/pose_refinement); 0: such a

@@ -11,9 +11,6 @@ std::string SelectOptions::Check() const {
     return "select.lambda_* must be >= 0";
   if (!(tau >= 0 && tau < 1)) return "select.tau must be in [0, 1)";
   if (consistency_cell < 1) return "select.consistency_cell must be >= 1";
-  if (resolution != "sampling" && resolution != "gradient")
-    return "select.resolution must be sampling or gradient";
-  if (compose != "frontal" && compose != "order") return "select.compose must be frontal or order";
   if (!(compose_min_resolution >= 0 && compose_min_resolution <= 1))
     return "select.compose_min_resolution must be in [0, 1]";
   return {};
@@ -115,7 +112,7 @@ Selection SelectViews(const PlaneCandidates& c, const SelectOptions& o) {
   if (n == 0) return s;
   // G and C, normalised by their maximum over the candidates.
   std::vector<double> G(n), C = PhotoConsistency(c, o.consistency_cell);
-  if (o.resolution == "gradient") {
+  if (o.resolution == SelectOptions::Resolution::kGradient) {
     for (size_t i = 0; i < n; ++i) G[i] = MeanGradient(c.images[i]);
   } else {
     // The sampling density of the view on the plane (1 / GSD) in place of the mean gradient:

@@ -15,17 +15,19 @@ struct SelectOptions {
   double lambda_smooth = 0.05;       // λs
   double tau = 0.01;                 // stop when the unobserved fraction of the seen area < τ
   int consistency_cell = 16;         // texels per cell of the photo-consistency term
-  // select.resolution, how G measures a view's resolution: "sampling" (ours: the view's pixels
-  // per metre on the plane, 1 / ProjectedImage::gsd) or "gradient" (the paper's: the mean
+  // select.resolution, how G measures a view's resolution: sampling (ours: the view's pixels
+  // per metre on the plane, 1 / ProjectedImage::gsd) or gradient (the paper's: the mean
   // gradient magnitude of the projected region).
-  std::string resolution = "sampling";
-  // select.compose, which view gives a texel that several see: "frontal" (ours: of all the
+  enum class Resolution { kSampling, kGradient };
+  Resolution resolution = Resolution::kSampling;
+  // select.compose, which view gives a texel that several see: frontal (ours: of all the
   // candidates, the one that sees it most frontally among those within compose_min_resolution
-  // of the finest there) or "order" (the paper's overlay of the selected views, the first
+  // of the finest there) or order (the paper's overlay of the selected views, the first
   // selected on top, §4). The proxy flattens relief and is off by decimetres; a texel's
   // misplacement in other views grows with the tangent of the angle its photo saw it at
   // (docs/view_selection.md).
-  std::string compose = "frontal";
+  enum class Compose { kFrontal, kOrder };
+  Compose compose = Compose::kFrontal;
   double compose_min_resolution = 0.5;  // of the finest view's pixels per metre at the texel
   std::string Check() const;
 };
