@@ -74,6 +74,12 @@ void WriteSmallBoxScene(const fs::path& dir, int views) {
   WriteDemoScene(o, dir);
 }
 
+void WriteSmallBuildingScene(const fs::path& dir) {
+  synth::SynthOptions o = SmallPreset("building", 400, 300, 16);
+  o.holdout_fraction = 0.125;
+  WriteSynthScene(o, dir);
+}
+
 PolygonMesh WallWithWindow() {
   PolygonMesh m;
   auto V = [&](double x, double z) {

@@ -14,6 +14,9 @@ namespace twintex::test {
 synth::SynthOptions SmallPreset(const std::string& preset, int width, int height, int views);
 // The minimal box scene (64x48 photos) written to `dir`.
 void WriteSmallBoxScene(const std::filesystem::path& dir, int views);
+// The small synthetic building of the end-to-end CLI suites (400x300 photos, 16 views, 2 of
+// them held out in holdout.txt) written to `dir`.
+void WriteSmallBuildingScene(const std::filesystem::path& dir);
 
 // A fresh folder under the system temp dir, removed at destruction.
 class TempDir {

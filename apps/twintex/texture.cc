@@ -139,7 +139,6 @@ Eigen::Vector3d ParseUp(const std::string& text) {
   return up;
 }
 
-// The input to blame when no photo gave a texel: the exclusion list, or the calibration.
 // OUT/debug/plane_NNN_*: the pictures TexturePlane wrote for plane `id`.
 void RemovePlanePictures(const fs::path& debug_dir, int id) {
   std::error_code ec;
@@ -151,6 +150,7 @@ void RemovePlanePictures(const fs::path& debug_dir, int id) {
   for (const fs::path& p : stale) fs::remove(p, ec);
 }
 
+// The input to blame when no photo gave a texel: the exclusion list, or the calibration.
 [[noreturn]] void ThrowNoTexture(const Scene& scene, const std::vector<bool>& excluded,
                                  const fs::path& exclude_file, size_t planes) {
   if (std::all_of(excluded.begin(), excluded.end(), [](bool e) { return e; }))

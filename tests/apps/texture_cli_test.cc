@@ -27,9 +27,7 @@ class TextureCliTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new test::TempDir();
-    synth::SynthOptions o = test::SmallPreset("building", 400, 300, 16);
-    o.holdout_fraction = 0.125;
-    WriteSynthScene(o, *dir_ / "scene");
+    test::WriteSmallBuildingScene(*dir_ / "scene");
   }
   static void TearDownTestSuite() { delete dir_; }
   static test::TempDir* dir_;

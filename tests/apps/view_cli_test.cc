@@ -21,7 +21,6 @@
 #include "twintex/io/model_io.h"
 #include "twintex/render/renderer.h"
 #include "twintex/scene/scene_loader.h"
-#include "twintex/synth/synth_scene.h"
 
 namespace twintex {
 namespace {
@@ -72,10 +71,8 @@ class ViewCliTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new test::TempDir();
-    synth::SynthOptions o = test::SmallPreset("building", 400, 300, 16);
-    o.holdout_fraction = 0.125;
-    WriteSynthScene(o, *dir_ / "scene");
     const fs::path scene = *dir_ / "scene";
+    test::WriteSmallBuildingScene(scene);
     texture_ = new test::CommandResult(test::RunCli(
         "texture " + scene.string() + " --exclude-views " + (scene / "holdout.txt").string() +
         " --debug --report --out " + (*dir_ / "out").string()));
