@@ -7,7 +7,8 @@
 #   unlimited --memory 64 (nothing binds: the reference for time and held-out figures)
 #   mpi2      mpirun -np 2, --memory 1 per rank (when the build has MPI)
 # Columns: wall seconds, peak RSS (MB, /usr/bin/time; for mpi2 the larger rank's), photo
-# decodes (all ranks), planes whose texel the budget coarsened, held-out PSNR/SSIM
+# decodes (all ranks), planes whose texel the budget coarsened, planes the budget left
+# unstitched (stitch_skipped: their overlay fits, stitching's buffers do not), held-out PSNR/SSIM
 # (twintex eval, full resolution) and their differences to the unlimited run.
 # Usage: bash bench/scale.sh [OUT]   (SCALE_SCENES="block block4", SCALE_MODES to choose;
 # SCALE_REPS=N runs the modes N times, alternating, so that a slow spell of a shared machine
@@ -20,8 +21,8 @@ REPS=${SCALE_REPS:-1}
 MPIRUN=$(command -v mpirun || true)
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 
-printf "%-7s %-9s %8s %8s %8s %9s %9s %9s %9s %9s\n" scene mode seconds peakMB decodes \
-  coarsened evalPSNR evalSSIM dPSNR dSSIM
+printf "%-7s %-9s %8s %8s %8s %9s %10s %9s %9s %9s %9s\n" scene mode seconds peakMB decodes \
+  coarsened unstitched evalPSNR evalSSIM dPSNR dSSIM
 for name in "${SCENES[@]}"; do
   dir="$OUT/scenes/$name"
   extra=(); [[ $name == block4 ]] && extra=(--buildings 32)
@@ -55,13 +56,14 @@ e = json.load(open(f"{out}/eval-{mode}.json"))["mean"]
 peak = max(int(open(f"{out}/{mode}.time").read().split()[-1]) / 1024, r["peak_memory_mb"])
 decodes = int(sum(r["mpi"]["photo_decodes_per_rank"]) if "mpi" in r else r["photo_decodes"])
 coarsened = sum(p.get("texel_limited_by") == "memory" for p in r["planes"])
+unstitched = sum(p.get("stitch_skipped") == "memory" for p in r["planes"])
 d = ("n/a", "n/a")
 ref = f"{out}/eval-unlimited.json"
 if mode != "unlimited" and os.path.exists(ref):
     u = json.load(open(ref))["mean"]
     d = (f"{e['psnr'] - u['psnr']:+.3f}", f"{e['ssim'] - u['ssim']:+.4f}")
 print(f"{name:<7} {mode:<9} {float(secs):8.1f} {peak:8.0f} {decodes:8d} {coarsened:9d} "
-      f"{e['psnr']:9.3f} {e['ssim']:9.4f} {d[0]:>9} {d[1]:>9}")
+      f"{unstitched:10d} {e['psnr']:9.3f} {e['ssim']:9.4f} {d[0]:>9} {d[1]:>9}")
 PY
   done
   done

@@ -1,5 +1,6 @@
 // twintex texture: arguments and the recipe; each stage a library call (twintex/pipeline/).
 #include <fmt/format.h>
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
 #include <tbb/parallel_for.h>
@@ -418,6 +419,11 @@ void RegisterTexture(CLI::App* app) {
     // The photos are done with; the planes' textures not kept come back from OUT/work/.
     const size_t photo_decodes = photos.decodes();
     photo_cache.reset();
+    // The process keeps freed memory for reuse (main.cc); the planes' buffers, scattered over
+    // the heap, are handed back here, before the atlas's own (synthetic block, --memory 1: the
+    // model was made at 1.65 GB without this, the planes had peaked at 1.37 GB; castle-P19:
+    // 1101 MB resident before, 260 MB after).
+    malloc_trim(0);
     size_t read_back = 0, textured = 0;
     std::vector<int> ids;
     for (size_t p : todo) ids.push_back(planes[p].id);

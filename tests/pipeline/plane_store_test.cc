@@ -69,6 +69,10 @@ TEST(PlaneStoreTest, ReadsOnlyItsOwnKeyAndMemoryCap) {
   capped.report["texel_limited_by"] = "memory";
   capped.report["memory_cap_mb"] = 300;
   store.Write(2, capped);
+  CachedPlane unstitched = SolidPlane(8, 4, 30);
+  unstitched.report["stitch_skipped"] = "memory";
+  unstitched.report["memory_cap_mb"] = 300;
+  store.Write(4, unstitched);
   EXPECT_GT(store.Entries(), 0u);
   ASSERT_TRUE(store.Read(1, 4096).has_value());
   EXPECT_EQ(store.Read(1, 4096)->report["value"], 10);
@@ -76,6 +80,8 @@ TEST(PlaneStoreTest, ReadsOnlyItsOwnKeyAndMemoryCap) {
   EXPECT_FALSE(store.Read(3, 4096).has_value());
   EXPECT_TRUE(store.Read(2, 300).has_value());
   EXPECT_FALSE(store.Read(2, 4096).has_value());  // coarsened under another cap
+  EXPECT_TRUE(store.Read(4, 300).has_value());
+  EXPECT_FALSE(store.Read(4, 4096).has_value());  // left unstitched under another cap
 }
 
 TEST(FinishedTexturesTest, WhatIsNotHeldComesBackFromTheStore) {

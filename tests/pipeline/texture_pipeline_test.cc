@@ -21,6 +21,16 @@ bool SameBytes(const cv::Mat& a, const cv::Mat& b) {
          (a.empty() || cv::countNonZero(cv::Mat(a != b).reshape(1)) == 0);
 }
 
+// The index of the largest vertical plane (planes.size() when there is none).
+size_t LargestWall(const PreparedScene& prepared) {
+  size_t wall = prepared.planes.size();
+  for (size_t i = 0; i < prepared.planes.size(); ++i)
+    if (std::abs(prepared.planes[i].normal.z()) < 0.1 &&
+        (wall == prepared.planes.size() || prepared.planes[i].area > prepared.planes[wall].area))
+      wall = i;
+  return wall;
+}
+
 class TexturePipelineTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -44,11 +54,7 @@ TEST_F(TexturePipelineTest, APlaneTexturedAloneIsDeterministic) {
       PrepareScene(scene, nullptr, std::vector<bool>(scene.views.size(), false), config);
   ASSERT_GT(prepared.planes.size(), 5u);
   EXPECT_EQ(prepared.view_options.margin_fraction, config.stitch.margin_fraction);
-  size_t wall = prepared.planes.size();
-  for (size_t i = 0; i < prepared.planes.size(); ++i)
-    if (std::abs(prepared.planes[i].normal.z()) < 0.1 &&
-        (wall == prepared.planes.size() || prepared.planes[i].area > prepared.planes[wall].area))
-      wall = i;
+  const size_t wall = LargestWall(prepared);
   ASSERT_LT(wall, prepared.planes.size());
   PhotoCache photos(scene, size_t(512) << 20);
   RefineScenePoses(&scene, &prepared, &photos, config);
@@ -78,6 +84,57 @@ TEST_F(TexturePipelineTest, APlaneTexturedAloneIsDeterministic) {
   const PlaneResult after = TexturePlane(prepared, wall, config, &fresh);
   EXPECT_TRUE(SameBytes(first.texture.image, after.texture.image));
   EXPECT_TRUE(SameBytes(first.texture.observed, after.texture.observed));
+}
+
+// Under a memory cap that holds the plane's overlay but not stitching's buffers, the plane is
+// left unstitched at its own texel (not coarsened), and its texture is then exactly the one
+// stitching off gives.
+TEST_F(TexturePipelineTest, AMemoryCapLeavesStitchingOutBeforeCoarseningTheTexel) {
+  Scene scene = LoadScene(ResolveSceneFolder(dir_->path()));
+  const TextureConfig config;
+  PreparedScene prepared =
+      PrepareScene(scene, nullptr, std::vector<bool>(scene.views.size(), false), config);
+  EXPECT_TRUE(prepared.view_options.stitching);
+  const size_t wall = LargestWall(prepared);
+  ASSERT_LT(wall, prepared.planes.size());
+  PhotoCache photos(scene, size_t(512) << 20);
+  RefineScenePoses(&scene, &prepared, &photos, config);
+  // A texel four times finer than the wall's own: megabytes of working set, not kilobytes.
+  prepared.view_options.texel_size =
+      TexturePlane(prepared, wall, config, &photos).report["texel_size"].get<double>() / 4;
+  const PlaneResult stitched = TexturePlane(prepared, wall, config, &photos);
+  ASSERT_TRUE(stitched.report.contains("stitch"));
+  EXPECT_FALSE(stitched.report.contains("stitch_skipped"));
+  const double estimated_mb = stitched.report["estimated_memory_mb"].get<double>();
+  ASSERT_GT(estimated_mb, 4.0);
+
+  const int cap_mb = static_cast<int>(0.7 * estimated_mb);
+  prepared.view_options.max_plane_memory_mb = cap_mb;
+  const PlaneResult capped = TexturePlane(prepared, wall, config, &photos);
+  EXPECT_EQ(capped.report.value("stitch_skipped", ""), "memory");
+  EXPECT_EQ(capped.report["memory_cap_mb"], cap_mb);
+  EXPECT_EQ(capped.report["texel_limited_by"], "");
+  EXPECT_EQ(capped.report["texel_size"], stitched.report["texel_size"]);
+  EXPECT_FALSE(capped.report.contains("stitch"));
+  EXPECT_LE(capped.report["estimated_memory_mb"].get<double>(), cap_mb);
+
+  TextureConfig off = config;
+  off.stitch.enabled = false;
+  const ViewOptions stitching = prepared.view_options;
+  prepared.view_options.stitching = false;
+  prepared.view_options.margin_fraction = 0;
+  prepared.view_options.max_plane_memory_mb = config.views.max_plane_memory_mb;
+  const PlaneResult overlay = TexturePlane(prepared, wall, off, &photos);
+  EXPECT_FALSE(overlay.report.contains("stitch_skipped"));
+  EXPECT_TRUE(SameBytes(capped.texture.image, overlay.texture.image));
+  EXPECT_TRUE(SameBytes(capped.texture.observed, overlay.texture.observed));
+
+  // Where even the overlay does not fit, the texel is coarsened.
+  prepared.view_options = stitching;
+  prepared.view_options.max_plane_memory_mb = std::max(1, static_cast<int>(0.2 * estimated_mb));
+  const PlaneResult coarse = TexturePlane(prepared, wall, config, &photos);
+  EXPECT_EQ(coarse.report["texel_limited_by"], "memory");
+  EXPECT_GT(coarse.report["texel_size"].get<double>(), stitched.report["texel_size"].get<double>());
 }
 
 // inpaint.backend mmrp fills what no photo observed and nothing else: the same plane textured

@@ -42,7 +42,7 @@ void PlaneStore::Create() const {
 
 std::optional<CachedPlane> PlaneStore::Read(int id, int memory_cap_mb) const {
   std::optional<CachedPlane> cached = ReadCachedPlane(dir_, id, key_);
-  if (cached && cached->report.value("texel_limited_by", "") == "memory" &&
+  if (cached && cached->report.contains("memory_cap_mb") &&
       cached->report.value("memory_cap_mb", -1) != memory_cap_mb)
     cached.reset();
   return cached;

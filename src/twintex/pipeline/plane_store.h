@@ -37,8 +37,9 @@ class PlaneStore {
   static bool IsStore(const std::filesystem::path& dir);
   // Creates the folder and its marker; InputError naming the folder when it cannot.
   void Create() const;
-  // Plane `id`'s result when present, complete and made with this key. A texel coarsened to fit
-  // a memory cap (`texel_limited_by: memory`) counts only under the same `memory_cap_mb`.
+  // Plane `id`'s result when present, complete and made with this key. A plane fitted to a
+  // memory cap (`texel_limited_by: memory` or `stitch_skipped: memory`, both with
+  // `memory_cap_mb`) counts only under the same cap.
   std::optional<CachedPlane> Read(int id, int memory_cap_mb) const;
   // Plane `id`'s result, replacing any entry of it.
   void Write(int id, const CachedPlane& plane) const;

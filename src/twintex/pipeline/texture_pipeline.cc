@@ -133,6 +133,7 @@ PreparedScene PrepareScene(const Scene& scene, const PolygonMesh* occluder_mesh,
   p.refined.assign(scene.views.size(), false);
   p.view_options = config.views;
   p.view_options.margin_fraction = config.stitch.enabled ? config.stitch.margin_fraction : 0;
+  p.view_options.stitching = config.stitch.enabled;
   p.view_options.max_texture_size =
       std::min(p.view_options.max_texture_size, config.atlas.max_texture_size) -
       2 * config.atlas.padding;
@@ -244,8 +245,10 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
                        {candidates.raster.width - 2 * candidates.margin,
                         candidates.raster.height - 2 * candidates.margin}}};
   r["estimated_memory_mb"] = double(candidates.estimated_bytes) / (1 << 20);
-  // A texel coarsened to fit depends on the cap (the resume cache checks it).
-  if (candidates.texel_limit == "memory")
+  // A texel coarsened, or stitching left out, to fit depends on the cap (the resume cache
+  // checks it).
+  if (candidates.stitch_skipped) r["stitch_skipped"] = "memory";
+  if (candidates.texel_limit == "memory" || candidates.stitch_skipped)
     r["memory_cap_mb"] = prepared.view_options.max_plane_memory_mb;
   double coverage = 0;
   for (const auto& st : selection.steps) {
@@ -283,7 +286,7 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
       CropMargin(ComposeOverlay(plane, candidates, selection, config.select), candidates.margin);
   lap("overlay");
   bool stitched_kept = false;
-  if (!selection.steps.empty() && config.stitch.enabled) {
+  if (!selection.steps.empty() && config.stitch.enabled && !candidates.stitch_skipped) {
     // Stitching warps the selected views beyond what they see (into the margin, across their
     // frame): they are projected over the whole raster.
     for (const SelectionStep& st : selection.steps)

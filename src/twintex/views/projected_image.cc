@@ -307,25 +307,39 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
   };
   std::vector<Visibility> seen(views.size());
   int cell = 1, gw = 1, gh = 1;
+  bool stitch = o.stitching;
   auto lay_raster = [&] {
     const PlaneRaster bare = MakePlaneRaster(plane, texel);
     cell = std::clamp(static_cast<int>(std::sqrt(double(bare.width) * bare.height /
                                                  std::max(1, o.visibility_min_cells))),
                       1, o.visibility_cell);
-    out.margin =
-        cell * static_cast<int>(std::ceil(o.margin_fraction * diagonal / texel / double(cell)));
+    out.margin = stitch ? cell * static_cast<int>(
+                                     std::ceil(o.margin_fraction * diagonal / texel / double(cell)))
+                        : 0;
     out.raster = MakePlaneRaster(plane, texel, out.margin);
     gw = (out.raster.width + cell - 1) / cell, gh = (out.raster.height + cell - 1) / cell;
     // The raster's own buffers and every view's visibility grids, before any projection.
-    return double(out.raster.width) * out.raster.height * PlaneCandidates::kRasterBytesPerTexel +
+    const double per_texel = PlaneCandidates::kRasterBytesPerTexel +
+                             (stitch ? PlaneCandidates::kStitchBytesPerTexel : 0);
+    return double(out.raster.width) * out.raster.height * per_texel +
            double(views.size()) * gw * gh * PlaneCandidates::kGridBytesPerCell;
+  };
+  // Over the limit: first stitching goes (the plane keeps its texel and gets the overlay, as
+  // with stitching off), then the texel is coarsened.
+  auto shrink = [&](double bytes) {
+    if (stitch) {
+      stitch = false;
+      out.stitch_skipped = true;
+      return;
+    }
+    texel *= std::max(1.01, std::sqrt(bytes / max_bytes));
+    out.texel_limit = "memory";
   };
   // First what is known without ray casting, then with each view's footprint.
   for (int i = 0; i < 64; ++i) {
     const double fixed = lay_raster();
     if (fixed <= max_bytes) break;
-    texel *= std::max(1.01, std::sqrt(fixed / max_bytes));
-    out.texel_limit = "memory";
+    shrink(fixed);
   }
   for (int attempt = 0;; ++attempt) {
     const double fixed = lay_raster();
@@ -369,9 +383,8 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
       bytes += double(vis.cells.width) * cell * vis.cells.height * cell *
                PlaneCandidates::kCandidateBytesPerTexel;
     out.estimated_bytes = static_cast<size_t>(bytes);
-    if (bytes <= max_bytes || attempt >= 8) break;
-    texel *= std::max(1.01, std::sqrt(bytes / max_bytes));
-    out.texel_limit = "memory";
+    if (bytes <= max_bytes || attempt >= 9) break;
+    shrink(bytes);
   }
   if (!out.texel_limit.empty())
     spdlog::debug("plane {}: texel {} (limited by {})", plane.id, texel, out.texel_limit);

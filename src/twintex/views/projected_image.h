@@ -37,12 +37,16 @@ struct ViewOptions {
   // be metres wide (0.86 m texels on a ground seen from the ground made 3.4 m cells).
   int visibility_cell = 4;
   int visibility_min_cells = 65536;
-  // Bounded memory: a plane's raster times its candidates (about 6 bytes a texel each) stays
-  // under this; a finer texel is coarsened to fit.
+  // Bounded memory: a plane's raster and its candidates (about 6 bytes a texel each) stay
+  // under this; to fit, stitching is left out (`stitching`), then the texel is coarsened.
   int max_plane_memory_mb = 4096;
   // Stitching (§5.2) extends each projection by a margin of this fraction of the boundary's
   // bounding-box diagonal; the region and visibility masks stay inside the polygon.
   double margin_fraction = 0;
+  // The plane will be stitched: its raster holds stitching's buffers too. Where they do not fit
+  // the memory limit but the overlay does, the plane is left unstitched (no margin) before its
+  // texel is coarsened (PlaneCandidates::stitch_skipped).
+  bool stitching = false;
   std::string Check() const;
 };
 
@@ -90,16 +94,22 @@ struct ProjectedImage {
 
 struct PlaneCandidates {
   // The working-set estimate behind views.max_plane_memory_mb and the run's memory gate: per
-  // texel of the raster (region, selection's composites, the overlay, the selected views over
-  // the whole raster and stitching's buffers), per texel of a candidate's Roi() (image, mask,
-  // grazing, occluded), per visibility cell of a candidate (grids of FindCandidates).
-  static constexpr double kRasterBytesPerTexel = 96, kCandidateBytesPerTexel = 6,
-                          kGridBytesPerCell = 10;
+  // texel of the raster without stitching (region, selection's composites, the overlay, grazing
+  // fill and inpainting) and what stitching adds (the selected views over the whole raster, the
+  // warps, the stitched composite, seam blending and the guard), per texel of a candidate's
+  // Roi() (image, mask, grazing, occluded), per visibility cell of a candidate (grids of
+  // FindCandidates).
+  static constexpr double kRasterBytesPerTexel = 40, kStitchBytesPerTexel = 56,
+                          kCandidateBytesPerTexel = 6, kGridBytesPerCell = 10;
   PlaneRaster raster;  // local frame, margin included
   int margin = 0;      // texels of margin on every side of the polygon's bounding box
   // What set the texel where it is coarser than asked: "" (as asked, or the median GSD),
   // "max_texture_size", or "memory" (ViewOptions::max_plane_memory_mb).
   std::string texel_limit;
+  // ViewOptions::stitching was asked but the plane is left to the overlay: stitching's buffers
+  // did not fit the memory limit (a coarser texel would cost more than stitching gains on most
+  // planes: bench/RESULTS.md).
+  bool stitch_skipped = false;
   cv::Mat region;  // CV_8UC1, 255 inside the plane's polygon
   std::vector<ProjectedImage> images;
   size_t estimated_bytes = 0;      // the working-set estimate (above)
