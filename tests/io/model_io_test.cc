@@ -96,6 +96,35 @@ TEST(GlbWriterTest, RoundTripKeepsGeometryUvsAndTextures) {
     }
 }
 
+// Each atlas page encoded once serves both files: the PNG beside the OBJ and the image in the
+// GLB are the same bytes, and they decode to the page.
+TEST(GlbWriterTest, ObjAndGlbShareTheEncodedAtlases) {
+  TempDir tmp;
+  const TexturedModel m = MakeModel(Eigen::Vector3d(0, 0, 0));
+  const EncodedAtlases png = EncodeAtlases(m);
+  ASSERT_EQ(png.size(), m.atlases.size());
+  WriteTexturedObj(tmp.path(), "model", m, &png);
+  WriteGlb(tmp / "model.glb", m, &png);
+  tinygltf::Model g;
+  tinygltf::TinyGLTF loader;
+  std::string err, warn;
+  ASSERT_TRUE(loader.LoadBinaryFromFile(&g, &err, &warn, (tmp / "model.glb").string())) << err;
+  ASSERT_EQ(g.images.size(), m.atlases.size());
+  for (size_t k = 0; k < png.size(); ++k) {
+    const std::string file = test::ReadText(tmp / ("model_atlas_" + std::to_string(k) + ".png"));
+    EXPECT_EQ(file, std::string(png[k].begin(), png[k].end())) << k;
+    const tinygltf::BufferView& view = g.bufferViews.at(g.images[k].bufferView);
+    const auto& bytes = g.buffers.at(view.buffer).data;
+    EXPECT_EQ(std::string(bytes.begin() + view.byteOffset,
+                          bytes.begin() + view.byteOffset + view.byteLength),
+              file)
+        << k;
+    cv::Mat decoded = cv::imdecode(png[k], cv::IMREAD_COLOR), diff;
+    cv::absdiff(decoded, m.atlases[k], diff);
+    EXPECT_EQ(cv::sum(diff), cv::Scalar(0, 0, 0, 0)) << k;
+  }
+}
+
 // The rotation of the scene's root node, as a viewer applies it (glTF: x, y, z, w).
 Eigen::Quaterniond SceneRootRotation(const fs::path& glb) {
   tinygltf::Model g;

@@ -1,6 +1,7 @@
 #include "twintex/atlas/atlas.h"
 
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cstring>
@@ -147,7 +148,8 @@ TexturedModel PackAtlases(const PolygonMesh& mesh, const std::vector<Plane>& pla
   std::vector<int> texture_of_plane(planes.size(), -1);
   for (size_t i = 0; i < textures.size(); ++i)
     texture_of_plane[textures[i].plane] = static_cast<int>(i);
-  for (size_t i = 0; i < textures.size(); ++i) {
+  // Each plane into its own rectangle of its page (rectangles never overlap): in parallel.
+  tbb::parallel_for(size_t(0), textures.size(), [&](size_t i) {
     const PlaneTexture& t = textures[i];
     cv::Mat padded(t.image.rows + 2 * pad, t.image.cols + 2 * pad, CV_8UC3, cv::Scalar::all(0));
     cv::Mat valid(padded.size(), CV_8UC1, cv::Scalar(0));
@@ -165,7 +167,7 @@ TexturedModel PackAtlases(const PolygonMesh& mesh, const std::vector<Plane>& pla
       FillFromNearest(rank, in_region)
           .copyTo(model.selection_atlases[page_of[i]](cv::Rect(at[i], padded.size())));
     }
-  }
+  });
   // UVs: each textured face's corners through its plane's raster.
   model.face_plane.assign(mesh.NumFaces(), -1);
   for (const Plane& p : planes) {

@@ -2,17 +2,20 @@
 
 #include <fmt/format.h>
 #include <fmt/os.h>
+#include <tbb/parallel_for.h>
 #include <tiny_gltf.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <span>
+#include <stdexcept>
 
 #include "twintex/core/error.h"
 #include "twintex/core/triangulate.h"
@@ -23,15 +26,30 @@
 namespace twintex {
 namespace fs = std::filesystem;
 
-void WriteTexturedObj(const fs::path& dir, const std::string& name, const TexturedModel& model) {
+EncodedAtlases EncodeAtlases(const TexturedModel& model) {
+  EncodedAtlases png(model.atlases.size());
+  std::vector<char> encoded(png.size(), 0);
+  tbb::parallel_for(size_t(0), png.size(),
+                    [&](size_t k) { encoded[k] = cv::imencode(".png", model.atlases[k], png[k]); });
+  for (size_t k = 0; k < png.size(); ++k)
+    if (!encoded[k]) throw std::runtime_error(fmt::format("cannot encode atlas {} as PNG", k));
+  return png;
+}
+
+void WriteTexturedObj(const fs::path& dir, const std::string& name, const TexturedModel& model,
+                      const EncodedAtlases* png) {
   const PolygonMesh& m = model.mesh;
+  EncodedAtlases own;
+  if (!png) own = EncodeAtlases(model), png = &own;
   {
     auto mtl = fmt::output_file((dir / (name + ".mtl")).string());
     for (size_t k = 0; k < model.atlases.size(); ++k) {
-      const std::string png = fmt::format("{}_atlas_{}.png", name, k);
-      mtl.print("newmtl atlas_{}\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nillum 1\nmap_Kd {}\n\n", k, png);
-      if (!cv::imwrite((dir / png).string(), model.atlases[k]))
-        throw InputError(dir / png, "cannot write texture");
+      const std::string file = fmt::format("{}_atlas_{}.png", name, k);
+      mtl.print("newmtl atlas_{}\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nillum 1\nmap_Kd {}\n\n", k, file);
+      std::ofstream out(dir / file, std::ios::binary);
+      out.write(reinterpret_cast<const char*>((*png)[k].data()),
+                static_cast<std::streamsize>((*png)[k].size()));
+      if (!out.flush()) throw InputError(dir / file, "cannot write texture");
     }
   }
   auto obj = fmt::output_file((dir / (name + ".obj")).string());
@@ -143,8 +161,10 @@ int AddAccessor(tinygltf::Model* g, const std::vector<T>& data, int components, 
 
 }  // namespace
 
-void WriteGlb(const fs::path& path, const TexturedModel& model) {
+void WriteGlb(const fs::path& path, const TexturedModel& model, const EncodedAtlases* encoded) {
   const PolygonMesh& m = model.mesh;
+  EncodedAtlases own;
+  if (!encoded) own = EncodeAtlases(model), encoded = &own;
   tinygltf::Model g;
   g.asset.version = "2.0";
   g.asset.generator = "twintex";
@@ -153,9 +173,7 @@ void WriteGlb(const fs::path& path, const TexturedModel& model) {
 
   // Textures and materials.
   for (size_t k = 0; k < model.atlases.size(); ++k) {
-    std::vector<unsigned char> png;
-    if (!cv::imencode(".png", model.atlases[k], png))
-      throw InputError(path, "cannot encode texture");
+    const std::vector<unsigned char>& png = (*encoded)[k];
     tinygltf::Image image;
     image.mimeType = "image/png";
     image.bufferView = AddBufferView(&g, png.data(), png.size(), 0);

@@ -104,8 +104,9 @@ nlohmann::json RunSummary(const std::vector<nlohmann::json>& reports, const Text
 }
 
 void WriteModel(const std::filesystem::path& dir, const TexturedModel& model) {
-  WriteTexturedObj(dir, "model", model);
-  WriteGlb(dir / "model.glb", model);
+  const EncodedAtlases png = EncodeAtlases(model);  // once for both files
+  WriteTexturedObj(dir, "model", model, &png);
+  WriteGlb(dir / "model.glb", model, &png);
   for (size_t k = 0; k < model.selection_atlases.size(); ++k) {
     const fs::path path = dir / fmt::format("model_selection_{}.png", k);
     if (!cv::imwrite(path.string(), model.selection_atlases[k]))
