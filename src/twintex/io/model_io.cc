@@ -9,7 +9,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -46,10 +45,9 @@ void WriteTexturedObj(const fs::path& dir, const std::string& name, const Textur
     for (size_t k = 0; k < model.atlases.size(); ++k) {
       const std::string file = fmt::format("{}_atlas_{}.png", name, k);
       mtl.print("newmtl atlas_{}\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nillum 1\nmap_Kd {}\n\n", k, file);
-      std::ofstream out(dir / file, std::ios::binary);
-      out.write(reinterpret_cast<const char*>((*png)[k].data()),
-                static_cast<std::streamsize>((*png)[k].size()));
-      if (!out.flush()) throw InputError(dir / file, "cannot write texture");
+      const std::vector<unsigned char>& bytes = (*png)[k];
+      WriteFileAtomically(
+          dir / file, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
     }
   }
   auto obj = fmt::output_file((dir / (name + ".obj")).string());
