@@ -15,6 +15,8 @@ file(GLOB TWINTEX_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/synth/*.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/tiles/*.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/*.cc)
+# The libtorch side of MMRP is a module of its own, opened on demand (inpaint/mmrp_model.cc).
+list(FILTER TWINTEX_SOURCES EXCLUDE REGEX "/inpaint/torch_eps_model\\.cc$")
 add_library(twintex STATIC ${TWINTEX_SOURCES})
 target_include_directories(twintex PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(twintex PRIVATE /usr/include/stb)
@@ -31,10 +33,22 @@ endif()
 target_include_directories(twintex PRIVATE ${MAXFLOW_INCLUDE_DIR})
 # The shipped MMRP model (models/), the default of inpaint.mmrp_model.
 target_compile_definitions(twintex PRIVATE TWINTEX_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
+# MMRP's denoiser runs in libtwintex_torch.so, which libtwintex dlopens when a model is first
+# asked for: linked into every executable, libtorch cost each command 0.5 s and 170 MB at start.
+target_link_libraries(twintex PRIVATE ${CMAKE_DL_LIBS})
 if(TORCH_FOUND)
-  target_link_libraries(twintex PRIVATE ${TORCH_LIBRARIES})
-  target_compile_definitions(twintex PRIVATE TWINTEX_HAVE_TORCH)
-  message(STATUS "twintex: MMRP inpainting on (libtorch ${Torch_VERSION})")
+  add_library(twintex_torch MODULE ${CMAKE_CURRENT_SOURCE_DIR}/inpaint/torch_eps_model.cc)
+  set_target_properties(twintex_torch PROPERTIES
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  target_include_directories(twintex_torch PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(twintex_torch PRIVATE ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json
+                        ${OpenCV_LIBS})
+  add_dependencies(twintex twintex_torch)
+  target_compile_definitions(twintex PRIVATE TWINTEX_HAVE_TORCH
+    TWINTEX_TORCH_MODULE_NAME="$<TARGET_FILE_NAME:twintex_torch>"
+    TWINTEX_TORCH_MODULE_BUILT="$<TARGET_FILE:twintex_torch>")
+  message(STATUS "twintex: MMRP inpainting on (libtorch ${Torch_VERSION}, loaded on demand)")
 else()
   message(STATUS "twintex: MMRP inpainting off (no libtorch)")
 endif()

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -257,6 +258,45 @@ TEST(MmrpTest, BackendNeedsLibtorchOrSaysSo) {
                    " --backend mmrp --model " + (dir / "missing.pt").string());
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find(MmrpAvailable() ? "missing.pt" : "libtorch"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.png"));
+}
+
+// Whether libtorch is mapped into this process (/proc/self/maps).
+bool LibtorchMapped() {
+  std::ifstream maps("/proc/self/maps");
+  std::string line;
+  while (std::getline(maps, line))
+    if (line.find("libtorch_cpu") != std::string::npos) return true;
+  return false;
+}
+
+// libtorch is loaded with the first model, not with the program (each command paid 0.5 s and
+// 170 MB for it at start); without its module, the backend is refused saying where it looked.
+TEST(MmrpTest, LibtorchIsLoadedOnlyForAModel) {
+  if (!MmrpAvailable()) GTEST_SKIP() << "built without libtorch";
+  EXPECT_FALSE(LibtorchMapped());
+  InpaintOptions o;
+  o.backend = InpaintBackend::kMmrp;
+  EXPECT_EQ(o.Check(), "");
+  EXPECT_FALSE(LibtorchMapped());
+  const std::shared_ptr<const EpsModel> model = LoadMmrpModel(MmrpModelPath(o.mmrp));
+  EXPECT_GT(model->info().image_size, 0);
+  EXPECT_TRUE(LibtorchMapped());
+
+  ASSERT_EQ(setenv("TWINTEX_TORCH_MODULE", "/nonexistent/libtwintex_torch.so", 1), 0);
+  EXPECT_FALSE(MmrpAvailable());
+  EXPECT_NE(o.Check().find("TWINTEX_TORCH_MODULE"), std::string::npos) << o.Check();
+  test::TempDir dir;
+  cv::Mat image(32, 32, CV_8UC3, cv::Scalar(90, 120, 150)), mask(32, 32, CV_8UC1, cv::Scalar(255));
+  mask(cv::Rect(8, 8, 10, 10)).setTo(0);
+  cv::imwrite((dir / "image.png").string(), image);
+  cv::imwrite((dir / "mask.png").string(), mask);
+  const test::CommandResult r = test::RunCli("inpaint --image " + (dir / "image.png").string() +
+                                             " --mask " + (dir / "mask.png").string() + " --out " +
+                                             (dir / "out.png").string() + " --backend mmrp");
+  unsetenv("TWINTEX_TORCH_MODULE");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("/nonexistent/libtwintex_torch.so"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "out.png"));
 }
 

@@ -40,9 +40,7 @@ std::string ToString(InpaintBackend b) {
 
 std::string InpaintOptions::Check() const {
   if (backend == InpaintBackend::kMmrp) {
-    if (!MmrpAvailable())
-      return "inpaint.backend: mmrp needs libtorch, and this build has none (install "
-             "libtorch-dev with scripts/install-deps.sh and rebuild)";
+    if (!MmrpAvailable()) return "inpaint.backend: mmrp " + MmrpUnavailableReason();
     if (std::string e = mmrp.Check(); !e.empty()) return e;
   }
   if (!(telea_radius > 0)) return "inpaint.telea_radius must be positive";

@@ -31,8 +31,10 @@ struct MmrpOptions {
   std::string Check() const;
 };
 
-// Whether this build can run a model (built with libtorch).
+// Whether this build can run a model: built with libtorch, and its module (libtwintex_torch.so,
+// loaded on demand) is where the loader looks. If not, why not, for messages.
 bool MmrpAvailable();
+std::string MmrpUnavailableReason();
 // The model used for `options.model` (resolving the default), for messages and reports.
 std::string MmrpModelPath(const MmrpOptions& options);
 
