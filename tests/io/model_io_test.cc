@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "test_util.h"
+#include "twintex/core/error.h"
 #include "twintex/io/mesh_io.h"
 
 namespace twintex {
@@ -96,12 +97,29 @@ TEST(GlbWriterTest, RoundTripKeepsGeometryUvsAndTextures) {
     }
 }
 
+// An atlas page that cannot be encoded is an error naming the file it was for, and no file is
+// written.
+TEST(GlbWriterTest, AnAtlasThatCannotBeEncodedNamesTheFile) {
+  TempDir tmp;
+  TexturedModel m = MakeModel(Eigen::Vector3d(0, 0, 0));
+  m.atlases.back() = cv::Mat();
+  try {
+    WriteGlb(tmp / "model.glb", m);
+    ADD_FAILURE() << "an empty atlas was encoded";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.path(), tmp / "model.glb");
+    EXPECT_NE(e.message().find("atlas " + std::to_string(m.atlases.size() - 1)), std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(tmp / "model.glb"));
+}
+
 // Each atlas page encoded once serves both files: the PNG beside the OBJ and the image in the
 // GLB are the same bytes, and they decode to the page.
 TEST(GlbWriterTest, ObjAndGlbShareTheEncodedAtlases) {
   TempDir tmp;
   const TexturedModel m = MakeModel(Eigen::Vector3d(0, 0, 0));
-  const EncodedAtlases png = EncodeAtlases(m);
+  const EncodedAtlases png = EncodeAtlases(m, "model.glb");
   ASSERT_EQ(png.size(), m.atlases.size());
   WriteTexturedObj(tmp.path(), "model", m, &png);
   WriteGlb(tmp / "model.glb", m, &png);

@@ -25,13 +25,19 @@
 namespace twintex {
 namespace fs = std::filesystem;
 
-EncodedAtlases EncodeAtlases(const TexturedModel& model) {
+EncodedAtlases EncodeAtlases(const TexturedModel& model, const fs::path& destination) {
   EncodedAtlases png(model.atlases.size());
-  std::vector<char> encoded(png.size(), 0);
-  tbb::parallel_for(size_t(0), png.size(),
-                    [&](size_t k) { encoded[k] = cv::imencode(".png", model.atlases[k], png[k]); });
+  std::vector<std::string> failed(png.size());
+  tbb::parallel_for(size_t(0), png.size(), [&](size_t k) {
+    try {
+      if (!cv::imencode(".png", model.atlases[k], png[k])) failed[k] = "the encoder refused it";
+    } catch (const cv::Exception& e) {
+      failed[k] = e.err;
+    }
+  });
   for (size_t k = 0; k < png.size(); ++k)
-    if (!encoded[k]) throw std::runtime_error(fmt::format("cannot encode atlas {} as PNG", k));
+    if (!failed[k].empty())
+      throw InputError(destination, fmt::format("cannot encode atlas {} as PNG: {}", k, failed[k]));
   return png;
 }
 
@@ -39,7 +45,7 @@ void WriteTexturedObj(const fs::path& dir, const std::string& name, const Textur
                       const EncodedAtlases* png) {
   const PolygonMesh& m = model.mesh;
   EncodedAtlases own;
-  if (!png) own = EncodeAtlases(model), png = &own;
+  if (!png) own = EncodeAtlases(model, dir / (name + ".obj")), png = &own;
   {
     auto mtl = fmt::output_file((dir / (name + ".mtl")).string());
     for (size_t k = 0; k < model.atlases.size(); ++k) {
@@ -162,7 +168,7 @@ int AddAccessor(tinygltf::Model* g, const std::vector<T>& data, int components, 
 void WriteGlb(const fs::path& path, const TexturedModel& model, const EncodedAtlases* encoded) {
   const PolygonMesh& m = model.mesh;
   EncodedAtlases own;
-  if (!encoded) own = EncodeAtlases(model), encoded = &own;
+  if (!encoded) own = EncodeAtlases(model, path), encoded = &own;
   tinygltf::Model g;
   g.asset.version = "2.0";
   g.asset.generator = "twintex";

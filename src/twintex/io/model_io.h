@@ -11,9 +11,10 @@
 namespace twintex {
 
 // Each atlas page of `model` as the bytes of a PNG file, the pages encoded in parallel: given
-// to WriteTexturedObj and WriteGlb, a page is encoded once for both (the same bytes).
+// to WriteTexturedObj and WriteGlb, a page is encoded once for both (the same bytes). A page
+// that cannot be encoded is an InputError naming `destination`, the file the bytes are for.
 using EncodedAtlases = std::vector<std::vector<unsigned char>>;
-EncodedAtlases EncodeAtlases(const TexturedModel& model);
+EncodedAtlases EncodeAtlases(const TexturedModel& model, const std::filesystem::path& destination);
 
 // Writes DIR/NAME.obj, DIR/NAME.mtl and DIR/NAME_atlas_K.png. Vertices in world coordinates
 // (origin restored, 17 significant digits). UVs as stored (OBJ convention: v up). `png`: the

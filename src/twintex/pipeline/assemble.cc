@@ -104,7 +104,7 @@ nlohmann::json RunSummary(const std::vector<nlohmann::json>& reports, const Text
 }
 
 void WriteModel(const std::filesystem::path& dir, const TexturedModel& model) {
-  const EncodedAtlases png = EncodeAtlases(model);  // once for both files
+  const EncodedAtlases png = EncodeAtlases(model, dir / "model.glb");  // once for both files
   WriteTexturedObj(dir, "model", model, &png);
   WriteGlb(dir / "model.glb", model, &png);
   for (size_t k = 0; k < model.selection_atlases.size(); ++k) {
