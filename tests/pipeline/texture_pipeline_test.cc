@@ -6,6 +6,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 #include "test_util.h"
 #include "twintex/inpaint/mmrp.h"
@@ -129,12 +130,59 @@ TEST_F(TexturePipelineTest, AMemoryCapLeavesStitchingOutBeforeCoarseningTheTexel
   EXPECT_TRUE(SameBytes(capped.texture.image, overlay.texture.image));
   EXPECT_TRUE(SameBytes(capped.texture.observed, overlay.texture.observed));
 
-  // Where even the overlay does not fit, the texel is coarsened.
+  // Where even the overlay does not fit, the texel is coarsened (after the candidates are
+  // thinned: below).
   prepared.view_options = stitching;
   prepared.view_options.max_plane_memory_mb = std::max(1, static_cast<int>(0.2 * estimated_mb));
   const PlaneResult coarse = TexturePlane(prepared, wall, config, &photos);
   EXPECT_EQ(coarse.report["texel_limited_by"], "memory");
   EXPECT_GT(coarse.report["texel_size"].get<double>(), stitched.report["texel_size"].get<double>());
+}
+
+// Where a plane's overlay does not fit its memory cap either (many photos see it), each
+// visibility cell first keeps only its best candidates: the texel stays, and the texels keep
+// the view that composing chose for them without the cap.
+TEST(TexturePipelineMemoryTest, AMemoryCapThinsTheCandidatesBeforeCoarseningTheTexel) {
+  test::TempDir dir;
+  synth::SynthOptions o = test::SmallPreset("building", 160, 120, 48);
+  o.holdout_fraction = 0;
+  WriteSynthScene(o, dir.path());
+  Scene scene = LoadScene(ResolveSceneFolder(dir.path()));
+  TextureConfig config;
+  config.stitch.enabled = false;
+  PreparedScene prepared =
+      PrepareScene(scene, nullptr, std::vector<bool>(scene.views.size(), false), config);
+  const size_t wall = LargestWall(prepared);
+  ASSERT_LT(wall, prepared.planes.size());
+  PhotoCache photos(scene, size_t(512) << 20);
+  prepared.view_options.texel_size =
+      TexturePlane(prepared, wall, config, &photos).report["texel_size"].get<double>() / 4;
+  const PlaneResult overlay = TexturePlane(prepared, wall, config, &photos);
+  ASSERT_GT(overlay.report["candidates"].get<int>(), 8);
+  std::optional<PlaneResult> thinned;
+  for (int cap = static_cast<int>(overlay.report["estimated_memory_mb"].get<double>()); cap >= 1;
+       --cap) {
+    prepared.view_options.max_plane_memory_mb = cap;
+    PlaneResult r = TexturePlane(prepared, wall, config, &photos);
+    if (r.report["texel_limited_by"] != "") break;
+    if (r.report.contains("views_per_cell_limit")) {  // the tightest cap that thins, kept
+      EXPECT_EQ(r.report["memory_cap_mb"], cap);
+      EXPECT_LE(r.report["estimated_memory_mb"].get<double>(), cap);
+      thinned = std::move(r);
+    }
+  }
+  ASSERT_TRUE(thinned.has_value()) << "no cap thins the candidates before coarsening the texel";
+  EXPECT_EQ(thinned->report["texel_size"], overlay.report["texel_size"]);
+  EXPECT_LT(thinned->report["estimated_memory_mb"].get<double>(),
+            overlay.report["estimated_memory_mb"].get<double>());
+  ASSERT_EQ(thinned->texture.observed.size(), overlay.texture.observed.size());
+  const cv::Mat both = thinned->texture.observed & overlay.texture.observed;
+  EXPECT_GE(cv::countNonZero(both), 0.97 * cv::countNonZero(overlay.texture.observed));
+  cv::Mat same;
+  cv::compare(thinned->texture.image, overlay.texture.image, same, cv::CMP_EQ);
+  cv::cvtColor(same, same, cv::COLOR_BGR2GRAY);
+  // Ranked by resolution alone, 1.5 % of them took another view.
+  EXPECT_GE(cv::countNonZero((same == 255) & both), 0.995 * cv::countNonZero(both));
 }
 
 // inpaint.backend mmrp fills what no photo observed and nothing else: the same plane textured

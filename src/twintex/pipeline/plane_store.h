@@ -38,8 +38,8 @@ class PlaneStore {
   // Creates the folder and its marker; InputError naming the folder when it cannot.
   void Create() const;
   // Plane `id`'s result when present, complete and made with this key. A plane fitted to a
-  // memory cap (`texel_limited_by: memory` or `stitch_skipped: memory`, both with
-  // `memory_cap_mb`) counts only under the same cap.
+  // memory cap (`texel_limited_by: memory`, `stitch_skipped: memory` or
+  // `views_per_cell_limit`, each with `memory_cap_mb`) counts only under the same cap.
   std::optional<CachedPlane> Read(int id, int memory_cap_mb) const;
   // Plane `id`'s result, replacing any entry of it.
   void Write(int id, const CachedPlane& plane) const;

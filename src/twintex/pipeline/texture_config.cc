@@ -252,8 +252,8 @@ const std::vector<Option>& Options() {
         "views", "max_plane_memory_mb",
         [](auto& c) -> auto& { return c.views.max_plane_memory_mb; },
         "a plane's estimated working set (candidates over what they see, the raster's buffers), at "
-        "most the planes' share of --memory; to fit, stitching is left out, then the texel is "
-        "coarsened",
+        "most the planes' share of --memory; to fit, stitching is left out, then each visibility "
+        "cell keeps only its best 16, 8 or 4 candidates, then the texel is coarsened",
         AtLeast(64));
     t.Add(
         "views", "occluders", [](auto& c) -> auto& { return c.occluders.enabled; },

@@ -134,6 +134,9 @@ PreparedScene PrepareScene(const Scene& scene, const PolygonMesh* occluder_mesh,
   p.view_options = config.views;
   p.view_options.margin_fraction = config.stitch.enabled ? config.stitch.margin_fraction : 0;
   p.view_options.stitching = config.stitch.enabled;
+  p.view_options.compose_min_resolution = config.select.compose == SelectOptions::Compose::kFrontal
+                                              ? config.select.compose_min_resolution
+                                              : 1.0;
   p.view_options.max_texture_size =
       std::min(p.view_options.max_texture_size, config.atlas.max_texture_size) -
       2 * config.atlas.padding;
@@ -245,10 +248,11 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
                        {candidates.raster.width - 2 * candidates.margin,
                         candidates.raster.height - 2 * candidates.margin}}};
   r["estimated_memory_mb"] = double(candidates.estimated_bytes) / (1 << 20);
-  // A texel coarsened, or stitching left out, to fit depends on the cap (the resume cache
-  // checks it).
+  // A texel coarsened, stitching left out or candidates thinned to fit depends on the cap (the
+  // resume cache checks it).
   if (candidates.stitch_skipped) r["stitch_skipped"] = "memory";
-  if (candidates.texel_limit == "memory" || candidates.stitch_skipped)
+  if (candidates.views_per_cell) r["views_per_cell_limit"] = candidates.views_per_cell;
+  if (candidates.texel_limit == "memory" || candidates.stitch_skipped || candidates.views_per_cell)
     r["memory_cap_mb"] = prepared.view_options.max_plane_memory_mb;
   double coverage = 0;
   for (const auto& st : selection.steps) {

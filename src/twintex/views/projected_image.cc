@@ -6,6 +6,8 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <array>
+#include <climits>
 #include <cmath>
 #include <limits>
 #include <opencv2/imgproc.hpp>
@@ -378,16 +380,105 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
         }
       vis.cells = cv::boundingRect(vis.wide_grid);
     });
+    auto candidate_bytes = [&](const cv::Rect& cells) {
+      return double(cells.width) * cell * cells.height * cell *
+             PlaneCandidates::kCandidateBytesPerTexel;
+    };
     double bytes = fixed;
-    for (const Visibility& vis : seen)
-      bytes += double(vis.cells.width) * cell * vis.cells.height * cell *
-               PlaneCandidates::kCandidateBytesPerTexel;
+    for (const Visibility& vis : seen) bytes += candidate_bytes(vis.cells);
+    out.views_per_cell = 0;
+    if (bytes > max_bytes && !stitch) {
+      // Still over the limit without stitching: each visibility cell keeps only its best views
+      // (below), as few as fit, down to kViewsPerCell's last; only then is the texel coarsened. A
+      // texel's texture comes from its few finest, most frontal views (§4, select.compose), and C
+      // and the occluder check need a handful, not the 13th-finest of a ground seen by a hundred
+      // photos; a coarser texel loses detail everywhere.
+      constexpr int kViewsPerCell[] = {16, 8, 4};
+      constexpr int kLevels = 3;
+      struct Box {
+        int x0 = INT_MAX, y0 = INT_MAX, x1 = -1, y1 = -1;
+        void Add(int x, int y) {
+          x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
+        }
+        cv::Rect Rect() const {
+          return x1 < 0 ? cv::Rect() : cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
+        }
+      };
+      std::vector<std::array<Box, kLevels>> boxes(views.size());
+      // The views that see cell (gx, gy), in the order they are kept: first those that
+      // select.compose could give its texels (seen within the texel angle, at least
+      // compose_min_resolution of the finest there), most frontal first; then the others seen
+      // within the texel angle, finest first; then those seen only at a grazing angle, finest
+      // first. Ranked by resolution alone, a ground kept 4 views per cell lost 0.003 held-out
+      // SSIM on the block: the most frontal view that composing prefers was often not among them.
+      struct Ranked {
+        int group;
+        float key;
+        size_t view;
+      };
+      std::vector<Ranked> here;
+      auto rank_cell = [&](int gx, int gy) {
+        here.clear();
+        float finest = 0;
+        for (size_t k = 0; k < views.size(); ++k)
+          if (seen[k].grid.at<uchar>(gy, gx))
+            finest = std::max(finest, seen[k].resolution.at<float>(gy, gx));
+        const float floor = static_cast<float>(o.compose_min_resolution) * finest;
+        for (size_t k = 0; k < views.size(); ++k) {
+          if (!seen[k].wide_grid.at<uchar>(gy, gx)) continue;
+          const float res = seen[k].resolution.at<float>(gy, gx);
+          if (!seen[k].grid.at<uchar>(gy, gx))
+            here.push_back({2, -res, k});
+          else if (res >= floor)
+            here.push_back({0, -seen[k].cos_angle.at<float>(gy, gx), k});
+          else
+            here.push_back({1, -res, k});
+        }
+        std::stable_sort(here.begin(), here.end(), [](const Ranked& a, const Ranked& b) {
+          return a.group != b.group ? a.group < b.group : a.key < b.key;
+        });
+      };
+      for (int gy = 0; gy < gh; ++gy)
+        for (int gx = 0; gx < gw; ++gx) {
+          rank_cell(gx, gy);
+          for (size_t r = 0; r < here.size(); ++r)
+            for (int l = 0; l < kLevels; ++l)
+              if (int(r) < kViewsPerCell[l]) boxes[here[r].view][l].Add(gx, gy);
+        }
+      int level = kLevels - 1;
+      std::array<double, kLevels> pruned{};
+      for (int l = 0; l < kLevels; ++l) {
+        pruned[l] = fixed;
+        for (size_t k = 0; k < views.size(); ++k) pruned[l] += candidate_bytes(boxes[k][l].Rect());
+      }
+      for (int l = 0; l < kLevels; ++l)
+        if (pruned[l] <= max_bytes) {
+          level = l;
+          break;
+        }
+      const int keep_views = kViewsPerCell[level];
+      size_t removed = 0;
+      for (int gy = 0; gy < gh; ++gy)
+        for (int gx = 0; gx < gw; ++gx) {
+          rank_cell(gx, gy);
+          for (size_t r = keep_views; r < here.size(); ++r, ++removed) {
+            Visibility& vis = seen[here[r].view];
+            vis.grid.at<uchar>(gy, gx) = vis.wide_grid.at<uchar>(gy, gx) = 0;
+            vis.resolution.at<float>(gy, gx) = vis.cos_angle.at<float>(gy, gx) = 0;
+          }
+        }
+      for (size_t k = 0; k < views.size(); ++k) seen[k].cells = boxes[k][level].Rect();
+      if (removed) out.views_per_cell = keep_views;
+      bytes = pruned[level];
+    }
     out.estimated_bytes = static_cast<size_t>(bytes);
     if (bytes <= max_bytes || attempt >= 9) break;
     shrink(bytes);
   }
   if (!out.texel_limit.empty())
     spdlog::debug("plane {}: texel {} (limited by {})", plane.id, texel, out.texel_limit);
+  if (out.views_per_cell)
+    spdlog::debug("plane {}: {} best views kept per cell (memory)", plane.id, out.views_per_cell);
   if (gate) out.admitted = gate->Admit(out.estimated_bytes);
   const PlaneRaster& R = out.raster;
   out.region = PlaneRegion(plane, R);

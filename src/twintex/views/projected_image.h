@@ -38,7 +38,8 @@ struct ViewOptions {
   int visibility_cell = 4;
   int visibility_min_cells = 65536;
   // Bounded memory: a plane's raster and its candidates (about 6 bytes a texel each) stay
-  // under this; to fit, stitching is left out (`stitching`), then the texel is coarsened.
+  // under this; to fit, stitching is left out (`stitching`), then each visibility cell keeps
+  // only its best candidates (PlaneCandidates::views_per_cell), then the texel is coarsened.
   int max_plane_memory_mb = 4096;
   // Stitching (§5.2) extends each projection by a margin of this fraction of the boundary's
   // bounding-box diagonal; the region and visibility masks stay inside the polygon.
@@ -47,6 +48,10 @@ struct ViewOptions {
   // the memory limit but the overlay does, the plane is left unstitched (no margin) before its
   // texel is coarsened (PlaneCandidates::stitch_skipped).
   bool stitching = false;
+  // select.compose_min_resolution where select.compose is frontal, else 1: which views of a
+  // visibility cell are kept first when the memory limit thins them (PlaneCandidates::
+  // views_per_cell): those that composing could give its texels.
+  double compose_min_resolution = 0.5;
   std::string Check() const;
 };
 
@@ -110,6 +115,10 @@ struct PlaneCandidates {
   // did not fit the memory limit (a coarser texel would cost more than stitching gains on most
   // planes: bench/RESULTS.md).
   bool stitch_skipped = false;
+  // Where the plane still did not fit without stitching: each visibility cell kept only its
+  // this many candidates (those composing prefers first, FindCandidates) before the texel was
+  // coarsened; 0: all kept.
+  int views_per_cell = 0;
   cv::Mat region;  // CV_8UC1, 255 inside the plane's polygon
   std::vector<ProjectedImage> images;
   size_t estimated_bytes = 0;      // the working-set estimate (above)
