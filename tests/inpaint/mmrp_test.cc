@@ -239,6 +239,17 @@ TEST(MmrpTest, MergeCarriesNoTextureDetailIntoTheHole) {
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(in[c], out[c], 3.0) << "channel " << c;
 }
 
+// A 32x32 image with a 10x10 hole in `dir`: the arguments of `twintex inpaint` for it, writing
+// DIR/out.png.
+std::string WriteSmallHole(const std::filesystem::path& dir) {
+  cv::Mat image(32, 32, CV_8UC3, cv::Scalar(90, 120, 150)), mask(32, 32, CV_8UC1, cv::Scalar(255));
+  mask(cv::Rect(8, 8, 10, 10)).setTo(0);
+  cv::imwrite((dir / "image.png").string(), image);
+  cv::imwrite((dir / "mask.png").string(), mask);
+  return "inpaint --image " + (dir / "image.png").string() + " --mask " +
+         (dir / "mask.png").string() + " --out " + (dir / "out.png").string();
+}
+
 TEST(MmrpTest, BackendNeedsLibtorchOrSaysSo) {
   InpaintOptions o;
   o.backend = InpaintBackend::kMmrp;
@@ -248,14 +259,9 @@ TEST(MmrpTest, BackendNeedsLibtorchOrSaysSo) {
     EXPECT_NE(o.Check().find("libtorch"), std::string::npos) << o.Check();
   }
   test::TempDir dir;
-  cv::Mat image(32, 32, CV_8UC3, cv::Scalar(90, 120, 150)), mask(32, 32, CV_8UC1, cv::Scalar(255));
-  mask(cv::Rect(8, 8, 10, 10)).setTo(0);
-  cv::imwrite((dir / "image.png").string(), image);
-  cv::imwrite((dir / "mask.png").string(), mask);
+  const std::string inpaint_args = WriteSmallHole(dir.path());
   const test::CommandResult r =
-      test::RunCli("inpaint --image " + (dir / "image.png").string() + " --mask " +
-                   (dir / "mask.png").string() + " --out " + (dir / "out.png").string() +
-                   " --backend mmrp --model " + (dir / "missing.pt").string());
+      test::RunCli(inpaint_args + " --backend mmrp --model " + (dir / "missing.pt").string());
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find(MmrpAvailable() ? "missing.pt" : "libtorch"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "out.png"));
@@ -287,13 +293,8 @@ TEST(MmrpTest, LibtorchIsLoadedOnlyForAModel) {
   EXPECT_FALSE(MmrpAvailable());
   EXPECT_NE(o.Check().find("TWINTEX_TORCH_MODULE"), std::string::npos) << o.Check();
   test::TempDir dir;
-  cv::Mat image(32, 32, CV_8UC3, cv::Scalar(90, 120, 150)), mask(32, 32, CV_8UC1, cv::Scalar(255));
-  mask(cv::Rect(8, 8, 10, 10)).setTo(0);
-  cv::imwrite((dir / "image.png").string(), image);
-  cv::imwrite((dir / "mask.png").string(), mask);
-  const test::CommandResult r = test::RunCli("inpaint --image " + (dir / "image.png").string() +
-                                             " --mask " + (dir / "mask.png").string() + " --out " +
-                                             (dir / "out.png").string() + " --backend mmrp");
+  const std::string inpaint_args = WriteSmallHole(dir.path());
+  const test::CommandResult r = test::RunCli(inpaint_args + " --backend mmrp");
   unsetenv("TWINTEX_TORCH_MODULE");
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("/nonexistent/libtwintex_torch.so"), std::string::npos) << r.err;
