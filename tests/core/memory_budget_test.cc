@@ -14,7 +14,9 @@ TEST(MemoryBudgetTest, DefaultIsAQuarterOfTheMachineWithinOneToTwoGiB) {
   const size_t g = size_t(1) << 30, d = MemoryBudget::DefaultBytes();
   EXPECT_GE(d, g);
   EXPECT_LE(d, 2 * g);
-  if (MemoryBudget::PhysicalBytes() >= 8 * g) EXPECT_EQ(d, 2 * g);
+  if (MemoryBudget::PhysicalBytes() >= 8 * g) {
+    EXPECT_EQ(d, 2 * g);
+  }
   const MemoryBudget b{g};
   EXPECT_LT(b.photo_bytes() + b.plane_bytes(), g);  // room for the rest
 }
