@@ -72,8 +72,10 @@ bool MmrpAvailable() {
   return fs::is_regular_file(TorchModulePath(), ec);
 }
 std::string MmrpUnavailableReason() {
-  if (MmrpAvailable()) return "";
-  return "needs this build's libtorch module, and " + TorchModulePath().string() +
+  const fs::path module = TorchModulePath();
+  std::error_code ec;
+  if (fs::is_regular_file(module, ec)) return "";
+  return "needs this build's libtorch module, and " + module.string() +
          " is missing (set TWINTEX_TORCH_MODULE to its path)";
 }
 #else

@@ -14,7 +14,6 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <span>
-#include <stdexcept>
 
 #include "twintex/core/error.h"
 #include "twintex/core/triangulate.h"

@@ -125,9 +125,9 @@ std::vector<std::string> Fallbacks(const nlohmann::json& p) {
   if (const std::string t = p.value("texel_limited_by", ""); !t.empty())
     out.push_back(fmt::format("texel coarsened to {:.4g} by {}", p.value("texel_size", 0.0), t));
   if (const int k = p.value("views_per_cell_limit", 0); k > 0)
-    out.push_back(fmt::format(
-        "only the {} finest candidates kept per visibility cell: the memory cap of {} MB", k,
-        p.value("memory_cap_mb", 0)));
+    out.push_back(
+        fmt::format("only the {} best candidates kept per visibility cell: the memory cap of {} MB",
+                    k, p.value("memory_cap_mb", 0)));
   if (p.value("stitch_skipped", "") == "memory")
     out.push_back(fmt::format("not stitched: stitching's buffers exceed the memory cap of {} MB",
                               p.value("memory_cap_mb", 0)));

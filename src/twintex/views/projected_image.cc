@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <array>
-#include <climits>
 #include <cmath>
 #include <limits>
 #include <opencv2/imgproc.hpp>
@@ -394,17 +393,9 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
       // and the occluder check need a handful, not the 13th-finest of a ground seen by a hundred
       // photos; a coarser texel loses detail everywhere.
       constexpr int kViewsPerCell[] = {16, 8, 4};
-      constexpr int kLevels = 3;
-      struct Box {
-        int x0 = INT_MAX, y0 = INT_MAX, x1 = -1, y1 = -1;
-        void Add(int x, int y) {
-          x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
-        }
-        cv::Rect Rect() const {
-          return x1 < 0 ? cv::Rect() : cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
-        }
-      };
-      std::vector<std::array<Box, kLevels>> boxes(views.size());
+      constexpr int kLevels = std::size(kViewsPerCell);
+      // Per view and level, the bounding box of the cells it keeps.
+      std::vector<std::array<cv::Rect, kLevels>> boxes(views.size());
       // The views that see cell (gx, gy), in the order they are kept: first those that
       // select.compose could give its texels (seen within the texel angle, at least
       // compose_min_resolution of the finest there), most frontal first; then the others seen
@@ -443,13 +434,13 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
           rank_cell(gx, gy);
           for (size_t r = 0; r < here.size(); ++r)
             for (int l = 0; l < kLevels; ++l)
-              if (int(r) < kViewsPerCell[l]) boxes[here[r].view][l].Add(gx, gy);
+              if (int(r) < kViewsPerCell[l]) boxes[here[r].view][l] |= cv::Rect(gx, gy, 1, 1);
         }
       int level = kLevels - 1;
       std::array<double, kLevels> pruned{};
       for (int l = 0; l < kLevels; ++l) {
         pruned[l] = fixed;
-        for (size_t k = 0; k < views.size(); ++k) pruned[l] += candidate_bytes(boxes[k][l].Rect());
+        for (size_t k = 0; k < views.size(); ++k) pruned[l] += candidate_bytes(boxes[k][l]);
       }
       for (int l = 0; l < kLevels; ++l)
         if (pruned[l] <= max_bytes) {
@@ -467,7 +458,7 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
             vis.resolution.at<float>(gy, gx) = vis.cos_angle.at<float>(gy, gx) = 0;
           }
         }
-      for (size_t k = 0; k < views.size(); ++k) seen[k].cells = boxes[k][level].Rect();
+      for (size_t k = 0; k < views.size(); ++k) seen[k].cells = boxes[k][level];
       if (removed) out.views_per_cell = keep_views;
       bytes = pruned[level];
     }
