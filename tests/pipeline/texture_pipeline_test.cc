@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "test_util.h"
+#include "twintex/eval/image_metrics.h"
 #include "twintex/inpaint/mmrp.h"
 #include "twintex/scene/scene_loader.h"
 #include "twintex/synth/synth_scene.h"
@@ -140,8 +141,9 @@ TEST_F(TexturePipelineTest, AMemoryCapLeavesStitchingOutBeforeCoarseningTheTexel
 }
 
 // Where a plane's overlay does not fit its memory cap either (many photos see it), each
-// visibility cell first keeps only its best candidates: the texel stays, and the texels keep
-// the view that composing chose for them without the cap.
+// visibility cell first keeps only its best candidates: the texel stays, the texels keep the
+// view that frontal composing chose for them without the cap, and the blend of the views kept
+// stays close to the blend of all.
 TEST(TexturePipelineMemoryTest, AMemoryCapThinsTheCandidatesBeforeCoarseningTheTexel) {
   test::TempDir dir;
   synth::SynthOptions o = test::SmallPreset("building", 160, 120, 48);
@@ -150,6 +152,7 @@ TEST(TexturePipelineMemoryTest, AMemoryCapThinsTheCandidatesBeforeCoarseningTheT
   Scene scene = LoadScene(ResolveSceneFolder(dir.path()));
   TextureConfig config;
   config.stitch.enabled = false;
+  config.select.compose = SelectOptions::Compose::kFrontal;
   PreparedScene prepared =
       PrepareScene(scene, nullptr, std::vector<bool>(scene.views.size(), false), config);
   const size_t wall = LargestWall(prepared);
@@ -183,6 +186,19 @@ TEST(TexturePipelineMemoryTest, AMemoryCapThinsTheCandidatesBeforeCoarseningTheT
   cv::cvtColor(same, same, cv::COLOR_BGR2GRAY);
   // Ranked by resolution alone, 1.5 % of them took another view.
   EXPECT_GE(cv::countNonZero((same == 255) & both), 0.995 * cv::countNonZero(both));
+  // The blend at the same cap, against the blend of every candidate.
+  config.select.compose = SelectOptions::Compose::kBlend;
+  prepared.view_options.max_plane_memory_mb = thinned->report["memory_cap_mb"].get<int>();
+  const PlaneResult blend_thinned = TexturePlane(prepared, wall, config, &photos);
+  EXPECT_EQ(blend_thinned.report["views_per_cell_limit"], thinned->report["views_per_cell_limit"]);
+  prepared.view_options.max_plane_memory_mb = ViewOptions().max_plane_memory_mb;
+  const PlaneResult blend = TexturePlane(prepared, wall, config, &photos);
+  const cv::Mat blended = blend_thinned.texture.observed & blend.texture.observed;
+  const double psnr = Psnr(blend_thinned.texture.image, blend.texture.image, blended);
+  // Against one view per texel (the frontal composition) the blend differs by 19.7 dB here; the
+  // thinned blend, of the 4 views a cell that weigh most, by 30.5 dB.
+  const double frontal = Psnr(overlay.texture.image, blend.texture.image, blended);
+  EXPECT_GE(psnr, frontal + 8) << "the thinned blend is " << psnr << " dB from the full one";
 }
 
 // inpaint.backend mmrp fills what no photo observed and nothing else: the same plane textured

@@ -31,7 +31,10 @@ PlaneTexture ComposeOverlay(const Plane& plane, const PlaneCandidates& c, const 
   t.image = cv::Mat(c.region.size(), CV_8UC3, cv::Scalar::all(0));
   t.observed = cv::Mat(c.region.size(), CV_8UC1, cv::Scalar(0));
   t.source = cv::Mat(c.region.size(), CV_16S, cv::Scalar(-1));
-  if (o.compose == SelectOptions::Compose::kOrder || s.steps.size() < 2) {
+  // One selected view: frontal keeps that view (selection decides what is seen); blend
+  // blends every candidate that sees a texel well, whatever selection kept.
+  const bool blend = o.compose == SelectOptions::Compose::kBlend;
+  if (o.compose == SelectOptions::Compose::kOrder || (s.steps.size() < 2 && !blend)) {
     for (auto it = s.steps.rbegin(); it != s.steps.rend(); ++it) {
       const ProjectedImage& p = c.images[it->candidate];
       p.image.copyTo(t.image(p.Roi()), p.mask);
@@ -53,6 +56,7 @@ PlaneTexture ComposeOverlay(const Plane& plane, const PlaneCandidates& c, const 
     const cv::Mat from = t.source(p.Roi()) == static_cast<int>(j);
     if (cv::countNonZero(from) > 0) p.image.copyTo(t.image(p.Roi()), from);
   }
+  if (blend) BlendTexelSources(c, o.compose_min_resolution, o.blend_feather, &t.image);
   return t;
 }
 

@@ -293,14 +293,20 @@ const std::vector<Option>& Options() {
           "mean gradient)",
           {"sampling", "gradient"});
     t.Add("select", "compose", [](auto& c) -> auto& { return c.select.compose; },
-          "who gives a texel: frontal (ours: the most frontal candidate of nearly the finest "
-          "resolution there) | order (the paper's overlay, first selected on top)",
-          {"frontal", "order"});
+          "who gives a texel: blend (ours: the cosine-weighted mean of the candidates of nearly "
+          "the finest resolution there) | frontal (ours: the most frontal of them) | order (the "
+          "paper's overlay, first selected on top)",
+          {"frontal", "order", "blend"});
     t.Add(
         "select", "compose_min_resolution",
         [](auto& c) -> auto& { return c.select.compose_min_resolution; },
-        "frontal: only views with at least this x the finest pixels per metre at the texel",
+        "blend, frontal: only views with at least this x the finest pixels per metre at the "
+        "texel",
         Closed(0, 1));
+    t.Add(
+        "select", "blend_feather", [](auto& c) -> auto& { return c.select.blend_feather; },
+        "blend: texels over which a view's weight rises from the edge of what it sees",
+        Closed(0, 256));
     t.Add(
         "stitch", "enabled", [](auto& c) -> auto& { return c.stitch.enabled; },
         "false: the overlay of §4; with views.occluders: false and select.compose: order, issue "

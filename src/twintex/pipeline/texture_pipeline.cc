@@ -134,7 +134,7 @@ PreparedScene PrepareScene(const Scene& scene, const PolygonMesh* occluder_mesh,
   p.view_options = config.views;
   p.view_options.margin_fraction = config.stitch.enabled ? config.stitch.margin_fraction : 0;
   p.view_options.stitching = config.stitch.enabled;
-  p.view_options.compose_min_resolution = config.select.compose == SelectOptions::Compose::kFrontal
+  p.view_options.compose_min_resolution = config.select.compose != SelectOptions::Compose::kOrder
                                               ? config.select.compose_min_resolution
                                               : 1.0;
   p.view_options.max_texture_size =
@@ -285,12 +285,19 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
          {"G", selection.gradient.empty() ? 0.0 : selection.gradient[j]}});
   }
   // §4's overlay, and §5.2's stitching where it agrees better with the photos that
-  // did not give the texels (stitch/stitch_guard).
+  // did not give the texels (stitch/stitch_guard). The guard holds the stitched texture against
+  // the frontal overlay: a blend holds every photo that sees a texel well, and would leave the
+  // guard no photo that did not give it.
+  const bool stitch =
+      !selection.steps.empty() && config.stitch.enabled && !candidates.stitch_skipped;
+  SelectOptions overlay_options = config.select;
+  if (stitch && overlay_options.compose == SelectOptions::Compose::kBlend)
+    overlay_options.compose = SelectOptions::Compose::kFrontal;
   PlaneTexture texture =
-      CropMargin(ComposeOverlay(plane, candidates, selection, config.select), candidates.margin);
+      CropMargin(ComposeOverlay(plane, candidates, selection, overlay_options), candidates.margin);
   lap("overlay");
   bool stitched_kept = false;
-  if (!selection.steps.empty() && config.stitch.enabled && !candidates.stitch_skipped) {
+  if (stitch) {
     // Stitching warps the selected views beyond what they see (into the margin, across their
     // frame): they are projected over the whole raster.
     for (const SelectionStep& st : selection.steps)
@@ -305,7 +312,12 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
       r["stitch"]["guard"] = guard.ToJson();
       if (!guard.keep_stitched) stitched.reset();
     }
-    if (stitched) texture = std::move(*stitched), stitched_kept = true;
+    if (stitched) {
+      texture = std::move(*stitched), stitched_kept = true;
+    } else if (config.select.compose == SelectOptions::Compose::kBlend) {
+      texture = CropMargin(ComposeOverlay(plane, candidates, selection, config.select),
+                           candidates.margin);
+    }
     lap("stitch");
   }
   r["stitched"] = stitched_kept;

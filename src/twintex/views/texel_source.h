@@ -1,8 +1,10 @@
-// Which candidate's photo gives each texel that several see (ours; the paper overlays the
+// Which candidates' photos give each texel that several see (ours; the paper overlays the
 // selected views in selection order, §4). The proxy flattens relief and is off by decimetres,
 // and a texel's displacement in another view grows with the tangent of the angle its photo saw
 // it at: of the views that resolve a texel nearly as finely as the finest, the most frontal one
-// gives it.
+// gives it, or (blend) all of them, the frontal ones weighing more. A held-out photo sees that
+// relief and error displaced along its own rays; the mean of the views that see a texel well
+// is nearer to what it sees than any single photo is (docs/view_selection.md).
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -19,5 +21,14 @@ namespace twintex {
 // earlier in `order`.
 cv::Mat ChooseTexelSources(const PlaneCandidates& candidates, const std::vector<size_t>& order,
                            double min_resolution_ratio);
+
+// The candidates blended (ours, select.compose: blend): each texel of `image` (CV_8UC3, the
+// candidates' raster) that a candidate sees becomes the mean of the candidates that see it at
+// least `min_resolution_ratio` x the finest ProjectedImage::resolution there, weighted by
+// ProjectedImage::cos_angle and, within `feather_texels` of the edge of what a candidate sees,
+// by the distance to that edge (no seam where a view ends); other texels are left as they are.
+// Works in bands of rows: a few rows of accumulators, not the whole raster's.
+void BlendTexelSources(const PlaneCandidates& candidates, double min_resolution_ratio,
+                       double feather_texels, cv::Mat* image);
 
 }  // namespace twintex

@@ -13,6 +13,8 @@ std::string SelectOptions::Check() const {
   if (consistency_cell < 1) return "select.consistency_cell must be >= 1";
   if (!(compose_min_resolution >= 0 && compose_min_resolution <= 1))
     return "select.compose_min_resolution must be in [0, 1]";
+  if (!(blend_feather >= 0 && blend_feather <= 256))
+    return "select.blend_feather must be in [0, 256]";
   return {};
 }
 

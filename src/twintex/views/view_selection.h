@@ -20,15 +20,19 @@ struct SelectOptions {
   // gradient magnitude of the projected region).
   enum class Resolution { kSampling, kGradient };
   Resolution resolution = Resolution::kSampling;
-  // select.compose, which view gives a texel that several see: frontal (ours: of all the
-  // candidates, the one that sees it most frontally among those within compose_min_resolution
-  // of the finest there) or order (the paper's overlay of the selected views, the first
-  // selected on top, §4). The proxy flattens relief and is off by decimetres; a texel's
-  // misplacement in other views grows with the tangent of the angle its photo saw it at
-  // (docs/view_selection.md).
-  enum class Compose { kFrontal, kOrder };
-  Compose compose = Compose::kFrontal;
+  // select.compose, which views give a texel that several see: blend (ours: the mean of the
+  // candidates within compose_min_resolution of the finest there, weighted by the cosine of
+  // the angle they see it at), frontal (ours: of those, the one that sees it most frontally)
+  // or order (the paper's overlay of the selected views, the first selected on top, §4). The
+  // proxy flattens relief and is off by decimetres; a texel's misplacement in other views
+  // grows with the tangent of the angle its photo saw it at (views/texel_source.h,
+  // docs/view_selection.md).
+  enum class Compose { kFrontal, kOrder, kBlend };
+  Compose compose = Compose::kBlend;
   double compose_min_resolution = 0.5;  // of the finest view's pixels per metre at the texel
+  // select.blend_feather: texels over which a view's weight in the blend rises from the edge
+  // of what it sees (no seam where a view ends).
+  double blend_feather = 8;
   std::string Check() const;
 };
 
