@@ -404,6 +404,15 @@ TEST_F(TextureCliTest, StitchingCanBeSwitchedOffAndReportsItsFigures) {
     }
     EXPECT_TRUE(fs::exists(*dir_ / "stitched" / "debug" / "plane_001_image_1_lols.png"));
     EXPECT_TRUE(fs::exists(*dir_ / "stitched" / "debug" / "plane_001_image_1_mesh_after.png"));
+    // Where the stitching time went, each step once, within the plane's stitching time.
+    double steps = 0;
+    for (const char* step : {"lines", "registration", "matching", "warp", "resampling",
+                             "illumination", "seams", "blend"}) {
+      ASSERT_TRUE(s["seconds"].contains(step)) << step;
+      EXPECT_GE(s["seconds"][step].get<double>(), 0.0);
+      steps += s["seconds"][step].get<double>();
+    }
+    EXPECT_LE(steps, stitched["planes"][0]["seconds"]["stitch"].get<double>());
   }
   // The two runs texture the same planes with the same selections.
   ASSERT_GT(overlay["planes"].size(), 1u);

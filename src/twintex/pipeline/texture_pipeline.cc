@@ -302,10 +302,12 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
     // frame): they are projected over the whole raster.
     for (const SelectionStep& st : selection.steps)
       ProjectOverRaster(&candidates.images[st.candidate], candidates, photos);
+    lap("stitch_projection");
     StitchReport stitch_report;
     std::optional<PlaneTexture> stitched =
         StitchPlane(plane, candidates, selection, config.stitch, &stitch_report, debug_dir);
     r["stitch"] = stitch_report.ToJson();
+    lap("stitch");
     if (stitched && config.stitch.guard.enabled) {
       const StitchGuardResult guard =
           GuardStitching(candidates, candidates.margin, *stitched, texture, config.stitch.guard);
@@ -318,7 +320,7 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
       texture = CropMargin(ComposeOverlay(plane, candidates, selection, config.select),
                            candidates.margin);
     }
-    lap("stitch");
+    lap("stitch_guard");
   }
   r["stitched"] = stitched_kept;
   // What no selected photo saw but some candidate sees (up to

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
@@ -30,6 +31,21 @@ std::string StitchOptions::Check() const {
 }
 
 namespace {
+
+// Adds the wall time since the last lap to `seconds[step]`.
+class StepClock {
+ public:
+  explicit StepClock(std::map<std::string, double>* seconds) : seconds_(seconds) {}
+  void Lap(const char* step) {
+    const auto now = std::chrono::steady_clock::now();
+    (*seconds_)[step] += std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+  }
+
+ private:
+  std::map<std::string, double>* seconds_;
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
 
 // Scaled pixel thresholds for one plane texture.
 struct Thresholds {
@@ -381,7 +397,9 @@ PlaneTexture ComposeStitched(const Plane& plane, const PlaneCandidates& c, const
   std::vector<cv::Mat> raw, images, masks;
   for (const Stitched& st : *done)
     raw.push_back(st.image), images.push_back(st.image.clone()), masks.push_back(st.mask);
+  StepClock clock(&rep->seconds);
   AdjustIllumination(&images, masks, o.illumination, &rep->illumination);
+  clock.Lap("illumination");
   for (size_t n = 0; n < done->size(); ++n) (*done)[n].image = images[n];
   cv::Mat labels(f.size, CV_32S, cv::Scalar(-1));
   cv::Mat composite(f.size, CV_8UC3, cv::Scalar::all(0)), cmask(f.size, CV_8UC1, cv::Scalar(0));
@@ -396,7 +414,9 @@ PlaneTexture ComposeStitched(const Plane& plane, const PlaneCandidates& c, const
     st.image.copyTo(composite, take);
     cmask |= take;
   }
+  clock.Lap("seams");
   const cv::Mat blended = PoissonBlendSeams(images, masks, labels, strip, &rep->blend);
+  clock.Lap("blend");
   // Brightness steps across the seams: the photos as warped, after the illumination adjustment,
   // and after blending.
   rep->composed = true;
@@ -498,6 +518,7 @@ nlohmann::json StitchReport::ToJson() const {
                         {"v", {raster.v.x(), raster.v.y(), raster.v.z()}},
                         {"texel", raster.texel}}}};
   for (const StitchImageReport& im : images) j["images"].push_back(im.ToJson());
+  j["seconds"] = seconds;
   if (fallback != StitchFallback::kNone) {
     j["fallback"] = fallback_detail;
     j["fallback_kind"] = ToString(fallback);
@@ -555,15 +576,20 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
     const ProjectedImage& p = c.images[s.steps[n].candidate];
     StitchImageReport ir;
     ir.view = p.name;
+    StepClock clock(&rep.seconds);
     const ImageLines lines = DetectImageLines(p, f, o, detector);
     ir.segments = lines.segments.size();
     ir.lol0 = lines.lol0.size();
+    clock.Lap("lines");
     const Registration reg = RegisterImage(p, n, lines, f, reference, reference_mask, o, &ir);
+    clock.Lap("registration");
     if (reg.fallback != StitchFallback::kNone) return fail(reg.fallback, reg.detail);
     const LineMatching lm = MatchLines(lines, reg, f, done, observed, o, &ir);
+    clock.Lap("matching");
     // The adaptive mesh (CDT of LoL1) and its deformation (Eq. 5).
     AdaptiveMesh mesh = BuildAdaptiveMesh(lm.lol1.lines, f.size);
     ir.warp = SolveWarp(lm.matches, o.warp, &mesh);
+    clock.Lap("warp");
     ir.mesh_vertices = mesh.vertices.size();
     ir.mesh_triangles = mesh.triangles.size();
     rep.images.push_back(ir);
@@ -573,6 +599,7 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
     if (ir.warp.energy_after > ir.warp.energy_before * (1 + 1e-9) + 1e-9)
       return fail(StitchFallback::kWarpEnergy, fmt::format("{}: warp energy not reduced", p.name));
     Stitched st = WarpImage(p, lines, mesh, lm.lol1, reg.T, c.region);
+    clock.Lap("resampling");
     if (!debug_dir.empty())
       WriteImageDebug(debug_dir, plane.id, n, p, lines, lm.lol1, reg.T, mesh, f, st);
     observed |= st.mask;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -86,6 +87,10 @@ struct StitchReport {
   BlendReport blend;
   StitchFallback fallback = StitchFallback::kNone;
   std::string fallback_detail;  // the image and the figure that failed
+  // Wall seconds per step, summed over the images: lines (detection, LoL0), registration,
+  // matching (LoL1, LoL2), warp (mesh and Eq. 5), resampling, then once illumination, seams
+  // and blend (report.json `stitch.seconds`: where a plane's stitching time goes).
+  std::map<std::string, double> seconds;
   nlohmann::json ToJson() const;
 };
 
