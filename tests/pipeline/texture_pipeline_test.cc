@@ -74,6 +74,7 @@ TEST_F(TexturePipelineTest, APlaneTexturedAloneIsDeterministic) {
   EXPECT_TRUE(SameBytes(first.texture.image, again.texture.image));
   auto without_time = [](nlohmann::json j) {  // the steps' seconds differ, nothing else
     if (j.contains("inpaint")) j["inpaint"].erase("seconds");
+    if (j.contains("stitch")) j["stitch"].erase("seconds");
     EXPECT_TRUE(j["seconds"].contains("candidates"));
     EXPECT_TRUE(j["seconds"].contains("stitch"));
     j.erase("seconds");
