@@ -3,8 +3,8 @@
 #include <malloc.h>
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <atomic>
@@ -344,44 +344,54 @@ void RegisterTexture(CLI::App* app) {
           &views_in_order);
       photos.SetSchedule(views_in_order);
       queue.Start(order.size());
-      tbb::parallel_for(
-          size_t(0), todo.size(),
-          [&](size_t) {
-            const std::optional<size_t> next = queue.Next();
-            if (queue.distributed()) progress.Reach(next ? *next + 1 : todo.size());
-            if (!next) return;  // another rank took the rest
-            const size_t k = order[*next];
-            handled[k] = 1;
-            const Plane& plane = planes[todo[k]];
-            auto cached = store.Read(plane.id, memory_cap_mb);
-            // Pictures asked for: a plane whose entry has none (computed without --debug) is
-            // computed again rather than shown without them.
-            if (cached && !debug_dir.empty() && stages != "atlas" &&
-                !cached->texture.image.empty() &&
-                !fs::exists(debug_dir / fmt::format("plane_{:03d}_texture.png", plane.id)))
-              cached.reset();
-            if (cached) {
-              take(k, std::move(*cached));
-              ++reused;
-              if (!queue.distributed()) progress.Step();
-              return;
-            }
-            if (stages == "atlas")
-              throw InputError(work, fmt::format("no result for plane {} (run --stages views "
-                                                 "first, with the same inputs and configuration)",
-                                                 plane.id));
-            photos.Started(*next);
-            // An earlier run's pictures of this plane are not this result's (OUT/debug then
-            // holds only pictures of the entries in OUT/work).
-            RemovePlanePictures(a->out / "debug", plane.id);
-            PlaneResult result = TexturePlane(prepared, todo[k], config, &photos, debug_dir);
-            photos.Finished(*next);
-            CachedPlane finished{std::move(result.texture), std::move(result.report)};
-            store.Write(plane.id, finished);
-            take(k, std::move(finished));
-            if (!queue.distributed()) progress.Step();
-          },
-          tbb::simple_partitioner());
+      // The next plane in `order`, textured or reused; false when none is left.
+      auto texture_next_plane = [&]() -> bool {
+        const std::optional<size_t> next = queue.Next();
+        if (queue.distributed()) progress.Reach(next ? *next + 1 : todo.size());
+        if (!next) return false;  // done, or another rank took the rest
+        const size_t k = order[*next];
+        handled[k] = 1;
+        const Plane& plane = planes[todo[k]];
+        auto cached = store.Read(plane.id, memory_cap_mb);
+        // Pictures asked for: a plane whose entry has none (computed without --debug) is
+        // computed again rather than shown without them.
+        if (cached && !debug_dir.empty() && stages != "atlas" && !cached->texture.image.empty() &&
+            !fs::exists(debug_dir / fmt::format("plane_{:03d}_texture.png", plane.id)))
+          cached.reset();
+        if (cached) {
+          take(k, std::move(*cached));
+          ++reused;
+          if (!queue.distributed()) progress.Step();
+          return true;
+        }
+        if (stages == "atlas")
+          throw InputError(work, fmt::format("no result for plane {} (run --stages views "
+                                             "first, with the same inputs and configuration)",
+                                             plane.id));
+        photos.Started(*next);
+        // An earlier run's pictures of this plane are not this result's (OUT/debug then
+        // holds only pictures of the entries in OUT/work).
+        RemovePlanePictures(a->out / "debug", plane.id);
+        PlaneResult result = TexturePlane(prepared, todo[k], config, &photos, debug_dir);
+        photos.Finished(*next);
+        CachedPlane finished{std::move(result.texture), std::move(result.report)};
+        store.Write(plane.id, finished);
+        take(k, std::move(finished));
+        if (!queue.distributed()) progress.Step();
+        return true;
+      };
+      // One driver per core, each taking planes until none is left: a plane waiting at the
+      // memory gate suspends its driver, and the thread meanwhile works on the admitted
+      // planes' parallel loops (MemoryGate). A parallel loop over the planes would start
+      // another plane on it instead, which would wait at the gate too. A driver's error stops
+      // the others before their next plane.
+      tbb::task_group drivers;
+      for (int i = 0; i < tbb::this_task_arena::max_concurrency(); ++i)
+        drivers.run([&] {
+          while (!tbb::is_current_task_group_canceling() && texture_next_plane()) {
+          }
+        });
+      drivers.wait();
     }
     if (queue.distributed()) {
       queue.Barrier();

@@ -1,9 +1,14 @@
 #include "twintex/core/memory_budget.h"
 
 #include <gtest/gtest.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include <atomic>
 #include <chrono>
+#include <mutex>
+#include <set>
 #include <thread>
 #include <vector>
 
@@ -75,6 +80,42 @@ TEST(MemoryGateTest, ALargerItemBorrowsAndGivesBack) {
   EXPECT_EQ(lent, (std::vector<size_t>{30, 0}));
   { auto huge = gate.Admit(1000); }  // lends at most what is borrowable
   EXPECT_EQ(lent, (std::vector<size_t>{30, 0, 50, 0}));
+}
+
+// Two tasks on two threads, the second waiting for the first's memory: its thread works on the
+// first one's parallel loop meanwhile (the task is suspended, not its thread blocked).
+TEST(MemoryGateTest, AWaitingTaskLendsItsThreadToTheAdmittedWork) {
+  MemoryGate gate(100);
+  tbb::task_arena arena(2);
+  std::atomic<bool> first_admitted{false}, first_done{false}, second_after_first{false};
+  std::mutex mutex;
+  std::set<std::thread::id> threads;  // that ran the first task's loop
+  arena.execute([&] {
+    tbb::task_group tasks;
+    tasks.run([&] {
+      auto admitted = gate.Admit(80);
+      first_admitted = true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));  // the second one arrives
+      tbb::this_task_arena::isolate([&] {
+        tbb::parallel_for(0, 64, [&](int) {
+          {
+            std::lock_guard lock(mutex);
+            threads.insert(std::this_thread::get_id());
+          }
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        });
+      });
+      first_done = true;
+    });
+    tasks.run([&] {
+      while (!first_admitted) std::this_thread::yield();
+      auto admitted = gate.Admit(80);  // 160 > 100: waits for the first
+      second_after_first = first_done.load();
+    });
+    tasks.wait();
+  });
+  EXPECT_TRUE(second_after_first);
+  EXPECT_EQ(threads.size(), 2u);
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 #include "twintex/core/memory_budget.h"
 
 #include <fmt/format.h>
+#include <tbb/task.h>
+#include <tbb/task_arena.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -28,7 +30,22 @@ std::string MemoryBudget::Describe() const {
 std::shared_ptr<void> MemoryGate::Admit(size_t bytes) {
   std::unique_lock lock(mutex_);
   // While an item runs on borrowed memory, nothing joins it.
-  released_.wait(lock, [&] { return running_ == 0 || (lent_ == 0 && in_use_ + bytes <= limit_); });
+  auto fits = [&] { return running_ == 0 || (lent_ == 0 && in_use_ + bytes <= limit_); };
+  while (!fits()) {
+#if __TBB_RESUMABLE_TASKS
+    if (tbb::this_task_arena::current_thread_index() != tbb::task_arena::not_initialized) {
+      // The callback runs on this thread once the task is suspended: it registers the resume
+      // and lets go of the lock; Release resumes the task (maybe on another thread).
+      tbb::task::suspend([&](tbb::task::suspend_point tag) {
+        suspended_.push_back([tag] { tbb::task::resume(tag); });
+        lock.unlock();
+      });
+      lock.lock();
+      continue;
+    }
+#endif
+    released_.wait(lock);
+  }
   in_use_ += bytes;
   ++running_;
   peak_ = std::max(peak_, in_use_);
@@ -40,6 +57,7 @@ std::shared_ptr<void> MemoryGate::Admit(size_t bytes) {
 }
 
 void MemoryGate::Release(size_t bytes) {
+  std::vector<std::function<void()>> resume;
   {
     std::lock_guard lock(mutex_);
     in_use_ -= bytes;
@@ -48,8 +66,10 @@ void MemoryGate::Release(size_t bytes) {
       lent_ = 0;
       if (lend_) lend_(0);
     }
+    resume.swap(suspended_);
   }
   released_.notify_all();
+  for (const auto& r : resume) r();  // each checks again whether it fits
 }
 
 }  // namespace twintex

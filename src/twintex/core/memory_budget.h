@@ -10,6 +10,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 namespace twintex {
 
@@ -40,6 +41,10 @@ struct MemoryBudget {
 // admitted when none is running, so a large one runs alone rather than never. An item larger
 // than the limit may borrow up to `borrowable` bytes more from another share while it runs
 // alone: `lend(bytes)` is told what is lent (0 when it is given back).
+// Called from a oneTBB task, a waiting Admit suspends the task (tbb::task::suspend) instead of
+// blocking its thread: the thread meanwhile works on the parallel loops of what was admitted.
+// A blocked thread left a plane that runs alone one core short (on the synthetic block with
+// the default budget, 1.31x the time of an unlimited budget).
 class MemoryGate {
  public:
   explicit MemoryGate(size_t limit_bytes, size_t borrowable_bytes = 0,
@@ -56,7 +61,8 @@ class MemoryGate {
   size_t limit_, borrowable_, in_use_ = 0, running_ = 0, peak_ = 0, lent_ = 0;
   std::function<void(size_t)> lend_;
   std::mutex mutex_;
-  std::condition_variable released_;
+  std::condition_variable released_;              // waiters outside oneTBB tasks
+  std::vector<std::function<void()>> suspended_;  // resumes the suspended waiters
 };
 
 }  // namespace twintex
