@@ -57,5 +57,38 @@ TEST(TexelSourceTest, OnlySeenTexelsAndNoneWhereNoViewSees) {
   EXPECT_EQ(cv::countNonZero(ChooseTexelSources(c, {0, 1}, 0.5) == 1), 0);
 }
 
+// Blending into the raster without its margin gives the same texels as blending the whole raster
+// and cropping it (the stitching path blends the cropped frontal composition): over several
+// bands of rows, with feathered edges inside and at the margin.
+TEST(TexelSourceTest, BlendIntoTheRasterWithoutItsMarginIsTheCroppedBlend) {
+  const int w = 96, h = 200, margin = 12;
+  PlaneCandidates c;
+  c.region = cv::Mat(h, w, CV_8UC1, cv::Scalar(255));
+  for (int j = 0; j < 2; ++j) {
+    ProjectedImage p;
+    p.resolution_cell = 8;
+    p.resolution = cv::Mat(h / 8, w / 8, CV_32F, cv::Scalar(100));
+    p.cos_angle = cv::Mat(h / 8, w / 8, CV_32F, cv::Scalar(j ? 0.9 : 0.6));
+    p.image = cv::Mat(h, w, CV_8UC3);
+    cv::randu(p.image, cv::Scalar::all(0), cv::Scalar::all(255));
+    p.mask = cv::Mat(h, w, CV_8UC1, cv::Scalar(0));
+    // 0 sees the left part and 1 a band across the middle, so that the two overlap and each
+    // view's edge runs through the inner texels.
+    p.mask(j ? cv::Rect(30, 50, 66, 120) : cv::Rect(0, 0, 70, 200)).setTo(255);
+    c.images.push_back(p);
+  }
+  cv::Mat whole(h, w, CV_8UC3, cv::Scalar::all(7));
+  BlendTexelSources(c, 0.5, 8, &whole);
+  const cv::Rect inner(margin, margin, w - 2 * margin, h - 2 * margin);
+  cv::Mat cropped = cv::Mat(h, w, CV_8UC3, cv::Scalar::all(7))(inner).clone();
+  BlendTexelSources(c, 0.5, 8, &cropped, margin);
+  cv::Mat diff;
+  cv::absdiff(whole(inner), cropped, diff);
+  EXPECT_EQ(cv::countNonZero(diff.reshape(1)), 0);
+  // And the blend did something: the overlap is neither view alone.
+  cv::absdiff(whole(cv::Rect(40, 100, 20, 20)), c.images[1].image(cv::Rect(40, 100, 20, 20)), diff);
+  EXPECT_GT(cv::countNonZero(diff.reshape(1)), 0);
+}
+
 }  // namespace
 }  // namespace twintex

@@ -18,6 +18,7 @@
 #include "twintex/stitch/stitch_plane.h"
 #include "twintex/views/grazing_fill.h"
 #include "twintex/views/occluders.h"
+#include "twintex/views/texel_source.h"
 #include "twintex/views/view_selection.h"
 
 namespace twintex {
@@ -317,8 +318,15 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
     if (stitched) {
       texture = std::move(*stitched), stitched_kept = true;
     } else if (config.select.compose == SelectOptions::Compose::kBlend) {
-      texture = CropMargin(ComposeOverlay(plane, candidates, selection, config.select),
-                           candidates.margin);
+      // With two or more selected views the frontal composition holds the blend's texel
+      // sources and what it observes (ComposeOverlay): only the colours are blended. With one,
+      // the frontal composition is that view alone; the blend takes every candidate.
+      if (selection.steps.size() >= 2)
+        BlendTexelSources(candidates, config.select.compose_min_resolution,
+                          config.select.blend_feather, &texture.image, candidates.margin);
+      else
+        texture = CropMargin(ComposeOverlay(plane, candidates, selection, config.select),
+                             candidates.margin);
     }
     lap("stitch_guard");
   }

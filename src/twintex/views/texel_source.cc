@@ -87,13 +87,14 @@ cv::Mat ChooseTexelSources(const PlaneCandidates& c, const std::vector<size_t>& 
 }
 
 void BlendTexelSources(const PlaneCandidates& c, double min_resolution_ratio, double feather_texels,
-                       cv::Mat* image) {
+                       cv::Mat* image, int margin) {
   const std::vector<std::vector<int>> columns = CellColumns(c);
   const int width = c.region.cols, height = c.region.rows;
   const int halo = static_cast<int>(std::ceil(std::max(0.0, feather_texels)));
   constexpr int kBand = 64;
-  tbb::parallel_for(0, (height + kBand - 1) / kBand, [&](int band) {
-    const int y0 = band * kBand, y1 = std::min(height, y0 + kBand);
+  const int inner_height = height - 2 * margin;
+  tbb::parallel_for(0, (inner_height + kBand - 1) / kBand, [&](int band) {
+    const int y0 = margin + band * kBand, y1 = std::min(height - margin, y0 + kBand);
     const cv::Mat floor = FinestResolution(c, columns, y0, y1) * min_resolution_ratio;
     cv::Mat sum(y1 - y0, width, CV_32FC4, cv::Scalar::all(0));  // colour x weight, weight
     for (size_t j = 0; j < c.images.size(); ++j) {
@@ -135,10 +136,11 @@ void BlendTexelSources(const PlaneCandidates& c, double min_resolution_ratio, do
     }
     for (int y = y0; y < y1; ++y) {
       const cv::Vec4f* s = sum.ptr<cv::Vec4f>(y - y0);
-      cv::Vec3b* out = image->ptr<cv::Vec3b>(y);
-      for (int x = 0; x < width; ++x)
+      cv::Vec3b* out = image->ptr<cv::Vec3b>(y - margin);
+      for (int x = margin; x < width - margin; ++x)
         if (s[x][3] > 0)
-          for (int k = 0; k < 3; ++k) out[x][k] = cv::saturate_cast<uchar>(s[x][k] / s[x][3]);
+          for (int k = 0; k < 3; ++k)
+            out[x - margin][k] = cv::saturate_cast<uchar>(s[x][k] / s[x][3]);
     }
   });
 }

@@ -27,8 +27,9 @@ cv::Mat ChooseTexelSources(const PlaneCandidates& candidates, const std::vector<
 // least `min_resolution_ratio` x the finest ProjectedImage::resolution there, weighted by
 // ProjectedImage::cos_angle and, within `feather_texels` of the edge of what a candidate sees,
 // by the distance to that edge (no seam where a view ends); other texels are left as they are.
-// Works in bands of rows: a few rows of accumulators, not the whole raster's.
+// Works in bands of rows: a few rows of accumulators, not the whole raster's. `margin` > 0:
+// `image` is the raster without that many texels on each side (CropMargin's).
 void BlendTexelSources(const PlaneCandidates& candidates, double min_resolution_ratio,
-                       double feather_texels, cv::Mat* image);
+                       double feather_texels, cv::Mat* image, int margin = 0);
 
 }  // namespace twintex
