@@ -13,6 +13,7 @@
 #include <optional>
 
 #include "twintex/atlas/atlas.h"
+#include "twintex/core/step_clock.h"
 #include "twintex/inpaint/inpaint_plane.h"
 #include "twintex/stitch/stitch_guard.h"
 #include "twintex/stitch/stitch_plane.h"
@@ -219,18 +220,12 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
                                   PlaneCandidates& candidates, const TextureConfig& config,
                                   PhotoCache* photos, const fs::path& debug_dir,
                                   nlohmann::json* seconds) {
-  // Wall time per step, for report.json (`seconds`): where a plane's time goes.
-  auto last = std::chrono::steady_clock::now();
-  auto lap = [&](const char* step) {
-    const auto now = std::chrono::steady_clock::now();
-    (*seconds)[step] = std::chrono::duration<double>(now - last).count();
-    last = now;
-  };
+  StepClock clock([seconds](const char* step, double t) { (*seconds)[step] = t; });
   for (ProjectedImage& p : candidates.images) p.pose_refined = prepared.refined[p.view_index];
   const OccluderReport hidden = MaskOccluders(&candidates, config.occluders);
-  lap("occluders");
+  clock.Lap("occluders");
   const Selection selection = SelectViews(candidates, config.select);
-  lap("selection");
+  clock.Lap("selection");
   nlohmann::json r = {{"id", plane.id},
                       {"area", plane.area},
                       {"normal", {plane.normal.x(), plane.normal.y(), plane.normal.z()}},
@@ -296,19 +291,19 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
     overlay_options.compose = SelectOptions::Compose::kFrontal;
   PlaneTexture texture =
       CropMargin(ComposeOverlay(plane, candidates, selection, overlay_options), candidates.margin);
-  lap("overlay");
+  clock.Lap("overlay");
   bool stitched_kept = false;
   if (stitch) {
     // Stitching warps the selected views beyond what they see (into the margin, across their
     // frame): they are projected over the whole raster.
     for (const SelectionStep& st : selection.steps)
       ProjectOverRaster(&candidates.images[st.candidate], candidates, photos);
-    lap("stitch_projection");
+    clock.Lap("stitch_projection");
     StitchReport stitch_report;
     std::optional<PlaneTexture> stitched =
         StitchPlane(plane, candidates, selection, config.stitch, &stitch_report, debug_dir);
     r["stitch"] = stitch_report.ToJson();
-    lap("stitch");
+    clock.Lap("stitch");
     if (stitched && config.stitch.guard.enabled) {
       const StitchGuardResult guard =
           GuardStitching(candidates, candidates.margin, *stitched, texture, config.stitch.guard);
@@ -328,14 +323,14 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
         texture = CropMargin(ComposeOverlay(plane, candidates, selection, config.select),
                              candidates.margin);
     }
-    lap("stitch_guard");
+    clock.Lap("stitch_guard");
   }
   r["stitched"] = stitched_kept;
   // What no selected photo saw but some candidate sees (up to
   // views.max_grazing_angle_deg): photo texture, not inpainting.
   const GrazingFillReport fill = FillFromGrazingViews(&texture, candidates, candidates.margin);
   r["grazing_fill"] = {{"filled_fraction", fill.filled_fraction}, {"photos", fill.photos}};
-  lap("grazing_fill");
+  clock.Lap("grazing_fill");
   r["photo_textured_fraction"] =
       cv::countNonZero(texture.observed & texture.region) / region_texels;
   texture.selection_rank = SelectionRank(texture, selection);
@@ -345,7 +340,7 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
     // §5.3: the texels no photo saw.
     if (config.inpaint_enabled) {
       r["inpaint"] = InpaintPlaneTexture(&result.texture, config.inpaint);
-      lap("inpaint");
+      clock.Lap("inpaint");
     }
     if (!debug_dir.empty())
       WriteDebugPictures(debug_dir, plane, candidates, selection, config.select, result.texture);

@@ -3,12 +3,12 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "twintex/core/step_clock.h"
 #include "twintex/optimize/illumination.h"
 #include "twintex/stitch/reference_registration.h"
 #include "twintex/stitch/seams.h"
@@ -31,21 +31,6 @@ std::string StitchOptions::Check() const {
 }
 
 namespace {
-
-// Adds the wall time since the last lap to `seconds[step]`.
-class StepClock {
- public:
-  explicit StepClock(std::map<std::string, double>* seconds) : seconds_(seconds) {}
-  void Lap(const char* step) {
-    const auto now = std::chrono::steady_clock::now();
-    (*seconds_)[step] += std::chrono::duration<double>(now - last_).count();
-    last_ = now;
-  }
-
- private:
-  std::map<std::string, double>* seconds_;
-  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
-};
 
 // Scaled pixel thresholds for one plane texture.
 struct Thresholds {
@@ -397,7 +382,7 @@ PlaneTexture ComposeStitched(const Plane& plane, const PlaneCandidates& c, const
   std::vector<cv::Mat> raw, images, masks;
   for (const Stitched& st : *done)
     raw.push_back(st.image), images.push_back(st.image.clone()), masks.push_back(st.mask);
-  StepClock clock(&rep->seconds);
+  StepClock clock([rep](const char* step, double t) { rep->seconds[step] += t; });
   AdjustIllumination(&images, masks, o.illumination, &rep->illumination);
   clock.Lap("illumination");
   for (size_t n = 0; n < done->size(); ++n) (*done)[n].image = images[n];
@@ -576,7 +561,7 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
     const ProjectedImage& p = c.images[s.steps[n].candidate];
     StitchImageReport ir;
     ir.view = p.name;
-    StepClock clock(&rep.seconds);
+    StepClock clock([&rep](const char* step, double t) { rep.seconds[step] += t; });
     const ImageLines lines = DetectImageLines(p, f, o, detector);
     ir.segments = lines.segments.size();
     ir.lol0 = lines.lol0.size();
