@@ -256,7 +256,12 @@ TEST_F(TextureCliTest, ASmallMemoryBudgetGivesTheSameModel) {
   EXPECT_EQ(report["memory_budget"]["total_mb"], 256);
   EXPECT_LE(report["memory_budget"]["planes_peak_admitted_mb"].get<double>(),
             report["memory_budget"]["planes_mb"].get<double>() + 1e-9);
-  for (const auto& p : report["planes"]) ASSERT_NE(p["texel_limited_by"], "memory") << p["id"];
+  for (const auto& p : report["planes"]) {
+    ASSERT_NE(p["texel_limited_by"], "memory") << p["id"];
+    // The wait for the memory gate is reported apart from the plane's own steps.
+    ASSERT_TRUE(p["seconds"].contains("memory_wait")) << p["id"];
+    EXPECT_GE(p["seconds"]["memory_wait"].get<double>(), 0.0);
+  }
   ExpectSameModelFiles(large, small);
   for (const char* bad : {"0.1", "-1", "nan", "x"}) {
     r = test::RunCli("texture " + scene.string() + " --memory " + bad + " --out " +

@@ -364,9 +364,13 @@ PlaneResult TexturePlane(const PreparedScene& prepared, size_t plane_index,
   // Admitted by the memory gate (FindCandidates isolates its work from there on): while this
   // plane waits for its own parallel work, its thread must not start another plane, which
   // could wait at the gate for this one.
+  // The wait for the memory gate apart (`memory_wait`): that is the budget's cost, not the
+  // plane's work.
   nlohmann::json seconds = {
       {"candidates",
-       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};
+       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() -
+           candidates.admission_wait_seconds},
+      {"memory_wait", candidates.admission_wait_seconds}};
   PlaneResult result;
   tbb::this_task_arena::isolate([&] {
     result =

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <opencv2/imgproc.hpp>
@@ -470,7 +471,12 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     spdlog::debug("plane {}: texel {} (limited by {})", plane.id, texel, out.texel_limit);
   if (out.views_per_cell)
     spdlog::debug("plane {}: {} best views kept per cell (memory)", plane.id, out.views_per_cell);
-  if (gate) out.admitted = gate->Admit(out.estimated_bytes);
+  if (gate) {
+    const auto waiting = std::chrono::steady_clock::now();
+    out.admitted = gate->Admit(out.estimated_bytes);
+    out.admission_wait_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - waiting).count();
+  }
   const PlaneRaster& R = out.raster;
   out.region = PlaneRegion(plane, R);
   const double region_texels = std::max(1, cv::countNonZero(out.region));

@@ -121,8 +121,9 @@ struct PlaneCandidates {
   int views_per_cell = 0;
   cv::Mat region;  // CV_8UC1, 255 inside the plane's polygon
   std::vector<ProjectedImage> images;
-  size_t estimated_bytes = 0;      // the working-set estimate (above)
-  std::shared_ptr<void> admitted;  // the run's memory gate admitted the plane while this lives
+  size_t estimated_bytes = 0;         // the working-set estimate (above)
+  std::shared_ptr<void> admitted;     // the run's memory gate admitted the plane while this lives
+  double admission_wait_seconds = 0;  // how long the plane waited for the gate
   // The raster less its margin (where no mask reaches). Per-cell statistics (occluders, photo
   // consistency) lay their cells from its corner, so that they fall on the same texels with a
   // stitching margin as without, and a plane's views are chosen the same way in both.
