@@ -337,7 +337,7 @@ void RegisterTexture(CLI::App* app) {
                         todo.size(), "planes");
       // The largest plane first (it starts at once instead of ending the run alone on one
       // core), then planes that share photos with those just before (the photo cache serves
-      // them); each task claims the next.
+      // them); each driver below claims the next.
       std::vector<std::vector<size_t>> views_in_order;
       const std::vector<size_t> order = PhotoSharingOrder(
           prepared, todo, size_t(tbb::this_task_arena::max_concurrency()) * queue.size(),

@@ -361,9 +361,6 @@ PlaneResult TexturePlane(const PreparedScene& prepared, size_t plane_index,
   PlaneCandidates candidates =
       FindCandidates(plane, *prepared.scene, prepared.excluded, *prepared.occluders,
                      prepared.scene_scale, photos, prepared.view_options, prepared.memory_gate);
-  // Admitted by the memory gate (FindCandidates isolates its work from there on): while this
-  // plane waits for its own parallel work, its thread must not start another plane, which
-  // could wait at the gate for this one.
   // The wait for the memory gate apart (`memory_wait`): that is the budget's cost, not the
   // plane's work.
   nlohmann::json seconds = {
@@ -372,6 +369,9 @@ PlaneResult TexturePlane(const PreparedScene& prepared, size_t plane_index,
            candidates.admission_wait_seconds},
       {"memory_wait", candidates.admission_wait_seconds}};
   PlaneResult result;
+  // Admitted by the memory gate (FindCandidates isolates its work from there on): while this
+  // plane waits for its own parallel work, its thread must not start another plane, which
+  // could wait at the gate for this one.
   tbb::this_task_arena::isolate([&] {
     result =
         TextureFromCandidates(prepared, plane, candidates, config, photos, debug_dir, &seconds);
