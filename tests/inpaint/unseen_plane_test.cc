@@ -71,6 +71,26 @@ TEST(UnseenPlaneTest, TilesTheSiblingByWholePeriodsAndFillsEveryTexel) {
   EXPECT_EQ(flat.image.at<cv::Vec3b>(10, 10), cv::Vec3b(10, 20, 30));
 }
 
+TEST(UnseenPlaneTest, APlaneWithinHalfTheSiblingCopiesItWithoutTheRepetitionSearch) {
+  const Plane sibling_plane = Rectangle(0, 4, 3, {0, 1, 0});
+  const PlaneTexture sibling = WindowedWall(sibling_plane);  // 200 x 150 texels
+  const Plane target = Rectangle(5, 2, 1.5, {0, 1, 0});      // 100 x 75
+  const SiblingTile unsearched = MakeSiblingTile(sibling, 0.02, {100, 75});
+  const SiblingTile searched = MakeSiblingTile(sibling, 0.02, {101, 75});
+  EXPECT_EQ(unsearched.period_x, 0);
+  EXPECT_EQ(searched.period_x, 40);
+  EXPECT_EQ(searched.width % 40, 0);
+  nlohmann::json report;
+  const PlaneTexture a = TileUnseenPlane(target, unsearched, 0.02, 0, 4096, &report);
+  const PlaneTexture b = TileUnseenPlane(target, searched, 0.02, 0, 4096, &report);
+  ASSERT_EQ(a.image.size(), cv::Size(100, 75));
+  EXPECT_EQ(cv::norm(a.image, b.image, cv::NORM_INF), 0);
+  // ... and that is the sibling's bottom-left corner.
+  const cv::Rect box = cv::boundingRect(sibling.region);
+  EXPECT_EQ(
+      cv::norm(a.image, sibling.image(cv::Rect(box.x, box.br().y - 75, 100, 75)), cv::NORM_INF), 0);
+}
+
 TEST(UnseenPlaneTest, ManyUnseenPlanesAtOnceAsOneByOne) {
   // Two walls of one orientation (one sibling, one tile), one of another orientation (flat),
   // and one so large that its texel is coarsened (another tile of the same sibling).

@@ -78,7 +78,7 @@ PlaneTexture FlatUnseenPlane(const Plane& plane, const cv::Scalar& colour, doubl
   return t;
 }
 
-SiblingTile MakeSiblingTile(const PlaneTexture& sibling, double texel) {
+SiblingTile MakeSiblingTile(const PlaneTexture& sibling, double texel, cv::Size largest_target) {
   SiblingTile tile;
   // The source: the sibling's filled part (its region's bounding box), resampled to our texel.
   const cv::Rect box = cv::boundingRect(sibling.region);
@@ -91,6 +91,12 @@ SiblingTile MakeSiblingTile(const PlaneTexture& sibling, double texel) {
                0, 0, cv::INTER_AREA);
   // Tile by whole periods of the facade's repetitions (horizontal, vertical), where found.
   const cv::Mat& source = tile.source;
+  tile.width = source.cols, tile.height = source.rows;
+  // A period p <= n leaves a tile of max(p, n / p * p) > n / 2 texels: a target no larger than
+  // half the source copies it whole whatever the periods, so the search (most of the unseen
+  // planes' time: a 2732 x 1046 sibling took 0.6 s) is not made.
+  if (largest_target.width <= source.cols / 2 && largest_target.height <= source.rows / 2)
+    return tile;
   const cv::Mat all(source.size(), CV_8UC1, cv::Scalar(255));
   const std::vector<cv::Point> lattice =
       LatticeOffsets(DominantOffsets(source, all, PatchOffsetOptions{}), {0, M_PI / 2}, 1);
@@ -129,8 +135,10 @@ PlaneTexture TileUnseenPlane(const Plane& plane, const SiblingTile& tile, double
 PlaneTexture SynthesizeUnseenPlane(const Plane& plane, const PlaneTexture& sibling, int sibling_id,
                                    int max_size, nlohmann::json* report) {
   const double texel = UnseenTexel(plane, sibling.raster.texel, max_size);
-  return TileUnseenPlane(plane, MakeSiblingTile(sibling, texel), texel, sibling_id, max_size,
-                         report);
+  const PlaneRaster raster = MakePlaneRaster(plane, texel, 0);
+  return TileUnseenPlane(plane,
+                         MakeSiblingTile(sibling, texel, cv::Size(raster.width, raster.height)),
+                         texel, sibling_id, max_size, report);
 }
 
 PlaneTexture TextureUnseenPlane(const Plane& plane, const std::vector<const Plane*>& planes,
@@ -149,21 +157,26 @@ std::vector<PlaneTexture> TextureUnseenPlanes(const std::vector<const Plane*>& u
                                               int max_size, std::vector<nlohmann::json>* reports) {
   // Unseen planes of one orientation share a sibling (the largest such plane): its tile, whose
   // repetition search costs most, is made once per sibling and texel, and the planes in
-  // parallel. The result is the same as TextureUnseenPlane's plane by plane.
+  // parallel. The textures are the same as TextureUnseenPlane's plane by plane (a report's
+  // periods may not be: a small plane's tile is searched when a large one shares it).
   std::vector<int> sibling(unseen.size());
   std::vector<double> texel(unseen.size());
   std::map<std::pair<int, double>, SiblingTile> tiles;
+  std::map<std::pair<int, double>, cv::Size> largest_target;
   for (size_t k = 0; k < unseen.size(); ++k) {
     sibling[k] = SiblingTexture(*unseen[k], planes, textures);
     if (sibling[k] < 0) continue;
     texel[k] = UnseenTexel(*unseen[k], textures[sibling[k]]->raster.texel, max_size);
     tiles.try_emplace({sibling[k], texel[k]});
+    const PlaneRaster raster = MakePlaneRaster(*unseen[k], texel[k], 0);
+    cv::Size& largest = largest_target[{sibling[k], texel[k]}];
+    largest = {std::max(largest.width, raster.width), std::max(largest.height, raster.height)};
   }
   std::vector<std::pair<const std::pair<int, double>, SiblingTile>*> to_make;
   for (auto& entry : tiles) to_make.push_back(&entry);
   tbb::parallel_for(size_t(0), to_make.size(), [&](size_t i) {
-    to_make[i]->second =
-        MakeSiblingTile(*textures[to_make[i]->first.first], to_make[i]->first.second);
+    const auto& [s, t] = to_make[i]->first;
+    to_make[i]->second = MakeSiblingTile(*textures[s], t, largest_target.at({s, t}));
   });
   const bool any_flat = std::find(sibling.begin(), sibling.end(), -1) != sibling.end();
   const FlatFill flat = any_flat ? MeanObservedColour(textures) : FlatFill{};

@@ -20,13 +20,14 @@ int SiblingTexture(const Plane& plane, const std::vector<const Plane*>& planes,
 
 // What an unseen plane copies from its sibling: the sibling's filled part (its region's bounding
 // box) resampled to `texel`, repeated by `width` x `height` texels (whole periods of its
-// dominant repetitions where found, else the whole source).
+// dominant repetitions where found, else the whole source). The repetitions are looked for only
+// where a target of `largest_target` texels could need them (larger than half the source).
 struct SiblingTile {
   cv::Mat source;
   int width = 0, height = 0;
-  int period_x = 0, period_y = 0;  // 0: no repetition found that way
+  int period_x = 0, period_y = 0;  // 0: no repetition found, or none looked for, that way
 };
-SiblingTile MakeSiblingTile(const PlaneTexture& sibling, double texel);
+SiblingTile MakeSiblingTile(const PlaneTexture& sibling, double texel, cv::Size largest_target);
 
 // `plane` tiled with `tile` at `texel` (the sibling's, or coarser to fit max_size), anchored at
 // the bottom, every texel of its region marked inpainted. `report` gets the figures.
