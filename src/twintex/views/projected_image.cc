@@ -54,30 +54,65 @@ struct ViewGeometry {
 // brings dark texels into the mask (and into seams). Eroding a nearest-neighbour frame by a texel
 // instead dropped a band along every frame edge, wide on coarse rasters: with 0.86 m texels on a
 // ground seen from the ground, 13 % of the ground points the photos see.
+// The photo's pixels that warping `rect` through M (rect texel -> photo pixel) can read: the
+// bounding box of the rect's corners' images, grown by the bilinear footprint, within the photo;
+// the whole photo where a corner lies behind the camera (the image is then not their hull).
+cv::Rect SampledPart(const cv::Matx33d& M, cv::Size rect, cv::Size photo) {
+  const cv::Rect whole(cv::Point(0, 0), photo);
+  double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
+  for (const double x : {-0.5, rect.width - 0.5})
+    for (const double y : {-0.5, rect.height - 0.5}) {
+      const cv::Vec3d q = M * cv::Vec3d(x, y, 1);
+      if (!(q[2] > 1e-12)) return whole;
+      x0 = std::min(x0, q[0] / q[2]), x1 = std::max(x1, q[0] / q[2]);
+      y0 = std::min(y0, q[1] / q[2]), y1 = std::max(y1, q[1] / q[2]);
+    }
+  constexpr double kFootprint = 2;
+  const auto clamp = [](double v) { return std::clamp(v, -1e9, 1e9); };
+  const cv::Point tl(int(std::floor(clamp(x0 - kFootprint))),
+                     int(std::floor(clamp(y0 - kFootprint))));
+  const cv::Point br(int(std::ceil(clamp(x1 + kFootprint))) + 1,
+                     int(std::ceil(clamp(y1 + kFootprint))) + 1);
+  const cv::Rect part = cv::Rect(tl, br) & whole;
+  return part.empty() ? whole : part;
+}
+
 void Warp(const PhotoCache::Photo& photo, const ProjectedImage& p, const cv::Rect& rect,
           cv::Mat* image, cv::Mat* inside) {
-  // Into a new buffer: the cached photo is shared with the other planes' threads (blurring it
-  // in place made every plane's result depend on which planes ran before it).
-  cv::Mat source = photo.image;
-  if (p.blur_sigma > 0) {
-    cv::Mat blurred;
-    cv::GaussianBlur(photo.image, blurred, cv::Size(), p.blur_sigma);
-    source = blurred;
-  }
   // The rect's texel (x, y) is the raster's (x + rect.x, y + rect.y).
-  const cv::Matx33d M = p.texel_to_pixel * cv::Matx33d(1, 0, rect.x, 0, 1, rect.y, 0, 0, 1);
+  cv::Matx33d M = p.texel_to_pixel * cv::Matx33d(1, 0, rect.x, 0, 1, rect.y, 0, 0, 1);
+  // Into a new buffer: the cached photo is shared with the other planes' threads (blurring it
+  // in place made every plane's result depend on which planes ran before it). Only the part of
+  // the photo the rect samples is blurred, with the kernel's reach around it, copied out first
+  // so that the filter sees a whole image (the same pixels as blurring the whole photo): a plane
+  // seen small or at a grazing angle samples a corner of it (castle-P19's ground: blurring whole
+  // photos was a third of its candidates' time).
+  cv::Mat source = photo.image, usable = photo.usable;
+  if (p.blur_sigma > 0) {
+    const cv::Rect part = SampledPart(M, rect.size(), photo.image.size());
+    const int pad = static_cast<int>(std::ceil(4 * p.blur_sigma)) + 2;
+    const cv::Rect padded =
+        cv::Rect(part.x - pad, part.y - pad, part.width + 2 * pad, part.height + 2 * pad) &
+        cv::Rect(0, 0, photo.image.cols, photo.image.rows);
+    M = cv::Matx33d(1, 0, -padded.x, 0, 1, -padded.y, 0, 0, 1) * M;
+    cv::Mat blurred;
+    cv::GaussianBlur(photo.image(padded).clone(), blurred, cv::Size(), p.blur_sigma);
+    source = blurred;
+    // A texel whose sample touches a masked pixel is outside (below); after the blur, one
+    // within its kernel (3 sigma) of one.
+    if (!usable.empty()) {
+      const int r = static_cast<int>(std::ceil(3 * p.blur_sigma));
+      cv::Mat eroded;
+      cv::erode(photo.usable(padded).clone(), eroded,
+                cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * r + 1, 2 * r + 1)));
+      usable = eroded;
+    }
+  }
   cv::warpPerspective(source, *image, M, rect.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
                       cv::BORDER_CONSTANT);
   // A texel whose sample touches a masked pixel is outside (never texture, lines, registration
-  // or colour statistics); after the blur, one within its kernel (3 sigma) of one.
-  cv::Mat usable = photo.usable;
-  if (usable.empty()) {
-    usable = cv::Mat(source.size(), CV_8UC1, cv::Scalar(255));
-  } else if (p.blur_sigma > 0) {
-    const int r = static_cast<int>(std::ceil(3 * p.blur_sigma));
-    cv::erode(photo.usable, usable,
-              cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * r + 1, 2 * r + 1)));
-  }
+  // or colour statistics).
+  if (usable.empty()) usable = cv::Mat(source.size(), CV_8UC1, cv::Scalar(255));
   cv::Mat warped;
   cv::warpPerspective(usable, warped, M, rect.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
                       cv::BORDER_CONSTANT);
