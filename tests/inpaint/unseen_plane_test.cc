@@ -35,15 +35,17 @@ TEST(UnseenPlaneTest, SiblingIsTheLargestPlaneOfTheSameOrientation) {
   EXPECT_EQ(SiblingTexture(Rectangle(9, 4, 4, {0.7071, 0, 0.7071}), {&wall_b}, {&t}), -1);
 }
 
-// A textured wall 4 x 3 units at 0.02 per texel with windows every 40 texels.
-PlaneTexture WindowedWall(const Plane& sibling_plane) {
+// A textured wall (4 x 3 units at 0.02 per texel) with windows every `across` texels across and
+// `up` up.
+PlaneTexture WindowedWall(const Plane& sibling_plane, double texel = 0.02, int across = 40,
+                          int up = 50) {
   PlaneTexture sibling;
   sibling.plane = 0;
-  sibling.raster = MakePlaneRaster(sibling_plane, 0.02);
+  sibling.raster = MakePlaneRaster(sibling_plane, texel);
   sibling.region = PlaneRegion(sibling_plane, sibling.raster);
   sibling.image = cv::Mat(sibling.region.size(), CV_8UC3, cv::Scalar(150, 170, 190));
-  for (int x = 10; x + 20 < sibling.image.cols; x += 40)
-    for (int y = 10; y + 30 < sibling.image.rows; y += 50)
+  for (int x = 10; x + 20 < sibling.image.cols; x += across)
+    for (int y = 10; y + 30 < sibling.image.rows; y += up)
       cv::rectangle(sibling.image, cv::Rect(x, y, 20, 30), cv::Scalar(60, 50, 40), cv::FILLED);
   sibling.observed = sibling.region.clone();
   return sibling;
@@ -69,6 +71,21 @@ TEST(UnseenPlaneTest, TilesTheSiblingByWholePeriodsAndFillsEveryTexel) {
   const PlaneTexture flat = FlatUnseenPlane(target, cv::Scalar(10, 20, 30), 0.05, 4096, &report);
   EXPECT_EQ(report["backend"], "mean colour");
   EXPECT_EQ(flat.image.at<cv::Vec3b>(10, 10), cv::Vec3b(10, 20, 30));
+}
+
+// A sibling larger than the structure inpainting's coarsest level is searched reduced (1/4
+// here); the periods come out exact all the same: whole multiples of the windows' (the search
+// takes none shorter than 1/15 of the longer side, 80 texels), which 4 does not divide.
+TEST(UnseenPlaneTest, ALargeSiblingsPeriodsAreFoundExactly) {
+  const Plane sibling_plane = Rectangle(0, 12, 8, {0, 1, 0});
+  const PlaneTexture sibling = WindowedWall(sibling_plane, 0.01, 41, 53);  // 1200 x 800 texels
+  const SiblingTile tile = MakeSiblingTile(sibling, 0.01, {1000, 700});
+  ASSERT_GT(tile.period_x, 0);
+  ASSERT_GT(tile.period_y, 0);
+  EXPECT_EQ(tile.period_x % 41, 0) << tile.period_x;
+  EXPECT_EQ(tile.period_y % 53, 0) << tile.period_y;
+  EXPECT_EQ(tile.width % tile.period_x, 0);
+  EXPECT_EQ(tile.height % tile.period_y, 0);
 }
 
 TEST(UnseenPlaneTest, APlaneWithinHalfTheSiblingCopiesItWithoutTheRepetitionSearch) {

@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <opencv2/imgproc.hpp>
 
 #include "twintex/inpaint/patch_offsets.h"
+#include "twintex/inpaint/structure_inpaint.h"
 #include "twintex/views/projected_image.h"
 
 namespace twintex {
@@ -65,6 +67,26 @@ FlatFill MeanObservedColour(const std::vector<const PlaneTexture*>& textures) {
   return {sum / std::max(1.0, count), texel};
 }
 
+// The period within `reach` of `period` (0: none) at which `image` best matches itself shifted
+// along x (or y): the least mean squared difference over the overlap, the nearest on a tie.
+int RefinePeriod(const cv::Mat& image, int period, int reach, bool vertical) {
+  if (period <= 0) return 0;
+  const int n = vertical ? image.rows : image.cols;
+  int best = period;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (int d = 0; d <= reach; ++d)
+    for (const int p : {period - d, period + d}) {
+      if (p < 1 || p >= n) continue;
+      const cv::Rect a =
+          vertical ? cv::Rect(0, 0, image.cols, n - p) : cv::Rect(0, 0, n - p, image.rows);
+      const cv::Rect b =
+          vertical ? cv::Rect(0, p, image.cols, n - p) : cv::Rect(p, 0, n - p, image.rows);
+      const double cost = cv::norm(image(a), image(b), cv::NORM_L2SQR) / double(a.area());
+      if (cost < best_cost) best_cost = cost, best = p;
+    }
+  return best;
+}
+
 }  // namespace
 
 PlaneTexture FlatUnseenPlane(const Plane& plane, const cv::Scalar& colour, double texel,
@@ -97,14 +119,30 @@ SiblingTile MakeSiblingTile(const PlaneTexture& sibling, double texel, cv::Size 
   // planes' time: a 2732 x 1046 sibling took 0.6 s) is not made.
   if (largest_target.width <= source.cols / 2 && largest_target.height <= source.rows / 2)
     return tile;
-  const cv::Mat all(source.size(), CV_8UC1, cv::Scalar(255));
+  // The search runs where the structure inpainting runs its own, on the source halved down to
+  // its coarsest level (at most coarse_size a side), and each period found is refined at full
+  // size: herz-jesu-P8's 505 x 1152 sibling took 1.6 s of the atlas stage searched at full size.
+  const StructureInpaintOptions coarsest;
+  cv::Mat small = source;
+  int factor = 1;
+  while (std::max(small.cols, small.rows) > coarsest.coarse_size &&
+         std::min(small.cols, small.rows) > 4 * PatchOffsetOptions{}.patch) {
+    cv::resize(small, small, cv::Size((small.cols + 1) / 2, (small.rows + 1) / 2), 0, 0,
+               cv::INTER_AREA);
+    factor *= 2;
+  }
+  const cv::Mat all(small.size(), CV_8UC1, cv::Scalar(255));
   const std::vector<cv::Point> lattice =
-      LatticeOffsets(DominantOffsets(source, all, PatchOffsetOptions{}), {0, M_PI / 2}, 1);
+      LatticeOffsets(DominantOffsets(small, all, PatchOffsetOptions{}), {0, M_PI / 2}, 1);
   int& px = tile.period_x;
   int& py = tile.period_y;
   for (const cv::Point& o : lattice) {
     if (px == 0 && o.x != 0 && std::abs(o.y) <= std::abs(o.x) / 10) px = std::abs(o.x);
     if (py == 0 && o.y != 0 && std::abs(o.x) <= std::abs(o.y) / 10) py = std::abs(o.y);
+  }
+  if (factor > 1) {
+    px = RefinePeriod(source, px * factor, factor, /*vertical=*/false);
+    py = RefinePeriod(source, py * factor, factor, /*vertical=*/true);
   }
   tile.width = px > 0 ? std::max(px, source.cols / px * px) : source.cols;
   tile.height = py > 0 ? std::max(py, source.rows / py * py) : source.rows;
