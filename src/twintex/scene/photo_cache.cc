@@ -1,5 +1,7 @@
 #include "twintex/scene/photo_cache.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cstdint>
 #include <iterator>
@@ -65,6 +67,8 @@ std::shared_ptr<const PhotoCache::Photo> PhotoCache::Get(size_t view_index, int 
   photo->camera = reduced;
   std::lock_guard<std::mutex> lock(mutex_);
   ++decodes_;
+  spdlog::debug("photo cache: decoded {} at 1/{} ({} x {})", view.name, reduction,
+                photo->image.cols, photo->image.rows);
   auto it = entries_.find(key);
   if (it != entries_.end()) return it->second.first;  // another thread was faster
   lru_.push_front(key);
