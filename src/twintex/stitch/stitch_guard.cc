@@ -1,10 +1,8 @@
 #include "twintex/stitch/stitch_guard.h"
 
 #include <fmt/format.h>
-#include <tbb/parallel_for.h>
 
 #include <opencv2/imgproc.hpp>
-#include <vector>
 
 namespace twintex {
 
@@ -55,24 +53,19 @@ StitchGuardResult GuardStitching(const PlaneCandidates& c, int margin, const Pla
   if (!stitched.source.empty() && !overlay.source.empty())
     both &= stitched.source == overlay.source;
   const double min_var = 2.0 * 2.0, full = 0.5 * o.window * o.window;
-  // Per witness photo, in parallel (each reads its own part); summed in photo order after.
-  struct Witness {
-    double sum_s = 0, sum_o = 0;
-    size_t count = 0;
-  };
-  std::vector<Witness> witnesses(c.images.size());
-  tbb::parallel_for(size_t(0), c.images.size(), [&](size_t j) {
+  double sum_s = 0, sum_o = 0;
+  for (size_t j = 0; j < c.images.size(); ++j) {
     const ProjectedImage& p = c.images[j];
     // Over the raster rect the candidate sees (its mask is 0 elsewhere, and so are the windows'
     // weights): at part - offset in its matrices, at part - inner.tl() in the textures'.
     const cv::Rect part = p.Roi() & inner;
-    if (part.area() < o.window * o.window) return;
+    if (part.area() < o.window * o.window) continue;
     const cv::Rect in_p = part - p.offset, in_t = part - inner.tl();
     cv::Mat valid = p.mask(in_p) & both(in_t);
     if (!p.occluded.empty()) valid &= ~p.occluded(in_p);
     if (!stitched.source.empty()) valid &= stitched.source(in_t) != static_cast<int>(j);
     if (!overlay.source.empty()) valid &= overlay.source(in_t) != static_cast<int>(j);
-    if (cv::countNonZero(valid) < o.window * o.window) return;
+    if (cv::countNonZero(valid) < o.window * o.window) continue;
     cv::Mat w;
     valid.convertTo(w, CV_32F, 1.0 / 255);
     const cv::Mat lc = Luminance(p.image(in_p));
@@ -89,21 +82,16 @@ StitchGuardResult GuardStitching(const PlaneCandidates& c, int margin, const Pla
       return cv::Mat(cov / den);
     };
     const cv::Mat ns = ncc(ls(in_t)), no = ncc(lo(in_t));
-    Witness& out = witnesses[j];
+    size_t count = 0;
     for (int y = 0; y < valid.rows; ++y) {
       const uchar* v = valid.ptr<uchar>(y);
       const float *nn = n.ptr<float>(y), *var = vc.ptr<float>(y);
       const float *a = ns.ptr<float>(y), *b = no.ptr<float>(y);
       for (int x = 0; x < valid.cols; ++x)
-        if (v[x] && nn[x] >= full && var[x] >= min_var)
-          out.sum_s += a[x], out.sum_o += b[x], ++out.count;
+        if (v[x] && nn[x] >= full && var[x] >= min_var) sum_s += a[x], sum_o += b[x], ++count;
     }
-  });
-  double sum_s = 0, sum_o = 0;
-  for (const Witness& w : witnesses) {
-    if (w.count == 0) continue;
-    sum_s += w.sum_s, sum_o += w.sum_o;
-    r.texels += w.count;
+    if (count == 0) continue;
+    r.texels += count;
     ++r.photos;
   }
   if (r.texels) r.stitched = sum_s / r.texels, r.overlay = sum_o / r.texels;
