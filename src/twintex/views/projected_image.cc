@@ -95,15 +95,17 @@ void Warp(const PhotoCache::Photo& photo, const ProjectedImage& p, const cv::Rec
         cv::Rect(part.x - pad, part.y - pad, part.width + 2 * pad, part.height + 2 * pad) &
         cv::Rect(0, 0, photo.image.cols, photo.image.rows);
     M = cv::Matx33d(1, 0, -padded.x, 0, 1, -padded.y, 0, 0, 1) * M;
+    const bool whole = padded.size() == photo.image.size();  // no copy needed then
     cv::Mat blurred;
-    cv::GaussianBlur(photo.image(padded).clone(), blurred, cv::Size(), p.blur_sigma);
+    cv::GaussianBlur(whole ? photo.image : photo.image(padded).clone(), blurred, cv::Size(),
+                     p.blur_sigma);
     source = blurred;
     // A texel whose sample touches a masked pixel is outside (below); after the blur, one
     // within its kernel (3 sigma) of one.
     if (!usable.empty()) {
       const int r = static_cast<int>(std::ceil(3 * p.blur_sigma));
       cv::Mat eroded;
-      cv::erode(photo.usable(padded).clone(), eroded,
+      cv::erode(whole ? photo.usable : photo.usable(padded).clone(), eroded,
                 cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * r + 1, 2 * r + 1)));
       usable = eroded;
     }
