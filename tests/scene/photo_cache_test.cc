@@ -2,10 +2,15 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <latch>
 #include <opencv2/imgcodecs.hpp>
+#include <thread>
 
 #include "test_util.h"
+#include "twintex/core/error.h"
 #include "twintex/scene/scene_loader.h"
+#include "twintex/synth/demo_scene.h"
 
 namespace twintex {
 namespace {
@@ -68,6 +73,56 @@ TEST(PhotoCacheTest, MasksComeWithThePhotoAtItsReduction) {
   EXPECT_EQ(half->usable.at<uchar>(8, 8), 0);
   EXPECT_EQ(half->usable.at<uchar>(7, 7), 255);
   EXPECT_TRUE(photos.Get(1, 1)->usable.empty());  // no mask: every pixel usable
+}
+
+// `threads` threads asking for photo 0 at once; their photos.
+std::vector<std::shared_ptr<const PhotoCache::Photo>> AskAtOnce(PhotoCache* photos, int threads) {
+  std::vector<std::shared_ptr<const PhotoCache::Photo>> got(threads);
+  std::latch start(threads);
+  std::vector<std::thread> askers;
+  for (int i = 0; i < threads; ++i)
+    askers.emplace_back([&, i] {
+      start.arrive_and_wait();
+      try {
+        got[i] = photos->Get(0, 1);
+      } catch (const InputError&) {
+      }
+    });
+  for (std::thread& t : askers) t.join();
+  return got;
+}
+
+// Planes that start together ask for the same photos: one decode serves them all (here a
+// distorted photo, undistorted by OpenCV's parallel loops while the others wait), and a decode
+// that fails fails for each of them, and again when asked again.
+TEST(PhotoCacheTest, ThreadsAskingAtOnceShareOneDecode) {
+  test::TempDir tmp;
+  DemoSceneOptions o;
+  o.width = 1600;
+  o.height = 1200;
+  o.num_views = 2;
+  o.camera_model = CameraModelId::kOpenCV;
+  o.distortion = {-0.05, 0.01, 0, 0};
+  WriteDemoScene(o, tmp / "box");
+  const Scene scene = LoadScene(ResolveSceneFolder(tmp / "box"));
+  {
+    PhotoCache photos(scene, size_t(1) << 30);
+    const auto got = AskAtOnce(&photos, 8);
+    EXPECT_EQ(photos.decodes(), 1u);
+    for (const auto& photo : got) {
+      ASSERT_TRUE(photo);
+      EXPECT_EQ(photo.get(), got[0].get());
+    }
+    EXPECT_EQ(got[0]->image.size(), cv::Size(1600, 1200));
+  }
+  // The photo corrupt: every asker gets the error, and none is left waiting.
+  {
+    std::ofstream(scene.views[0].image_path, std::ios::binary) << "not a JPEG";
+    PhotoCache photos(scene, size_t(1) << 30);
+    for (const auto& photo : AskAtOnce(&photos, 8)) EXPECT_FALSE(photo);
+    EXPECT_THROW(photos.Get(0, 1), InputError);
+    EXPECT_EQ(photos.decodes(), 0u);
+  }
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "twintex/scene/photo_cache.h"
 
 #include <spdlog/spdlog.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cstdint>
@@ -12,17 +13,8 @@
 
 namespace twintex {
 
-std::shared_ptr<const PhotoCache::Photo> PhotoCache::Get(size_t view_index, int reduction) {
-  const Key key{view_index, reduction};
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    auto it = entries_.find(key);
-    if (it != entries_.end()) {
-      lru_.splice(lru_.begin(), lru_, it->second.second);
-      return it->second.first;
-    }
-  }
-  // Decode outside the lock (several photos decode in parallel).
+std::shared_ptr<const PhotoCache::Photo> PhotoCache::Decode(size_t view_index,
+                                                            int reduction) const {
   const View& view = scene_.views[view_index];
   const Camera& camera = scene_.CameraOf(view);
   auto photo = std::make_shared<Photo>();
@@ -65,12 +57,46 @@ std::shared_ptr<const PhotoCache::Photo> PhotoCache::Get(size_t view_index, int 
   }
   photo->usable = usable;
   photo->camera = reduced;
+  return photo;
+}
+
+std::shared_ptr<const PhotoCache::Photo> PhotoCache::Get(size_t view_index, int reduction) {
+  const Key key{view_index, reduction};
+  std::promise<std::shared_ptr<const Photo>> decoded;
+  {
+    std::unique_lock<std::mutex> lock(mutex_);
+    auto it = entries_.find(key);
+    if (it != entries_.end()) {
+      lru_.splice(lru_.begin(), lru_, it->second.second);
+      return it->second.first;
+    }
+    // Being decoded for another plane: wait for that decode rather than make a second one (two
+    // planes starting together asked for the same photos; castle-P19 decoded 4 of its 16 twice).
+    // The decode is isolated (below): its thread runs only the decode's own parallel loops
+    // meanwhile, never another plane's Get that could wait in turn, so this wait ends.
+    if (auto pending = decoding_.find(key); pending != decoding_.end()) {
+      const std::shared_future<std::shared_ptr<const Photo>> photo = pending->second;
+      lock.unlock();
+      return photo.get();  // or the decode's error
+    }
+    decoding_.emplace(key, decoded.get_future().share());
+  }
+  // Decode outside the lock (several photos decode in parallel).
+  std::shared_ptr<const Photo> photo;
+  try {
+    tbb::this_task_arena::isolate([&] { photo = Decode(view_index, reduction); });
+  } catch (...) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    decoding_.erase(key);
+    decoded.set_exception(std::current_exception());
+    throw;
+  }
   std::lock_guard<std::mutex> lock(mutex_);
   ++decodes_;
-  spdlog::debug("photo cache: decoded {} at 1/{} ({} x {})", view.name, reduction,
-                photo->image.cols, photo->image.rows);
-  auto it = entries_.find(key);
-  if (it != entries_.end()) return it->second.first;  // another thread was faster
+  spdlog::debug("photo cache: decoded {} at 1/{} ({} x {})", scene_.views[view_index].name,
+                reduction, photo->image.cols, photo->image.rows);
+  decoding_.erase(key);
+  decoded.set_value(photo);
   lru_.push_front(key);
   entries_[key] = {photo, lru_.begin()};
   used_ += photo->image.total() * photo->image.elemSize() + photo->usable.total();

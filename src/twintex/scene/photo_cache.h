@@ -4,6 +4,7 @@
 // recently used.
 #pragma once
 
+#include <future>
 #include <list>
 #include <map>
 #include <memory>
@@ -44,6 +45,8 @@ class PhotoCache {
   void SetBudget(size_t budget_bytes);
 
  private:
+  // The photo read, reduced and undistorted (no lock held; throws InputError).
+  std::shared_ptr<const Photo> Decode(size_t view_index, int reduction) const;
   void EvictBeyondBudget(size_t keep);  // under mutex_: the `keep` most recent always stay
   // Under mutex_: the first step at or after the oldest plane under way that asks for `view`
   // (SIZE_MAX: none).
@@ -54,7 +57,8 @@ class PhotoCache {
   using Key = std::pair<size_t, int>;
   std::list<Key> lru_;
   std::map<Key, std::pair<std::shared_ptr<const Photo>, std::list<Key>::iterator>> entries_;
-  std::vector<std::vector<size_t>> steps_of_view_;  // empty: no schedule
+  std::map<Key, std::shared_future<std::shared_ptr<const Photo>>> decoding_;  // under way
+  std::vector<std::vector<size_t>> steps_of_view_;                            // empty: no schedule
   std::set<size_t> under_way_;
   size_t next_start_ = 0;
 };
