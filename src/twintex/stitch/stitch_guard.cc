@@ -1,8 +1,11 @@
 #include "twintex/stitch/stitch_guard.h"
 
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 namespace twintex {
 
@@ -45,7 +48,6 @@ StitchGuardResult GuardStitching(const PlaneCandidates& c, int margin, const Pla
                                  const PlaneTexture& overlay, const StitchGuardOptions& o) {
   StitchGuardResult r;
   const cv::Rect inner(margin, margin, stitched.image.cols, stitched.image.rows);
-  const cv::Mat ls = Luminance(stitched.image), lo = Luminance(overlay.image);
   // Only texels both textures took from the same photo: there the two differ by the stitching's
   // warp alone. Where they took different photos, the witnesses left are the views neither
   // chose (the more oblique ones), and their verdict on which photo is better is biased.
@@ -53,6 +55,15 @@ StitchGuardResult GuardStitching(const PlaneCandidates& c, int margin, const Pla
   if (!stitched.source.empty() && !overlay.source.empty())
     both &= stitched.source == overlay.source;
   const double min_var = 2.0 * 2.0, full = 0.5 * o.window * o.window;
+  // Per witness, in bands of rows with the window's reach above and below (the local sums of a
+  // band's rows are those over the whole texture): a dozen float buffers of a band, not of the
+  // plane (herz-jesu-P8's front: 11 MB each), in parallel; summed in band order.
+  constexpr int kBand = 64;
+  const int reach = o.window / 2;
+  struct Sums {
+    double stitched = 0, overlay = 0;
+    size_t count = 0;
+  };
   double sum_s = 0, sum_o = 0;
   for (size_t j = 0; j < c.images.size(); ++j) {
     const ProjectedImage& p = c.images[j];
@@ -66,30 +77,41 @@ StitchGuardResult GuardStitching(const PlaneCandidates& c, int margin, const Pla
     if (!stitched.source.empty()) valid &= stitched.source(in_t) != static_cast<int>(j);
     if (!overlay.source.empty()) valid &= overlay.source(in_t) != static_cast<int>(j);
     if (cv::countNonZero(valid) < o.window * o.window) continue;
-    cv::Mat w;
-    valid.convertTo(w, CV_32F, 1.0 / 255);
-    const cv::Mat lc = Luminance(p.image(in_p));
-    const cv::Mat n = Box(w, o.window);
-    const cv::Mat inv_n = 1.0 / cv::max(n, 1e-6);
-    auto mean = [&](const cv::Mat& x) { return cv::Mat(Box(w.mul(x), o.window).mul(inv_n)); };
-    const cv::Mat mc = mean(lc), vc = mean(lc.mul(lc)) - mc.mul(mc);
-    auto ncc = [&](const cv::Mat& lt) {
-      const cv::Mat mt = mean(lt);
-      const cv::Mat vt = mean(lt.mul(lt)) - mt.mul(mt);
-      const cv::Mat cov = mean(lt.mul(lc)) - mt.mul(mc);
-      cv::Mat den;
-      cv::sqrt(cv::max(vt, 1e-6).mul(cv::max(vc, 1e-6)), den);
-      return cv::Mat(cov / den);
-    };
-    const cv::Mat ns = ncc(ls(in_t)), no = ncc(lo(in_t));
+    const cv::Mat candidate = p.image(in_p), ts = stitched.image(in_t), to = overlay.image(in_t);
+    std::vector<Sums> bands((valid.rows + kBand - 1) / kBand);
+    tbb::parallel_for(0, static_cast<int>(bands.size()), [&](int b) {
+      const int y0 = b * kBand, y1 = std::min(valid.rows, y0 + kBand);
+      const int h0 = std::max(0, y0 - reach), h1 = std::min(valid.rows, y1 + reach);
+      const cv::Rect rows(0, h0, valid.cols, h1 - h0);
+      cv::Mat w;
+      valid(rows).convertTo(w, CV_32F, 1.0 / 255);
+      const cv::Mat lc = Luminance(candidate(rows));
+      const cv::Mat n = Box(w, o.window);
+      const cv::Mat inv_n = 1.0 / cv::max(n, 1e-6);
+      auto mean = [&](const cv::Mat& x) { return cv::Mat(Box(w.mul(x), o.window).mul(inv_n)); };
+      const cv::Mat mc = mean(lc), vc = mean(lc.mul(lc)) - mc.mul(mc);
+      auto ncc = [&](const cv::Mat& lt) {
+        const cv::Mat mt = mean(lt);
+        const cv::Mat vt = mean(lt.mul(lt)) - mt.mul(mt);
+        const cv::Mat cov = mean(lt.mul(lc)) - mt.mul(mc);
+        cv::Mat den;
+        cv::sqrt(cv::max(vt, 1e-6).mul(cv::max(vc, 1e-6)), den);
+        return cv::Mat(cov / den);
+      };
+      const cv::Mat ns = ncc(Luminance(ts(rows))), no = ncc(Luminance(to(rows)));
+      Sums& out = bands[b];
+      for (int y = y0 - h0; y < y1 - h0; ++y) {
+        const uchar* v = valid.ptr<uchar>(y + h0);
+        const float *nn = n.ptr<float>(y), *var = vc.ptr<float>(y);
+        const float *a = ns.ptr<float>(y), *d = no.ptr<float>(y);
+        for (int x = 0; x < valid.cols; ++x)
+          if (v[x] && nn[x] >= full && var[x] >= min_var)
+            out.stitched += a[x], out.overlay += d[x], ++out.count;
+      }
+    });
     size_t count = 0;
-    for (int y = 0; y < valid.rows; ++y) {
-      const uchar* v = valid.ptr<uchar>(y);
-      const float *nn = n.ptr<float>(y), *var = vc.ptr<float>(y);
-      const float *a = ns.ptr<float>(y), *b = no.ptr<float>(y);
-      for (int x = 0; x < valid.cols; ++x)
-        if (v[x] && nn[x] >= full && var[x] >= min_var) sum_s += a[x], sum_o += b[x], ++count;
-    }
+    for (const Sums& band : bands)
+      sum_s += band.stitched, sum_o += band.overlay, count += band.count;
     if (count == 0) continue;
     r.texels += count;
     ++r.photos;
