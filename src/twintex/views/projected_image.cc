@@ -46,14 +46,6 @@ struct ViewGeometry {
   double seen = 0;            // fraction of the plane samples in its frame
 };
 
-// Samples the photo over `rect` of the raster as `p` asks (its blur and homography) into
-// `image`, and into `inside` the texels whose bilinear sample lies wholly inside the photo and
-// its mask: warping the usable pixels (a white frame without a mask) the same way (same
-// fixed-point weights) keeps 255 exactly there and less where the black outside is mixed in. The
-// visibility grid is tested at cell centres, so without this a cell straddling the frame's edge
-// brings dark texels into the mask (and into seams). Eroding a nearest-neighbour frame by a texel
-// instead dropped a band along every frame edge, wide on coarse rasters: with 0.86 m texels on a
-// ground seen from the ground, 13 % of the ground points the photos see.
 // The photo's pixels that warping `rect` through M (rect texel -> photo pixel) can read: the
 // bounding box of the rect's corners' images, grown by the bilinear footprint, within the photo;
 // the whole photo where a corner lies behind the camera (the image is then not their hull).
@@ -77,6 +69,14 @@ cv::Rect SampledPart(const cv::Matx33d& M, cv::Size rect, cv::Size photo) {
   return part.empty() ? whole : part;
 }
 
+// Samples the photo over `rect` of the raster as `p` asks (its blur and homography) into
+// `image`, and into `inside` the texels whose bilinear sample lies wholly inside the photo and
+// its mask: warping the usable pixels (a white frame without a mask) the same way (same
+// fixed-point weights) keeps 255 exactly there and less where the black outside is mixed in. The
+// visibility grid is tested at cell centres, so without this a cell straddling the frame's edge
+// brings dark texels into the mask (and into seams). Eroding a nearest-neighbour frame by a texel
+// instead dropped a band along every frame edge, wide on coarse rasters: with 0.86 m texels on a
+// ground seen from the ground, 13 % of the ground points the photos see.
 void Warp(const PhotoCache::Photo& photo, const ProjectedImage& p, const cv::Rect& rect,
           cv::Mat* image, cv::Mat* inside) {
   // The rect's texel (x, y) is the raster's (x + rect.x, y + rect.y).
