@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
 namespace twintex {
 namespace {
 
@@ -88,6 +90,64 @@ TEST(TexelSourceTest, BlendIntoTheRasterWithoutItsMarginIsTheCroppedBlend) {
   // And the blend did something: the overlap is neither view alone.
   cv::absdiff(whole(cv::Rect(40, 100, 20, 20)), c.images[1].image(cv::Rect(40, 100, 20, 20)), diff);
   EXPECT_GT(cv::countNonZero(diff.reshape(1)), 0);
+}
+
+
+// The feather's weights (cos_angle times the distance to the view's edge over the feather, at
+// most 1) are those of one distance transform over the view's whole mask: the blend takes the
+// transform per tile, skipping tiles far from any edge. A mask with holes, notches and edges at
+// the raster's border, over several tiles and bands, against the weights computed here.
+TEST(TexelSourceTest, FeatheredWeightsAreThoseOfTheWholeMasksDistance) {
+  const int w = 300, h = 170;
+  const double feather = 8;
+  PlaneCandidates c;
+  c.region = cv::Mat(h, w, CV_8UC1, cv::Scalar(255));
+  cv::theRNG().state = 5;
+  for (int j = 0; j < 2; ++j) {
+    ProjectedImage p;
+    p.resolution_cell = 10;
+    p.resolution = cv::Mat(h / 10, w / 10, CV_32F, cv::Scalar(100));
+    p.cos_angle = cv::Mat(h / 10, w / 10, CV_32F, cv::Scalar(j ? 0.8 : 0.5));
+    p.image = cv::Mat(h, w, CV_8UC3, j ? cv::Scalar(200, 40, 90) : cv::Scalar(20, 160, 250));
+    p.mask = cv::Mat(h, w, CV_8UC1, cv::Scalar(255));
+    c.images.push_back(p);
+  }
+  // 1 sees everything but a hole across a tile corner, a notch from the top and a one-texel gap.
+  cv::Mat& m = c.images[1].mask;
+  cv::circle(m, {128, 64}, 11, cv::Scalar(0), cv::FILLED);
+  m(cv::Rect(200, 0, 5, 40)).setTo(0);
+  m.at<uchar>(120, 40) = 0;
+  cv::Mat blended(h, w, CV_8UC3, cv::Scalar::all(0));
+  BlendTexelSources(c, 0.5, feather, &blended);
+  // Expected: 0 sees everything (its only edge is the raster's border); the weights from the
+  // whole masks' distances, the raster's border counting as unseen.
+  std::vector<cv::Mat> weight(2);
+  for (int j = 0; j < 2; ++j) {
+    cv::Mat padded, distance;
+    cv::copyMakeBorder(c.images[j].mask, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::distanceTransform(padded, distance, cv::DIST_L2, cv::DIST_MASK_5);
+    weight[j] = cv::Mat(h, w, CV_32F, cv::Scalar(0));
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        if (c.images[j].mask.at<uchar>(y, x))
+          weight[j].at<float>(y, x) =
+              c.images[j].cos_angle.at<float>(y / 10, x / 10) *
+              std::min(1.0f, distance.at<float>(y + 1, x + 1) / static_cast<float>(feather));
+  }
+  int mismatches = 0, feathered = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const float w0 = weight[0].at<float>(y, x), w1 = weight[1].at<float>(y, x);
+      if (w1 > 0 && w1 < 0.8f) ++feathered;
+      for (int k = 0; k < 3; ++k) {
+        const float v = (w0 * c.images[0].image.at<cv::Vec3b>(y, x)[k] +
+                         w1 * c.images[1].image.at<cv::Vec3b>(y, x)[k]) /
+                        (w0 + w1);
+        if (blended.at<cv::Vec3b>(y, x)[k] != cv::saturate_cast<uchar>(v)) ++mismatches;
+      }
+    }
+  EXPECT_EQ(mismatches, 0);
+  EXPECT_GT(feathered, 1000);
 }
 
 }  // namespace
