@@ -47,6 +47,14 @@ cv::Mat Box(const cv::Mat& x, int window) {
 StitchGuardResult GuardStitching(const PlaneCandidates& c, int margin, const PlaneTexture& stitched,
                                  const PlaneTexture& overlay, const StitchGuardOptions& o) {
   StitchGuardResult r;
+  // A warp that moved nothing (one selected view, registered where it was) leaves the overlay:
+  // no photo can tell the two apart.
+  if (stitched.image.size() == overlay.image.size() &&
+      cv::norm(stitched.image, overlay.image, cv::NORM_INF) == 0 &&
+      cv::norm(stitched.observed, overlay.observed, cv::NORM_INF) == 0) {
+    r.reason = "the stitched texture is the overlay's, texel for texel";
+    return r;
+  }
   const cv::Rect inner(margin, margin, stitched.image.cols, stitched.image.rows);
   // Only texels both textures took from the same photo: there the two differ by the stitching's
   // warp alone. Where they took different photos, the witnesses left are the views neither
