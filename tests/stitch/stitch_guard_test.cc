@@ -112,17 +112,17 @@ TEST_F(StitchGuardTest, MarginIsCroppedFromTheCandidates) {
 }
 
 TEST_F(StitchGuardTest, AStitchedTextureThatIsTheOverlayIsNotCompared) {
-  const StitchGuardResult r = GuardStitching(c_, 0, Texture(truth_.clone(), 0),
-                                             Texture(truth_, 0), StitchGuardOptions());
+  const StitchGuardResult r =
+      GuardStitching(c_, 0, Texture(truth_.clone(), 0), Texture(truth_, 0), StitchGuardOptions());
   EXPECT_FALSE(r.keep_stitched);
   EXPECT_EQ(r.texels, 0u);
   EXPECT_NE(r.reason.find("texel for texel"), std::string::npos);
   // One texel apart, the two are compared.
   cv::Mat moved = truth_.clone();
   moved.at<cv::Vec3b>(60, 80)[1] ^= 1;
-  EXPECT_GT(GuardStitching(c_, 0, Texture(moved, 0), Texture(truth_, 0), StitchGuardOptions())
-                .texels,
-            10000u);
+  EXPECT_GT(
+      GuardStitching(c_, 0, Texture(moved, 0), Texture(truth_, 0), StitchGuardOptions()).texels,
+      10000u);
 }
 
 }  // namespace

@@ -92,7 +92,6 @@ TEST(TexelSourceTest, BlendIntoTheRasterWithoutItsMarginIsTheCroppedBlend) {
   EXPECT_GT(cv::countNonZero(diff.reshape(1)), 0);
 }
 
-
 // The feather's weights (cos_angle times the distance to the view's edge over the feather, at
 // most 1) are those of one distance transform over the view's whole mask: the blend takes the
 // transform per tile, skipping tiles far from any edge. A mask with holes, notches and edges at
