@@ -4,14 +4,13 @@
 
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <map>
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 #include <optional>
-
-#include "twintex/optimize/illumination.h"
 
 namespace twintex {
 
@@ -133,26 +132,37 @@ SeamBrightness SeamBrightnessStep(const std::vector<cv::Mat>& images,
                                   double sigma) {
   // Both photos' V blurred over their common texels (normalised by the blurred overlap), so that
   // they are compared on the same part of the facade even where the seam runs along the edge
-  // of the overlap; smooth, so computed at 1/f of the resolution (nearest coarse pixel).
+  // of the overlap; smooth, so computed at 1/f of the resolution (f x f block means, nearest
+  // coarse pixel), from block sums taken in one pass: a pair holds coarse buffers only (on
+  // herz-jesu-P8's front, full-resolution V and overlap buffers were 160 MB of the peak).
   const int f = std::max(1, static_cast<int>(sigma / 2));
   const cv::Size small((labels.cols + f - 1) / f, (labels.rows + f - 1) / f);
-  std::vector<cv::Mat> value(images.size());
-  for (size_t i = 0; i < images.size(); ++i) ValueChannel(images[i]).convertTo(value[i], CV_32F);
   // Per pair of images met at a seam: each one's blurred V over their overlap.
   std::map<std::pair<int, int>, std::array<cv::Mat, 2>> blurred;
   auto pair_values = [&](int l, int m) -> const std::array<cv::Mat, 2>& {
     auto [it, added] = blurred.try_emplace({l, m});
     if (added) {
-      cv::Mat w, ww;
-      cv::Mat(masks[l] & masks[m]).convertTo(w, CV_32F, 1.0 / 255);
-      cv::resize(w, ww, small, 0, 0, cv::INTER_AREA);
-      cv::GaussianBlur(ww, ww, cv::Size(0, 0), sigma / f);
-      ww = cv::max(ww, 1e-3);
+      cv::Mat count(small, CV_32F, cv::Scalar(0));
+      std::array<cv::Mat, 2> sum = {cv::Mat(small, CV_32F, cv::Scalar(0)),
+                                    cv::Mat(small, CV_32F, cv::Scalar(0))};
+      for (int r = 0; r < labels.rows; ++r) {
+        const uchar *ml = masks[l].ptr<uchar>(r), *mm = masks[m].ptr<uchar>(r);
+        const cv::Vec3b *il = images[l].ptr<cv::Vec3b>(r), *im = images[m].ptr<cv::Vec3b>(r);
+        float* n = count.ptr<float>(r / f);
+        float *sl = sum[0].ptr<float>(r / f), *sm = sum[1].ptr<float>(r / f);
+        for (int c = 0; c < labels.cols; ++c) {
+          if (!ml[c] || !mm[c]) continue;
+          // V of HSV: the largest channel.
+          n[c / f] += 1;
+          sl[c / f] += std::max({il[c][0], il[c][1], il[c][2]});
+          sm[c / f] += std::max({im[c][0], im[c][1], im[c][2]});
+        }
+      }
+      cv::GaussianBlur(count, count, cv::Size(0, 0), sigma / f);
+      count = cv::max(count, 1e-3 * f * f);
       for (int k = 0; k < 2; ++k) {
-        cv::Mat v;
-        cv::resize(value[k ? m : l].mul(w), v, small, 0, 0, cv::INTER_AREA);
-        cv::GaussianBlur(v, v, cv::Size(0, 0), sigma / f);
-        it->second[k] = v / ww;
+        cv::GaussianBlur(sum[k], sum[k], cv::Size(0, 0), sigma / f);
+        it->second[k] = sum[k] / count;
       }
     }
     return it->second;
