@@ -1,5 +1,7 @@
 #include "twintex/optimize/illumination.h"
 
+#include <tbb/parallel_for.h>
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -16,10 +18,16 @@ std::string IlluminationOptions::Check() const {
 }
 
 cv::Mat ValueChannel(const cv::Mat& bgr) {
-  cv::Mat hsv, ch[3];
-  cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);
-  cv::split(hsv, ch);
-  return ch[2];
+  // HSV's V of an 8-bit image is its largest channel (as cv::cvtColor computes it), without
+  // converting H and S.
+  CV_Assert(bgr.type() == CV_8UC3);
+  cv::Mat v(bgr.size(), CV_8UC1);
+  tbb::parallel_for(0, bgr.rows, [&](int y) {
+    const cv::Vec3b* in = bgr.ptr<cv::Vec3b>(y);
+    uchar* out = v.ptr<uchar>(y);
+    for (int x = 0; x < bgr.cols; ++x) out[x] = std::max({in[x][0], in[x][1], in[x][2]});
+  });
+  return v;
 }
 
 namespace {
@@ -44,15 +52,25 @@ class EarlierValues {
   cv::Mat v_, mask_;
 };
 
-// `image` with its V channel (HSV) replaced by `value` (CV_8UC1).
-cv::Mat WithValue(const cv::Mat& image, const cv::Mat& value) {
-  cv::Mat hsv, ch[3], out;
-  cv::cvtColor(image, hsv, cv::COLOR_BGR2HSV);
-  cv::split(hsv, ch);
-  ch[2] = value;
-  cv::merge(ch, 3, hsv);
-  cv::cvtColor(hsv, out, cv::COLOR_HSV2BGR);
-  return out;
+// `image` with its V channel (HSV) replaced by `value` (CV_8UC1) into `out`, where `mask` is
+// set (everywhere if it is empty); `out` may be `image`. In bands of rows (the conversions are
+// per texel): buffers of a band, not of the plane.
+void WithValue(const cv::Mat& image, const cv::Mat& value, const cv::Mat& mask, cv::Mat* out) {
+  constexpr int kBand = 64;
+  tbb::parallel_for(0, (image.rows + kBand - 1) / kBand, [&](int band) {
+    const cv::Range rows(band * kBand, std::min(image.rows, (band + 1) * kBand));
+    cv::Mat hsv, ch[3], converted;
+    cv::cvtColor(image.rowRange(rows), hsv, cv::COLOR_BGR2HSV);
+    cv::split(hsv, ch);
+    ch[2] = value.rowRange(rows);
+    cv::merge(ch, 3, hsv);
+    cv::cvtColor(hsv, converted, cv::COLOR_HSV2BGR);
+    cv::Mat target = out->rowRange(rows);
+    if (mask.empty())
+      converted.copyTo(target);
+    else
+      converted.copyTo(target, mask.rowRange(rows));
+  });
 }
 
 struct PairSamples {
@@ -166,9 +184,10 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
           while (r < 255 && hr[r] / hr[255] < q) ++r;
           lut.at<uchar>(b) = static_cast<uchar>(r);
         }
-        cv::Mat mapped;
+        cv::Mat mapped, adjusted(images[k].size(), CV_8UC3);
         cv::LUT(v, lut, mapped);
-        images[k] = WithValue(images[k], mapped);
+        WithValue(images[k], mapped, cv::Mat(), &adjusted);
+        images[k] = adjusted;
         rep.histogram[k] = true;
       }
       before.Add(images[k], masks[k]);
@@ -182,18 +201,20 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
     for (int k = 1; k < n; ++k) {
       const cv::Mat overlap = masks[k] & before.mask();
       if (cv::countNonZero(overlap) >= o.min_overlap) {
-        cv::Mat v, before_v;
-        ValueChannel(images[k]).convertTo(v, CV_32F);
-        before.v().convertTo(before_v, CV_32F);
+        const cv::Mat v = ValueChannel(images[k]);
         // The field is smooth: computed at 1/f of the resolution and interpolated back.
         const int f = std::max(1, static_cast<int>(o.local_sigma / 2));
         const cv::Size small((v.cols + f - 1) / f, (v.rows + f - 1) / f);
         const double sigma = o.local_sigma / f;
-        cv::Mat w, vs, bs;
-        overlap.convertTo(w, CV_32F, 1.0 / 255);
-        cv::resize(w, w, small, 0, 0, cv::INTER_AREA);
-        cv::resize(v, vs, small, 0, 0, cv::INTER_AREA);
-        cv::resize(before_v, bs, small, 0, 0, cv::INTER_AREA);
+        // Each full-resolution float buffer lives only until it is reduced.
+        auto reduced = [&](const cv::Mat& m, double scale) {
+          cv::Mat full, out;
+          m.convertTo(full, CV_32F, scale);
+          cv::resize(full, out, small, 0, 0, cv::INTER_AREA);
+          return out;
+        };
+        const cv::Mat w = reduced(overlap, 1.0 / 255), vs = reduced(v, 1),
+                      bs = reduced(before.v(), 1);
         cv::Mat num, den, ww;
         cv::GaussianBlur(bs.mul(w), num, cv::Size(0, 0), sigma);
         cv::GaussianBlur(vs.mul(w), den, cv::Size(0, 0), sigma);
@@ -203,8 +224,14 @@ void AdjustIllumination(std::vector<cv::Mat>* images_io, const std::vector<cv::M
         cv::Mat rw, field, value;
         cv::GaussianBlur(ratio.mul(w), rw, cv::Size(0, 0), sigma);
         cv::resize((rw + kFade) / (ww + kFade), field, v.size(), 0, 0, cv::INTER_LINEAR);
-        cv::Mat(v.mul(field)).convertTo(value, CV_8U);
-        WithValue(images[k], value).copyTo(images[k], masks[k]);
+        value.create(v.size(), CV_8UC1);
+        tbb::parallel_for(0, v.rows, [&](int y) {
+          const uchar* in = v.ptr<uchar>(y);
+          const float* g = field.ptr<float>(y);
+          uchar* out = value.ptr<uchar>(y);
+          for (int x = 0; x < v.cols; ++x) out[x] = cv::saturate_cast<uchar>(float(in[x]) * g[x]);
+        });
+        WithValue(images[k], value, masks[k], &images[k]);
         rep.local[k] = true;
       }
       before.Add(images[k], masks[k]);
