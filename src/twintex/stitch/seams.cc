@@ -12,6 +12,8 @@
 #include <opencv2/imgproc.hpp>
 #include <optional>
 
+#include "twintex/core/local_distance.h"
+
 namespace twintex {
 
 namespace {
@@ -27,9 +29,7 @@ cv::Mat GraphCutSeam(const cv::Mat& composite, const cv::Mat& composite_mask, co
   cv::Mat take = new_only.clone();
   if (cut_cost) *cut_cost = 0;
   if (cv::countNonZero(overlap) == 0 || cv::countNonZero(new_only) == 0 || band <= 0) return take;
-  cv::Mat dist;
-  cv::distanceTransform(new_only == 0, dist, cv::DIST_L2, cv::DIST_MASK_5);
-  cv::Mat free_px = overlap & (dist <= band);
+  const cv::Mat free_px = overlap & WithinDistance(new_only == 0, band, Outside::kNothing);
   const int rows = mask.rows, cols = mask.cols;
   cv::Mat node(rows, cols, CV_32S, cv::Scalar(-1));
   int count = 0;
@@ -202,13 +202,12 @@ cv::Mat PoissonBlendSeams(const std::vector<cv::Mat>& images, const std::vector<
     rep.seam_step_after = rep.seam_step_before;
     return composite;
   }
-  cv::Mat dist;
-  cv::distanceTransform(seam == 0, dist, cv::DIST_L2, cv::DIST_MASK_5);
+  const cv::Mat in_strip = WithinDistance(seam == 0, strip, Outside::kNothing);
   cv::Mat index(rows, cols, CV_32S, cv::Scalar(-1));
   int n = 0;
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < cols; ++c)
-      if (labels.at<int>(r, c) >= 0 && dist.at<float>(r, c) <= strip) index.at<int>(r, c) = n++;
+      if (labels.at<int>(r, c) >= 0 && in_strip.at<uchar>(r, c)) index.at<int>(r, c) = n++;
   rep.unknowns = n;
   // Guidance difference f_p - f_q along (p, q).
   auto value = [&](int img, int r, int c, int ch) {

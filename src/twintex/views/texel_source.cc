@@ -6,6 +6,8 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "twintex/core/local_distance.h"
+
 namespace twintex {
 namespace {
 
@@ -50,32 +52,6 @@ cv::Mat FinestResolution(const PlaneCandidates& c, const std::vector<std::vector
     }
   }
   return finest;
-}
-
-// The distance of each texel of `mask`'s rows [from, to) to the nearest texel it does not set,
-// as cv::distanceTransform (5x5 chamfer) gives it, where that is under `halo`, and `halo` where
-// it is not (beyond the mask counts as not set). The chamfer distance to the nearest unset
-// texel depends only on the unset texels within `halo` of it, so each tile takes its own
-// transform over itself and a `halo` around it, and a tile whose surroundings are all set is
-// skipped: in a view's mask most are, and the whole band's transform cost the overlay most of
-// its time.
-cv::Mat FeatherDistance(const cv::Mat& mask, int from, int to, int halo) {
-  constexpr int kTile = 128;
-  cv::Mat distance(to - from, mask.cols, CV_32F, cv::Scalar(halo));
-  const int h0 = std::max(0, from - halo), h1 = std::min(mask.rows, to + halo);
-  for (int x0 = 0; x0 < mask.cols; x0 += kTile) {
-    const int x1 = std::min(mask.cols, x0 + kTile);
-    const int e0 = std::max(0, x0 - halo), e1 = std::min(mask.cols, x1 + halo);
-    const cv::Rect around(e0, h0, e1 - e0, h1 - h0);
-    const bool inside = h0 == from - halo && h1 == to + halo && e0 == x0 - halo && e1 == x1 + halo;
-    if (inside && cv::countNonZero(mask(around)) == around.area()) continue;
-    cv::Mat padded, tile;
-    cv::copyMakeBorder(mask(around), padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
-    cv::distanceTransform(padded, tile, cv::DIST_L2, cv::DIST_MASK_5);
-    tile(cv::Rect(x0 - e0 + 1, from - h0 + 1, x1 - x0, to - from))
-        .copyTo(distance(cv::Rect(x0, 0, x1 - x0, to - from)));
-  }
-  return distance;
 }
 
 }  // namespace
@@ -129,8 +105,10 @@ void BlendTexelSources(const PlaneCandidates& c, double min_resolution_ratio, do
       const cv::Rect roi = p.Roi();
       const auto [from, to] = RowsOf(p, y0, y1);
       if (from >= to) continue;
+      // Distance to the nearest texel this view does not see (beyond its rect it sees none).
       const cv::Mat distance =
-          halo > 0 ? FeatherDistance(p.mask, from - roi.y, to - roi.y, halo) : cv::Mat();
+          halo > 0 ? DistanceWithin(p.mask, halo, Outside::kZero, {from - roi.y, to - roi.y})
+                   : cv::Mat();
       const int cell = std::max(1, p.resolution_cell);
       const std::vector<int>& col = columns[j];
       for (int y = from; y < to; ++y) {
