@@ -400,15 +400,17 @@ PlaneTexture ComposeStitched(const Plane& plane, const PlaneCandidates& c, const
     cmask |= take;
   }
   clock.Lap("seams");
-  const cv::Mat blended = PoissonBlendSeams(images, masks, labels, strip, &rep->blend);
-  clock.Lap("blend");
-  // Brightness steps across the seams: the photos as warped, after the illumination adjustment,
-  // and after blending.
+  // Brightness steps across the seams: the photos as warped, after the illumination adjustment
+  // (and, in the blend's report, after blending). The photos as warped are let go before the
+  // blend, the largest step of a plane's memory.
   rep->composed = true;
   rep->illumination_enabled = o.illumination.enabled;
   rep->seam_step_unadjusted = SeamStep(raw, labels);
   rep->brightness_unadjusted = SeamBrightnessStep(raw, masks, labels);
   rep->brightness_adjusted = SeamBrightnessStep(images, masks, labels);
+  raw.clear();
+  const cv::Mat blended = PoissonBlendSeams(images, masks, labels, strip, &rep->blend);
+  clock.Lap("blend");
   PlaneTexture t;
   t.plane = plane.id;
   t.raster = c.raster;
