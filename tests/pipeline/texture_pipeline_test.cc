@@ -66,6 +66,8 @@ TEST_F(TexturePipelineTest, APlaneTexturedAloneIsDeterministic) {
   ASSERT_TRUE(first.report.contains("selected"));
   EXPECT_FALSE(first.report["selected"].empty());
   EXPECT_TRUE(first.report.contains("stitch"));
+  // The guard judged the warps before any composition.
+  EXPECT_TRUE(first.report["stitch"].contains("guard_on_warps"));
   EXPECT_GT(first.report["photo_textured_fraction"].get<double>(), 0.9);
   EXPECT_EQ(first.texture.image.cols, first.report["texture_size"][0].get<int>());
   EXPECT_EQ(first.texture.image.rows, first.report["texture_size"][1].get<int>());

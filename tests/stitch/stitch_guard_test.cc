@@ -125,5 +125,48 @@ TEST_F(StitchGuardTest, AStitchedTextureThatIsTheOverlayIsNotCompared) {
       10000u);
 }
 
+// The warped overlay takes each texel from the warped view that gave it, where that view's warp
+// defines it; elsewhere the texel is unobserved; texels of other photos are the overlay's.
+TEST(WarpedOverlayTest, EachTexelFromTheWarpOfTheViewThatGaveIt) {
+  const int margin = 4;
+  PlaneTexture overlay = Texture(cv::Mat(20, 30, CV_8UC3, cv::Scalar::all(10)), 3);
+  overlay.source(cv::Rect(0, 0, 10, 20)).setTo(5);
+  overlay.source(cv::Rect(10, 0, 10, 20)).setTo(7);
+  const cv::Size frame(30 + 2 * margin, 20 + 2 * margin);
+  std::vector<cv::Mat> images = {cv::Mat(frame, CV_8UC3, cv::Scalar::all(50)),
+                                 cv::Mat(frame, CV_8UC3, cv::Scalar::all(90))};
+  std::vector<cv::Mat> masks = {cv::Mat(frame, CV_8UC1, cv::Scalar(255)),
+                                cv::Mat(frame, CV_8UC1, cv::Scalar(255))};
+  // View 7's warp leaves its first column of texels undefined.
+  masks[0].colRange(margin + 10, margin + 11).setTo(0);
+  const PlaneTexture t = WarpedOverlay(overlay, margin, {7, 5}, images, masks);
+  EXPECT_EQ(t.image.at<cv::Vec3b>(5, 2)[0], 90);   // given by 5 (images[1])
+  EXPECT_EQ(t.image.at<cv::Vec3b>(5, 12)[0], 50);  // given by 7 (images[0])
+  EXPECT_EQ(t.image.at<cv::Vec3b>(5, 25)[0], 10);  // given by 3, not selected: the overlay's
+  EXPECT_EQ(cv::countNonZero(t.observed), 20 * 30 - 20);
+  EXPECT_EQ(t.observed.at<uchar>(5, 10), 0);
+  EXPECT_EQ(overlay.image.at<cv::Vec3b>(5, 2)[0], 10);  // the overlay itself is left alone
+}
+
+TEST_F(StitchGuardTest, WarpsThatMoveOffThePhotosAreNotComposed) {
+  // One selected view (candidate 0) gave every texel; its warp moved it 2.5 texels.
+  const PlaneTexture overlay = Texture(truth_, 0);
+  const cv::Mat mask(truth_.size(), CV_8UC1, cv::Scalar(255));
+  const StitchGuardResult off =
+      GuardWarps(c_, 0, overlay, {0}, {Shifted(truth_, 2.5)}, {mask}, StitchGuardOptions());
+  EXPECT_FALSE(off.keep_stitched);
+  EXPECT_GT(off.texels, 10000u);
+  EXPECT_LT(off.stitched, off.overlay - 0.1);
+  EXPECT_NE(off.reason.find("do not agree"), std::string::npos);
+  // Warps that move the overlay onto the photos are composed.
+  const StitchGuardResult on = GuardWarps(c_, 0, Texture(Shifted(truth_, -2.0), 0), {0}, {truth_},
+                                          {mask}, StitchGuardOptions());
+  EXPECT_TRUE(on.keep_stitched);
+  // Within the slack of the overlay, they are composed: the final guard decides.
+  StitchGuardOptions loose;
+  loose.warp_slack = 1.5;
+  EXPECT_TRUE(GuardWarps(c_, 0, overlay, {0}, {Shifted(truth_, 2.5)}, {mask}, loose).keep_stitched);
+}
+
 }  // namespace
 }  // namespace twintex

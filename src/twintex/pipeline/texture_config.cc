@@ -338,6 +338,11 @@ const std::vector<Option>& Options() {
         "stitched kept only when its mean correlation beats the overlay's by this",
         ClosedOpen(0, 1));
     t.Add(
+        "stitch", "guard_warp_slack", [](auto& c) -> auto& { return c.stitch.guard.warp_slack; },
+        "the warped views are composed only when they beat the overlay by guard_min_gain minus "
+        "this",
+        Closed(0, 2));
+    t.Add(
         "registration", "max_shift", [](auto& c) -> auto& { return c.stitch.edges.max_shift; },
         "px searched each way", Above(0));
     t.Add(

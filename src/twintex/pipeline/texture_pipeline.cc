@@ -300,9 +300,24 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
       ProjectOverRaster(&candidates.images[st.candidate], candidates, photos);
     clock.Lap("stitch_projection");
     StitchReport stitch_report;
+    // The guard's verdict on the warped views alone, before the composition: on the planes it
+    // refuses, the composition is most of the stitching's time.
+    std::optional<StitchGuardResult> warps_guard;
+    WarpedViewsCheck check;
+    if (config.stitch.guard.enabled)
+      check = [&](const std::vector<cv::Mat>& images,
+                  const std::vector<cv::Mat>& masks) -> std::optional<std::string> {
+        std::vector<size_t> views;
+        for (const SelectionStep& st : selection.steps) views.push_back(st.candidate);
+        warps_guard = GuardWarps(candidates, candidates.margin, texture, views, images, masks,
+                                 config.stitch.guard);
+        if (warps_guard->keep_stitched) return std::nullopt;
+        return warps_guard->reason;
+      };
     std::optional<PlaneTexture> stitched =
-        StitchPlane(plane, candidates, selection, config.stitch, &stitch_report, debug_dir);
+        StitchPlane(plane, candidates, selection, config.stitch, &stitch_report, debug_dir, check);
     r["stitch"] = stitch_report.ToJson();
+    if (warps_guard) r["stitch"]["guard_on_warps"] = warps_guard->ToJson();
     clock.Lap("stitch");
     if (stitched && config.stitch.guard.enabled) {
       const StitchGuardResult guard =

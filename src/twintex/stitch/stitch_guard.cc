@@ -13,6 +13,7 @@ std::string StitchGuardOptions::Check() const {
   if (window < 3 || window > 63) return "stitch.guard_window must be 3..63";
   if (min_texels < 0) return "stitch.guard_min_texels must be >= 0";
   if (!(min_gain >= 0 && min_gain < 1)) return "stitch.guard_min_gain must be in [0, 1)";
+  if (!(warp_slack >= 0 && warp_slack <= 2)) return "stitch.guard_warp_slack must be in [0, 2]";
   return {};
 }
 
@@ -136,6 +137,36 @@ StitchGuardResult GuardStitching(const PlaneCandidates& c, int margin, const Pla
   r.reason = r.keep_stitched ? "agrees better with the photos that did not give the texels"
                              : "does not agree clearly better than the overlay with the photos "
                                "that did not give the texels";
+  return r;
+}
+
+PlaneTexture WarpedOverlay(const PlaneTexture& overlay, int margin,
+                           const std::vector<size_t>& view_candidates,
+                           const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks) {
+  PlaneTexture t = overlay;
+  t.image = overlay.image.clone();
+  t.observed = overlay.observed.clone();
+  const cv::Rect inner(margin, margin, overlay.image.cols, overlay.image.rows);
+  for (size_t n = 0; n < view_candidates.size() && n < images.size(); ++n) {
+    const cv::Mat gave = overlay.source == static_cast<int>(view_candidates[n]);
+    images[n](inner).copyTo(t.image, gave & masks[n](inner));
+    t.observed.setTo(0, gave & ~masks[n](inner));
+  }
+  return t;
+}
+
+StitchGuardResult GuardWarps(const PlaneCandidates& c, int margin, const PlaneTexture& overlay,
+                             const std::vector<size_t>& view_candidates,
+                             const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks,
+                             const StitchGuardOptions& o) {
+  StitchGuardOptions relaxed = o;
+  relaxed.min_gain = o.min_gain - o.warp_slack;
+  StitchGuardResult r = GuardStitching(
+      c, margin, WarpedOverlay(overlay, margin, view_candidates, images, masks), overlay, relaxed);
+  if (r.texels >= static_cast<size_t>(o.min_texels))
+    r.reason = r.keep_stitched ? "the warped views agree nearly as well or better"
+                               : "the warped views do not agree nearly as well as the overlay "
+                                 "with the photos that did not give the texels";
   return r;
 }
 

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "twintex/core/plane_texture.h"
 #include "twintex/views/projected_image.h"
@@ -25,6 +26,12 @@ struct StitchGuardOptions {
   // the overlay's by at least this much (smaller differences are within the measure's noise
   // across photos; the overlay moves nothing the photos did not put there).
   double min_gain = 0.01;
+  // stitch.guard_warp_slack: before the composition (illumination, seams, blend) the guard
+  // judges the selected views as warped, each on the overlay's texels it gave; stitching goes on
+  // only when they beat the overlay by at least min_gain - warp_slack. The composition moves no
+  // texel, so it changes the correlations little; on the planes the guard refuses it is most of
+  // the stitching's time.
+  double warp_slack = 0.01;
   std::string Check() const;
 };
 
@@ -41,6 +48,22 @@ struct StitchGuardResult {
 // raster, with PlaneTexture::source) against every candidate over the texels that it sees, that
 // both textures observed from the same photo and that it gave to neither, in local windows of
 // texture detail (the candidate's local standard deviation at least 2 grey levels).
+// The overlay (cropped by `margin`) with each texel that selected view n gave it
+// (`view_candidates[n]`, its PlaneTexture::source) taken from `images[n]` where `masks[n]` is
+// set and unobserved where it is not: what the warps alone do to the overlay. `images` and
+// `masks` span the candidates' raster, margin included.
+PlaneTexture WarpedOverlay(const PlaneTexture& overlay, int margin,
+                           const std::vector<size_t>& view_candidates,
+                           const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks);
+
+// Whether the warps are worth composing: GuardStitching of WarpedOverlay against the overlay,
+// kept (keep_stitched) when the warped views beat it by min_gain - warp_slack.
+StitchGuardResult GuardWarps(const PlaneCandidates& candidates, int margin,
+                             const PlaneTexture& overlay,
+                             const std::vector<size_t>& view_candidates,
+                             const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks,
+                             const StitchGuardOptions& options);
+
 StitchGuardResult GuardStitching(const PlaneCandidates& candidates, int margin,
                                  const PlaneTexture& stitched, const PlaneTexture& overlay,
                                  const StitchGuardOptions& options);

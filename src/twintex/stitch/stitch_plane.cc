@@ -440,6 +440,8 @@ const char* ToString(StitchFallback f) {
       return "foldovers";
     case StitchFallback::kWarpEnergy:
       return "warp_energy";
+    case StitchFallback::kWarpsRefused:
+      return "warps_refused";
   }
   return "none";
 }
@@ -538,7 +540,8 @@ nlohmann::json StitchReport::ToJson() const {
 
 std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidates& c,
                                         const Selection& s, const StitchOptions& o,
-                                        StitchReport* report, const fs::path& debug_dir) {
+                                        StitchReport* report, const fs::path& debug_dir,
+                                        const WarpedViewsCheck& check) {
   StitchReport& rep = *report;
   rep = StitchReport();
   const StitchFrame f = MakeStitchFrame(plane, c, o);
@@ -601,6 +604,12 @@ std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidate
       reference_mask |= fresh;
     }
     done.push_back(std::move(st));
+  }
+  if (check) {
+    std::vector<cv::Mat> images, masks;
+    for (const Stitched& st : done) images.push_back(st.image), masks.push_back(st.mask);
+    if (const std::optional<std::string> why = check(images, masks))
+      return fail(StitchFallback::kWarpsRefused, *why);
   }
   return ComposeStitched(plane, c, s, &done, f, o, &rep);
 }

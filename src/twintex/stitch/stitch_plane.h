@@ -5,6 +5,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -52,7 +53,14 @@ struct StitchOptions {
 };
 
 // Why a plane's stitching fell back to the overlay.
-enum class StitchFallback { kNone, kIcpResidual, kIcpRotation, kFoldovers, kWarpEnergy };
+enum class StitchFallback {
+  kNone,
+  kIcpResidual,
+  kIcpRotation,
+  kFoldovers,
+  kWarpEnergy,
+  kWarpsRefused  // the caller's check of the warped views (WarpedViewsCheck)
+};
 const char* ToString(StitchFallback fallback);  // "none", "icp_residual", ...
 
 // What happened to one selected image (report.json: stitch.images[]).
@@ -94,11 +102,18 @@ struct StitchReport {
   nlohmann::json ToJson() const;
 };
 
+// Asked once every selected view is warped, before the composition (illumination, seams,
+// blend): the warped views and where each is defined, in selection order, over the candidates'
+// raster (margin included). A reason stops the stitching (StitchFallback::kWarpsRefused).
+using WarpedViewsCheck = std::function<std::optional<std::string>(
+    const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks)>;
+
 // The stitched texture (margin cropped), or nothing when a check fails (report->fallback says
 // which). Debug pictures go to `debug_dir` when it is not empty.
 std::optional<PlaneTexture> StitchPlane(const Plane& plane, const PlaneCandidates& candidates,
                                         const Selection& selection, const StitchOptions& options,
                                         StitchReport* report,
-                                        const std::filesystem::path& debug_dir = {});
+                                        const std::filesystem::path& debug_dir = {},
+                                        const WarpedViewsCheck& check = {});
 
 }  // namespace twintex
