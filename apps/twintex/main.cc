@@ -3,11 +3,14 @@
 #include <malloc.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <new>
+#include <string>
 
 #include "commands.h"
 #include "twintex/core/error.h"
@@ -28,7 +31,23 @@ void KeepFreedMemory() {
   mallopt(M_ARENA_MAX, 1);
 }
 
+// Transparent huge pages for the heap (glibc's malloc.hugetlb tunable: malloc advises the kernel
+// to back what it maps with 2 MB pages). The tunable is read only at start-up, so it is set in
+// the environment and the process executes itself again, once; a malloc.hugetlb the user set is
+// left as it is (GLIBC_TUNABLES=glibc.malloc.hugetlb=0 turns this off). Page faults on a
+// plane's image-sized buffers were 6-8 % of castle-P19's and herz-jesu-P8's CPU (perf).
+void UseHugePages(char** argv) {
+  const char* set = std::getenv("GLIBC_TUNABLES");
+  const std::string tunables = set ? set : "";
+  if (tunables.find("glibc.malloc.hugetlb") != std::string::npos) return;
+  const std::string value =
+      (tunables.empty() ? "" : tunables + ":") + std::string("glibc.malloc.hugetlb=1");
+  if (setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
+  execv("/proc/self/exe", argv);  // returns only where it failed: go on without
+}
+
 int main(int argc, char** argv) {
+  UseHugePages(argv);
   // Before any thread starts, so that every thread leaves the termination signals to the
   // watcher, which removes temporary output.
   twintex::InstallInterruptHandler();
