@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <numeric>
@@ -34,6 +35,15 @@
 namespace twintex::cli {
 namespace fs = std::filesystem;
 namespace {
+
+// Whether glibc backs this process's heap with transparent huge pages (main.cc sets the
+// tunable): the last glibc.malloc.hugetlb in GLIBC_TUNABLES, and not 0.
+bool HeapHugePages() {
+  const char* set = std::getenv("GLIBC_TUNABLES");
+  const std::string tunables = set ? set : "", key = "glibc.malloc.hugetlb=";
+  const size_t at = tunables.rfind(key);
+  return at != std::string::npos && tunables.compare(at + key.size(), 1, "0") != 0;
+}
 
 std::vector<bool> ExcludedViews(const Scene& scene, const fs::path& file) {
   std::vector<bool> excluded(scene.views.size(), false);
@@ -457,7 +467,8 @@ void RegisterTexture(CLI::App* app) {
                                {"planes_mb", budget.plane_bytes() >> 20},
                                {"planes_peak_admitted_mb", plane_gate.peak_admitted() >> 20},
                                {"textures_read_back", read_back}}},
-                             {"photo_decodes", photo_decodes}};
+                             {"photo_decodes", photo_decodes},
+                             {"heap_huge_pages", HeapHugePages()}};
     report.update(RunSummary(reports, config));
     for (const PoseRefinement& p : poses) report["poses"].push_back(ToJson(p));
     report["planes_reused_from_work"] = reused.load();

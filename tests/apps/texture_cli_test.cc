@@ -76,6 +76,8 @@ TEST_F(TextureCliTest, TexturesTheBuildingWithinTheIssueLimits) {
   defaults["views"].erase("max_plane_memory_mb");
   EXPECT_EQ(settings, defaults);
   EXPECT_EQ(report["up"].size(), 3u);
+  // The process asked glibc for huge pages on its heap (main.cc).
+  EXPECT_TRUE(report["heap_huge_pages"].get<bool>());
   // The GLB reads back textured; eval runs on it.
   const TexturedModel m = ReadGlb(out / "model.glb");
   EXPECT_FALSE(m.atlases.empty());
@@ -90,10 +92,14 @@ TEST_F(TextureCliTest, TexturesTheBuildingWithinTheIssueLimits) {
 
 TEST_F(TextureCliTest, SinglePlaneAndBadInputs) {
   const fs::path scene = *dir_ / "scene";
+  // A malloc.hugetlb the user set is kept: here the heap's pages stay as they are.
+  ASSERT_EQ(setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=0", 1), 0);
   auto r =
       test::RunCli("texture " + scene.string() + " --plane 3 --out " + (*dir_ / "one").string());
+  unsetenv("GLIBC_TUNABLES");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto report = nlohmann::json::parse(test::ReadText(*dir_ / "one" / "report.json"));
+  EXPECT_FALSE(report["heap_huge_pages"].get<bool>());
   ASSERT_EQ(report["planes"].size(), 1u);
   EXPECT_EQ(report["planes"][0]["id"], 3);
   r = test::RunCli("texture " + scene.string() + " --plane 999 --out " + (*dir_ / "bad").string());
