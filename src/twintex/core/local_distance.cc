@@ -47,14 +47,10 @@ void ForEachTile(const cv::Mat& mask, int reach, Outside outside, cv::Range rows
   });
 }
 
-cv::Range Resolved(cv::Range rows, const cv::Mat& mask) {
-  return rows == cv::Range::all() ? cv::Range(0, mask.rows) : rows;
-}
-
 }  // namespace
 
 cv::Mat DistanceWithin(const cv::Mat& mask, int reach, Outside outside, cv::Range rows) {
-  rows = Resolved(rows, mask);
+  if (rows == cv::Range::all()) rows = cv::Range(0, mask.rows);
   cv::Mat out(rows.size(), mask.cols, CV_32F);
   ForEachTile(mask, reach, outside, rows, [&](const cv::Rect& tile, const cv::Mat& distance) {
     cv::Mat target = out(tile - cv::Point(0, rows.start));
@@ -68,7 +64,7 @@ cv::Mat DistanceWithin(const cv::Mat& mask, int reach, Outside outside, cv::Rang
 
 cv::Mat WithinDistance(const cv::Mat& mask, int reach, Outside outside) {
   cv::Mat out(mask.size(), CV_8UC1);
-  ForEachTile(mask, reach, outside, Resolved(cv::Range::all(), mask),
+  ForEachTile(mask, reach, outside, cv::Range(0, mask.rows),
               [&](const cv::Rect& tile, const cv::Mat& distance) {
                 cv::Mat target = out(tile);
                 if (distance.empty())

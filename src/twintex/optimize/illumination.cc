@@ -18,14 +18,13 @@ std::string IlluminationOptions::Check() const {
 }
 
 cv::Mat ValueChannel(const cv::Mat& bgr) {
-  // HSV's V of an 8-bit image is its largest channel (as cv::cvtColor computes it), without
-  // converting H and S.
+  // Without converting H and S.
   CV_Assert(bgr.type() == CV_8UC3);
   cv::Mat v(bgr.size(), CV_8UC1);
   tbb::parallel_for(0, bgr.rows, [&](int y) {
     const cv::Vec3b* in = bgr.ptr<cv::Vec3b>(y);
     uchar* out = v.ptr<uchar>(y);
-    for (int x = 0; x < bgr.cols; ++x) out[x] = std::max({in[x][0], in[x][1], in[x][2]});
+    for (int x = 0; x < bgr.cols; ++x) out[x] = HsvValue(in[x]);
   });
   return v;
 }

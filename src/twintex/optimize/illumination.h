@@ -7,11 +7,15 @@
 // per image for what varies across the plane (view-dependent shading, vignetting).
 #pragma once
 
+#include <algorithm>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
 namespace twintex {
+
+// HSV's V of an 8-bit BGR pixel: its largest channel (as cv::cvtColor computes it).
+inline uchar HsvValue(const cv::Vec3b& bgr) { return std::max({bgr[0], bgr[1], bgr[2]}); }
 
 // The V channel (HSV) of an 8-bit BGR image, CV_8UC1: the brightness §5.3 adjusts.
 cv::Mat ValueChannel(const cv::Mat& bgr);

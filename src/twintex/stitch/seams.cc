@@ -13,6 +13,7 @@
 #include <optional>
 
 #include "twintex/core/local_distance.h"
+#include "twintex/optimize/illumination.h"
 
 namespace twintex {
 
@@ -152,10 +153,9 @@ SeamBrightness SeamBrightnessStep(const std::vector<cv::Mat>& images,
         float *sl = sum[0].ptr<float>(r / f), *sm = sum[1].ptr<float>(r / f);
         for (int c = 0; c < labels.cols; ++c) {
           if (!ml[c] || !mm[c]) continue;
-          // V of HSV: the largest channel.
           n[c / f] += 1;
-          sl[c / f] += std::max({il[c][0], il[c][1], il[c][2]});
-          sm[c / f] += std::max({im[c][0], im[c][1], im[c][2]});
+          sl[c / f] += HsvValue(il[c]);
+          sm[c / f] += HsvValue(im[c]);
         }
       }
       cv::GaussianBlur(count, count, cv::Size(0, 0), sigma / f);

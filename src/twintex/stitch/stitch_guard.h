@@ -48,6 +48,10 @@ struct StitchGuardResult {
 // raster, with PlaneTexture::source) against every candidate over the texels that it sees, that
 // both textures observed from the same photo and that it gave to neither, in local windows of
 // texture detail (the candidate's local standard deviation at least 2 grey levels).
+StitchGuardResult GuardStitching(const PlaneCandidates& candidates, int margin,
+                                 const PlaneTexture& stitched, const PlaneTexture& overlay,
+                                 const StitchGuardOptions& options);
+
 // The overlay (cropped by `margin`) with each texel that selected view n gave it
 // (`view_candidates[n]`, its PlaneTexture::source) taken from `images[n]` where `masks[n]` is
 // set and unobserved where it is not: what the warps alone do to the overlay. `images` and
@@ -63,9 +67,5 @@ StitchGuardResult GuardWarps(const PlaneCandidates& candidates, int margin,
                              const std::vector<size_t>& view_candidates,
                              const std::vector<cv::Mat>& images, const std::vector<cv::Mat>& masks,
                              const StitchGuardOptions& options);
-
-StitchGuardResult GuardStitching(const PlaneCandidates& candidates, int margin,
-                                 const PlaneTexture& stitched, const PlaneTexture& overlay,
-                                 const StitchGuardOptions& options);
 
 }  // namespace twintex
