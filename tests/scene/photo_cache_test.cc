@@ -51,6 +51,41 @@ TEST(PhotoCacheTest, AKnownScheduleKeepsThePhotoNeededNext) {
 
 // A photo's mask comes with it at every reduction; a reduced pixel is usable only where all
 // the pixels it averages are.
+TEST(PhotoCacheTest, AFinishedPlaneLetsGoOfThePhotosNoLaterPlaneNeeds) {
+  test::TempDir tmp;
+  test::WriteSmallBoxScene(tmp / "box", 3);
+  const Scene scene = LoadScene(ResolveSceneFolder(tmp / "box"));
+  PhotoCache photos(scene, size_t(1) << 30);  // room for every photo: only the schedule evicts
+  photos.SetSchedule({{0, 1}, {0, 2}});
+  photos.Started(0);
+  std::weak_ptr<const PhotoCache::Photo> view0 = photos.Get(0, 1), view1 = photos.Get(1, 1);
+  photos.Started(1);
+  std::weak_ptr<const PhotoCache::Photo> view2 = photos.Get(2, 1);
+  photos.Finished(0);
+  EXPECT_TRUE(view1.expired());  // no plane under way or to come asks for view 1
+  EXPECT_FALSE(view0.expired());
+  EXPECT_FALSE(view2.expired());
+  photos.Finished(1);
+  EXPECT_TRUE(view0.expired());
+  EXPECT_TRUE(view2.expired());
+  EXPECT_EQ(photos.decodes(), 3u);
+}
+
+TEST(PhotoCacheTest, ClearDropsEveryPhotoButThoseInUse) {
+  test::TempDir tmp;
+  test::WriteSmallBoxScene(tmp / "box", 3);
+  const Scene scene = LoadScene(ResolveSceneFolder(tmp / "box"));
+  PhotoCache photos(scene, size_t(1) << 30);
+  const std::shared_ptr<const PhotoCache::Photo> held = photos.Get(0, 2);
+  std::weak_ptr<const PhotoCache::Photo> dropped = photos.Get(1, 2);
+  const cv::Mat pixels = held->image.clone();
+  photos.Clear();
+  EXPECT_TRUE(dropped.expired());
+  EXPECT_EQ(cv::norm(held->image, pixels, cv::NORM_INF), 0);  // its user still has it
+  photos.Get(0, 2);
+  EXPECT_EQ(photos.decodes(), 3u);  // decoded again: the cache no longer held it
+}
+
 TEST(PhotoCacheTest, MasksComeWithThePhotoAtItsReduction) {
   test::TempDir tmp;
   test::WriteSmallBoxScene(tmp / "box", 2);

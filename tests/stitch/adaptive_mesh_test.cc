@@ -73,6 +73,19 @@ TEST(AdaptiveMeshTest, ZeroOffsetsMapEveryPixelToItself) {
     }
 }
 
+TEST(AdaptiveMeshTest, ABandOfTheMapIsThoseRowsOfTheWholeMap) {
+  const LineSet lines = {{{20, 40}, {180, 40}}, {{100, 10}, {100, 90}}};
+  AdaptiveMesh mesh = BuildAdaptiveMesh(lines, cv::Size(200, 100));
+  for (size_t v = 0; v < mesh.offsets.size(); ++v)
+    mesh.offsets[v] = Eigen::Vector2d(0.3 * std::sin(0.7 * v), 2.5 * std::cos(1.3 * v));
+  const cv::Mat whole = InverseWarpMap(mesh, cv::Size(200, 100));
+  for (const cv::Range rows : {cv::Range(0, 37), cv::Range(37, 64), cv::Range(64, 100)}) {
+    const cv::Mat band = InverseWarpMap(mesh, cv::Size(200, 100), rows);
+    ASSERT_EQ(band.size(), cv::Size(200, rows.size()));
+    EXPECT_EQ(cv::norm(band, whole.rowRange(rows), cv::NORM_INF), 0) << rows.start;
+  }
+}
+
 TEST(AdaptiveMeshTest, RepairsFoldOvers) {
   // Pulling one line across a neighbouring parallel one would fold the triangles between them.
   const LineSet lines = {{{20, 40}, {180, 40}}, {{20, 46}, {180, 46}}};

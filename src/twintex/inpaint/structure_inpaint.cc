@@ -96,23 +96,39 @@ class OffsetField {
   double coherence_;
 };
 
-// The nearest known pixel of every pixel (for offsets that always exist).
-cv::Mat NearestKnown(const cv::Mat& known) {
-  cv::Mat dist, labels;
-  cv::distanceTransform(known == 0, dist, labels, cv::DIST_L2, cv::DIST_MASK_5,
-                        cv::DIST_LABEL_PIXEL);
-  std::vector<cv::Point> where(static_cast<size_t>(known.total()) + 1, cv::Point(0, 0));
-  for (int y = 0; y < known.rows; ++y)
-    for (int x = 0; x < known.cols; ++x)
-      if (known.at<uchar>(y, x)) where[labels.at<int>(y, x)] = {x, y};
-  cv::Mat out(known.size(), CV_32SC2);
-  for (int y = 0; y < known.rows; ++y)
-    for (int x = 0; x < known.cols; ++x) {
-      const cv::Point q = where[labels.at<int>(y, x)];
-      out.at<cv::Vec2i>(y, x) = cv::Vec2i(q.x, q.y);
+// The nearest known pixel of every pixel (for offsets that always exist), found on first use:
+// a finer level needs it only where no upsampled offset is valid nearby, often nowhere. Held as
+// the distance transform's labels and each label's pixel (12 bytes a pixel at most, not the 24
+// of a labelled transform plus a full field of positions: the largest plane's inpainting).
+class NearestKnown {
+ public:
+  explicit NearestKnown(const cv::Mat& known) : known_(known) {}
+  cv::Point operator()(cv::Point p) {
+    if (labels_.empty()) Find();
+    return where_[labels_.at<int>(p)];
+  }
+
+ private:
+  void Find() {
+    {
+      cv::Mat dist;
+      cv::distanceTransform(known_ == 0, dist, labels_, cv::DIST_L2, cv::DIST_MASK_5,
+                            cv::DIST_LABEL_PIXEL);
     }
-  return out;
-}
+    where_.assign(static_cast<size_t>(cv::countNonZero(known_)) + 1, cv::Point(0, 0));
+    for (int y = 0; y < known_.rows; ++y) {
+      const uchar* k = known_.ptr<uchar>(y);
+      const int* label = labels_.ptr<int>(y);
+      for (int x = 0; x < known_.cols; ++x) {
+        if (!k[x]) continue;
+        if (static_cast<size_t>(label[x]) >= where_.size()) where_.resize(label[x] + 1);
+        where_[label[x]] = {x, y};
+      }
+    }
+  }
+  cv::Mat known_, labels_;
+  std::vector<cv::Point> where_;
+};
 
 // Hole parts: the hole cut by lines along `direction` spaced `period` px apart (MMNI split).
 cv::Mat SplitHole(const cv::Mat& hole, double direction, double period, int* parts) {
@@ -339,7 +355,7 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in,
       if (position[a.first] != position[b.first]) return position[a.first] < position[b.first];
       return dist.at<float>(a.second) < dist.at<float>(b.second);
     });
-    const cv::Mat nearest = NearestKnown(level.known);
+    NearestKnown nearest(level.known);
     OffsetField field(&level, o.patch, 1, o.coherence);
     for (const auto& [part, p] : order) {
       std::vector<cv::Point> trial = candidates;
@@ -350,8 +366,7 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in,
             level.filled.at<uchar>(q) && hole.at<uchar>(q))
           trial.push_back(field.Get(q));
       }
-      const cv::Vec2i nk = nearest.at<cv::Vec2i>(p);
-      cv::Point best(nk[0] - p.x, nk[1] - p.y);
+      cv::Point best = nearest(p) - p;
       double best_cost = field.Cost(p, best, 1e300);
       for (const cv::Point& c : trial) {
         if (!field.ValidSource(p, c)) continue;
@@ -368,7 +383,7 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in,
     if (lev != top) {
       // Upsample the offsets (x2) to the finer level and fill by copying.
       Level fine = MakeLevel(images[lev], knowns[lev], holes[lev]);
-      const cv::Mat nearest = NearestKnown(fine.known);
+      NearestKnown nearest(fine.known);
       OffsetField field(&fine, o.patch, 1, o.coherence);
       for (int y = 0; y < fine.image.rows; ++y)
         for (int x = 0; x < fine.image.cols; ++x) {
@@ -384,8 +399,7 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in,
               for (int i = -1; i <= 1 && !found; ++i)
                 if (field.ValidSource(p, o2 + cv::Point(i, j))) o2 += cv::Point(i, j), found = true;
             if (!found) {
-              const cv::Vec2i nk = nearest.at<cv::Vec2i>(y, x);
-              o2 = cv::Point(nk[0] - x, nk[1] - y);
+              o2 = nearest({x, y}) - cv::Point(x, y);
             }
           }
           field.Set(p, o2);

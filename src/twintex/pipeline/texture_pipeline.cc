@@ -152,6 +152,9 @@ void RefineScenePoses(Scene* scene, PreparedScene* prepared, PhotoCache* photos,
                                 photos, config.stitch.edges, config.poses);
   for (const PoseRefinement& p : prepared->poses)
     if (p.accepted) prepared->refined[p.view_index] = true;
+  // The planes ask for the photos at their own reductions (castle-P19 reused none of the 16
+  // decoded here): held on, these would only add to the plane stage's peak.
+  photos->Clear();
 }
 
 std::vector<size_t> PhotoSharingOrder(const PreparedScene& prepared,

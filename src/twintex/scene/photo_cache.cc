@@ -129,6 +129,24 @@ void PhotoCache::Started(size_t step) {
 void PhotoCache::Finished(size_t step) {
   std::lock_guard<std::mutex> lock(mutex_);
   under_way_.erase(step);
+  if (steps_of_view_.empty()) return;  // no schedule: no photo is known to be done with
+  for (auto it = lru_.begin(); it != lru_.end();) {
+    const auto entry = it++;
+    if (NextUse(entry->first) == SIZE_MAX) Evict(entry);
+  }
+}
+
+void PhotoCache::Clear() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  while (!lru_.empty()) Evict(lru_.begin());
+}
+
+void PhotoCache::Evict(std::list<Key>::iterator entry) {
+  const Key old = *entry;
+  lru_.erase(entry);
+  const Photo& photo = *entries_[old].first;
+  used_ -= photo.image.total() * photo.image.elemSize() + photo.usable.total();
+  entries_.erase(old);
 }
 
 size_t PhotoCache::NextUse(size_t view) const {
@@ -156,11 +174,7 @@ void PhotoCache::EvictBeyondBudget(size_t keep) {
         if (next > latest) victim = it, latest = next;
       }
     }
-    const Key old = *victim;
-    lru_.erase(victim);
-    used_ -= entries_[old].first->image.total() * entries_[old].first->image.elemSize() +
-             entries_[old].first->usable.total();
-    entries_.erase(old);
+    Evict(victim);
   }
 }
 

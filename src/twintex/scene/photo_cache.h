@@ -37,9 +37,13 @@ class PhotoCache {
   // Eviction then keeps the photos the planes under way and the next ones need. Which photos are
   // decoded changes, never their pixels.
   void SetSchedule(const std::vector<std::vector<size_t>>& views_per_step);
-  // The plane at `step` of the schedule has started / finished (thread-safe).
+  // The plane at `step` of the schedule has started / finished (thread-safe). A finished plane
+  // lets go of the photos that no plane under way or still to come asks for.
   void Started(size_t step);
   void Finished(size_t step);
+  // Drops every cached photo (those in use stay alive with their users): pose refinement's
+  // reduction is not the planes', so its photos would only hold memory through the plane stage.
+  void Clear();
   // Thread-safe: a new budget, evicting what lies beyond it (photos in use stay alive with
   // their users).
   void SetBudget(size_t budget_bytes);
@@ -56,6 +60,7 @@ class PhotoCache {
   std::mutex mutex_;
   using Key = std::pair<size_t, int>;
   std::list<Key> lru_;
+  void Evict(std::list<Key>::iterator entry);  // under mutex_
   std::map<Key, std::pair<std::shared_ptr<const Photo>, std::list<Key>::iterator>> entries_;
   std::map<Key, std::shared_future<std::shared_ptr<const Photo>>> decoding_;  // under way
   std::vector<std::vector<size_t>> steps_of_view_;                            // empty: no schedule

@@ -210,8 +210,9 @@ WarpReport SolveWarp(const std::vector<LineMatch>& matches, const WarpOptions& o
   return report;
 }
 
-cv::Mat InverseWarpMap(const AdaptiveMesh& mesh, const cv::Size& output) {
-  cv::Mat map(output, CV_32FC2, cv::Scalar(-1e6f, -1e6f));
+cv::Mat InverseWarpMap(const AdaptiveMesh& mesh, const cv::Size& output, cv::Range rows) {
+  if (rows == cv::Range::all()) rows = cv::Range(0, output.height);
+  cv::Mat map(rows.size(), output.width, CV_32FC2, cv::Scalar(-1e6f, -1e6f));
   for (const auto& t : mesh.triangles) {
     const Eigen::Vector2d p0 = mesh.Deformed(t[0]), p1 = mesh.Deformed(t[1]),
                           p2 = mesh.Deformed(t[2]);
@@ -220,13 +221,14 @@ cv::Mat InverseWarpMap(const AdaptiveMesh& mesh, const cv::Size& output) {
     const int x0 = std::max(0, static_cast<int>(std::floor(std::min({p0.x(), p1.x(), p2.x()}))));
     const int x1 =
         std::min(output.width - 1, static_cast<int>(std::ceil(std::max({p0.x(), p1.x(), p2.x()}))));
-    const int y0 = std::max(0, static_cast<int>(std::floor(std::min({p0.y(), p1.y(), p2.y()}))));
-    const int y1 = std::min(output.height - 1,
-                            static_cast<int>(std::ceil(std::max({p0.y(), p1.y(), p2.y()}))));
+    const int y0 =
+        std::max(rows.start, static_cast<int>(std::floor(std::min({p0.y(), p1.y(), p2.y()}))));
+    const int y1 =
+        std::min(rows.end - 1, static_cast<int>(std::ceil(std::max({p0.y(), p1.y(), p2.y()}))));
     const Eigen::Vector2d q0 = mesh.vertices[t[0]], q1 = mesh.vertices[t[1]],
                           q2 = mesh.vertices[t[2]];
     for (int y = y0; y <= y1; ++y) {
-      auto* out = map.ptr<cv::Vec2f>(y);
+      auto* out = map.ptr<cv::Vec2f>(y - rows.start);
       for (int x = x0; x <= x1; ++x) {
         const Eigen::Vector2d p(x + 0.5, y + 0.5);
         const double l1 = SignedArea(p0, p, p2) / area, l2 = SignedArea(p0, p1, p) / area,

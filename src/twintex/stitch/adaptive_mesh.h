@@ -59,6 +59,9 @@ WarpReport SolveWarp(const std::vector<LineMatch>& matches, const WarpOptions& o
 
 // For every output pixel (CV_32FC2), the continuous position in the mesh's rest frame it comes
 // from (the inverse of the per-triangle affine maps); (-1e6, -1e6) where no triangle covers it.
-cv::Mat InverseWarpMap(const AdaptiveMesh& mesh, const cv::Size& output);
+// `rows`: only those output rows (the map's row 0 is rows.start), so that a large plane is
+// warped band by band.
+cv::Mat InverseWarpMap(const AdaptiveMesh& mesh, const cv::Size& output,
+                       cv::Range rows = cv::Range::all());
 
 }  // namespace twintex

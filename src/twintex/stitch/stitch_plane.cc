@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
 
 #include <cmath>
 #include <limits>
@@ -318,8 +319,6 @@ LineMatching MatchLines(const ImageLines& lines, const Registration& reg, const 
 // The image through the deformed mesh and its rigid motion into the plane raster (Eq. 5).
 Stitched WarpImage(const ProjectedImage& p, const ImageLines& lines, const AdaptiveMesh& mesh,
                    const LoL1& lol1, const Rigid2& T, const cv::Mat& region) {
-  // Pixels: output -> mesh rest frame (registered) -> projection (T^-1), OpenCV index centres.
-  const cv::Mat map = ToProjectionIndices(InverseWarpMap(mesh, region.size()), T);
   double max_offset = 0;
   for (const Eigen::Vector2d& d : mesh.offsets) max_offset = std::max(max_offset, d.norm());
   const double max_shift = T.t.norm() + max_offset;
@@ -331,8 +330,18 @@ Stitched WarpImage(const ProjectedImage& p, const ImageLines& lines, const Adapt
   source_mask &= lines.frame;
   if (!p.occluded.empty()) source_mask &= ~p.occluded;  // views/occluders: not where it is hidden
   Stitched st;
-  cv::remap(p.image, st.image, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-  cv::remap(source_mask, st.mask, map, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_CONSTANT);
+  st.image.create(region.size(), p.image.type());
+  st.mask.create(region.size(), CV_8UC1);
+  // Pixels: output -> mesh rest frame (registered) -> projection (T^-1), OpenCV index centres;
+  // the map band by band (8 bytes a texel: 43 MB for a 5.4 M-texel plane, if whole).
+  constexpr int kBand = 256;
+  tbb::parallel_for(0, (region.rows + kBand - 1) / kBand, [&](int band) {
+    const cv::Range rows(band * kBand, std::min(region.rows, (band + 1) * kBand));
+    const cv::Mat map = ToProjectionIndices(InverseWarpMap(mesh, region.size(), rows), T);
+    cv::Mat image = st.image.rowRange(rows), mask = st.mask.rowRange(rows);
+    cv::remap(p.image, image, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+    cv::remap(source_mask, mask, map, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_CONSTANT);
+  });
   st.mask &= region;
   for (size_t j = 0; j < lol1.lines.size(); ++j) {
     const auto& chain = mesh.line_vertices[j];
