@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
@@ -252,7 +253,8 @@ class Elsed {
   ElsedOptions o_;
   cv::Mat dx_, dy_;
   int w_ = 0, h_ = 0;
-  std::vector<int> grad_, raw_;
+  // |gx| / 4 + |gy| / 4 <= 510: 16 bits (a large plane's projection holds several million).
+  std::vector<int16_t> grad_, raw_;
   std::vector<uint8_t> horizontal_, used_;
   LineSet segments_;
 };

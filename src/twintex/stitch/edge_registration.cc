@@ -33,11 +33,16 @@ double BilinearAt(const cv::Mat& m, double x, double y) {
 
 EdgeGradient ComputeEdgeGradient(const cv::Mat& gray, const cv::Mat& inside) {
   EdgeGradient g;
-  cv::Mat smooth, magnitude;
-  gray.convertTo(smooth, CV_32F);
-  cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), 1.0);
-  cv::Sobel(smooth, g.gx, CV_32F, 1, 0, 3, 1.0 / 8);
-  cv::Sobel(smooth, g.gy, CV_32F, 0, 1, 3, 1.0 / 8);
+  {
+    // Released before the magnitude is made: 12 bytes a pixel at most, not 16 (a large plane's
+    // projection holds several million).
+    cv::Mat smooth;
+    gray.convertTo(smooth, CV_32F);
+    cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), 1.0);
+    cv::Sobel(smooth, g.gx, CV_32F, 1, 0, 3, 1.0 / 8);
+    cv::Sobel(smooth, g.gy, CV_32F, 0, 1, 3, 1.0 / 8);
+  }
+  cv::Mat magnitude;
   cv::magnitude(g.gx, g.gy, magnitude);
   g.mean = std::max(1e-3, inside.empty() ? cv::mean(magnitude)[0] : cv::mean(magnitude, inside)[0]);
   return g;
