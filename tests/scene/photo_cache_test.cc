@@ -49,8 +49,6 @@ TEST(PhotoCacheTest, AKnownScheduleKeepsThePhotoNeededNext) {
   EXPECT_EQ(DecodesForThreePlanes(scene, true), 3u);
 }
 
-// A photo's mask comes with it at every reduction; a reduced pixel is usable only where all
-// the pixels it averages are.
 TEST(PhotoCacheTest, AFinishedPlaneLetsGoOfThePhotosNoLaterPlaneNeeds) {
   test::TempDir tmp;
   test::WriteSmallBoxScene(tmp / "box", 3);
@@ -86,6 +84,8 @@ TEST(PhotoCacheTest, ClearDropsEveryPhotoButThoseInUse) {
   EXPECT_EQ(photos.decodes(), 3u);  // decoded again: the cache no longer held it
 }
 
+// A photo's mask comes with it at every reduction; a reduced pixel is usable only where all
+// the pixels it averages are.
 TEST(PhotoCacheTest, MasksComeWithThePhotoAtItsReduction) {
   test::TempDir tmp;
   test::WriteSmallBoxScene(tmp / "box", 2);

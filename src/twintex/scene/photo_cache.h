@@ -51,16 +51,16 @@ class PhotoCache {
  private:
   // The photo read, reduced and undistorted (no lock held; throws InputError).
   std::shared_ptr<const Photo> Decode(size_t view_index, int reduction) const;
-  void EvictBeyondBudget(size_t keep);  // under mutex_: the `keep` most recent always stay
+  using Key = std::pair<size_t, int>;
+  void Evict(std::list<Key>::iterator entry);  // under mutex_
+  void EvictBeyondBudget(size_t keep);         // under mutex_: the `keep` most recent always stay
   // Under mutex_: the first step at or after the oldest plane under way that asks for `view`
   // (SIZE_MAX: none).
   size_t NextUse(size_t view) const;
   const Scene& scene_;
   size_t budget_, used_ = 0, decodes_ = 0;
   std::mutex mutex_;
-  using Key = std::pair<size_t, int>;
   std::list<Key> lru_;
-  void Evict(std::list<Key>::iterator entry);  // under mutex_
   std::map<Key, std::pair<std::shared_ptr<const Photo>, std::list<Key>::iterator>> entries_;
   std::map<Key, std::shared_future<std::shared_ptr<const Photo>>> decoding_;  // under way
   std::vector<std::vector<size_t>> steps_of_view_;                            // empty: no schedule
