@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <opencv2/imgproc.hpp>
 
 namespace twintex {
@@ -166,6 +168,54 @@ TEST_F(StitchGuardTest, WarpsThatMoveOffThePhotosAreNotComposed) {
   StitchGuardOptions loose;
   loose.warp_slack = 1.5;
   EXPECT_TRUE(GuardWarps(c_, 0, overlay, {0}, {Shifted(truth_, 2.5)}, {mask}, loose).keep_stitched);
+}
+
+// The guard's correlations are the local ZNCC of each texel's window, summed directly: a witness
+// with holes in its view, windows cut by the texture's border and by the holes.
+TEST_F(StitchGuardTest, CorrelationsAreThoseOfEachWindowSummedWhole) {
+  cv::Mat holes(truth_.size(), CV_8UC1);
+  cv::theRNG().state = 5;
+  cv::randu(holes, 0, 100);
+  c_.images[1].mask = holes >= 30;
+  c_.images[1].mask(cv::Rect(20, 30, 40, 25)).setTo(0);
+  const cv::Mat stitched = Shifted(truth_, 1.5);
+  StitchGuardOptions o;
+  o.window = 7;
+  const StitchGuardResult r = GuardStitching(c_, 0, Texture(stitched, 0), Texture(truth_, 0), o);
+  // The same by brute force, in double.
+  cv::Mat lc, ls, lo;
+  cv::cvtColor(c_.images[1].image, lc, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(stitched, ls, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(truth_, lo, cv::COLOR_BGR2GRAY);
+  const cv::Mat& valid = c_.images[1].mask;
+  const int reach = o.window / 2;
+  double sum_s = 0, sum_o = 0;
+  size_t count = 0;
+  for (int y = 0; y < valid.rows; ++y)
+    for (int x = 0; x < valid.cols; ++x) {
+      if (!valid.at<uchar>(y, x)) continue;
+      double n = 0, c = 0, cc = 0, s[2] = {}, ss[2] = {}, sc[2] = {};
+      for (int v = std::max(0, y - reach); v <= std::min(valid.rows - 1, y + reach); ++v)
+        for (int u = std::max(0, x - reach); u <= std::min(valid.cols - 1, x + reach); ++u) {
+          if (!valid.at<uchar>(v, u)) continue;
+          const double a = lc.at<uchar>(v, u);
+          const double t[2] = {double(ls.at<uchar>(v, u)), double(lo.at<uchar>(v, u))};
+          n += 1, c += a, cc += a * a;
+          for (int k = 0; k < 2; ++k) s[k] += t[k], ss[k] += t[k] * t[k], sc[k] += t[k] * a;
+        }
+      const double mc = c / n, vc = cc / n - mc * mc;
+      if (n < 0.5 * o.window * o.window || vc < 4) continue;
+      double ncc[2];
+      for (int k = 0; k < 2; ++k) {
+        const double mt = s[k] / n, vt = ss[k] / n - mt * mt, cov = sc[k] / n - mt * mc;
+        ncc[k] = cov / std::sqrt(std::max(vt, 1e-6) * std::max(vc, 1e-6));
+      }
+      sum_s += ncc[0], sum_o += ncc[1], ++count;
+    }
+  ASSERT_GT(count, 5000u);
+  EXPECT_EQ(r.texels, count);
+  EXPECT_NEAR(r.stitched, sum_s / count, 1e-5);
+  EXPECT_NEAR(r.overlay, sum_o / count, 1e-5);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -164,23 +165,28 @@ void RefineShifts(const cv::Mat& image, const cv::Mat& known, std::vector<cv::Po
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx) {
         const cv::Point s = (*shifts)[k] + cv::Point(dx, dy);
-        double sum = 0;
+        // Integer sums: exact, so the same as summing in double, and faster.
+        int64_t sum = 0;
         int n = 0;
+        const int x0 = std::max(0, -s.x), x1 = std::min(image.cols, image.cols - s.x);
         for (int y = std::max(0, -s.y); y < std::min(image.rows, image.rows - s.y); y += stride) {
           const uchar* ka = known.ptr<uchar>(y);
-          const uchar* kb = known.ptr<uchar>(y + s.y);
+          const uchar* kb = known.ptr<uchar>(y + s.y) + s.x;
           const uchar* a = image.ptr<uchar>(y);
-          const uchar* b = image.ptr<uchar>(y + s.y);
-          for (int x = std::max(0, -s.x); x < std::min(image.cols, image.cols - s.x); x += stride) {
-            if (!ka[x] || !kb[x + s.x]) continue;
-            for (int c = 0; c < 3; ++c) {
-              const double e = double(a[3 * x + c]) - b[3 * (x + s.x) + c];
-              sum += e * e;
-            }
-            ++n;
+          const uchar* b = image.ptr<uchar>(y + s.y) + 3 * s.x;
+          int64_t row_sum = 0;
+          int row_n = 0;
+          for (int x = x0; x < x1; x += stride) {
+            if (!ka[x] || !kb[x]) continue;
+            const int e0 = a[3 * x] - b[3 * x], e1 = a[3 * x + 1] - b[3 * x + 1],
+                      e2 = a[3 * x + 2] - b[3 * x + 2];
+            row_sum += e0 * e0 + e1 * e1 + e2 * e2;
+            ++row_n;
           }
+          sum += row_sum, n += row_n;
         }
-        if (n > 100 && sum / n < best_cost) best_cost = sum / n, best = s;
+        const double mean = double(sum) / n;
+        if (n > 100 && mean < best_cost) best_cost = mean, best = s;
       }
     (*shifts)[k] = best;
   });

@@ -4,6 +4,8 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
@@ -28,19 +30,76 @@ nlohmann::json StitchGuardResult::ToJson() const {
 
 namespace {
 
-cv::Mat Luminance(const cv::Mat& bgr) {
-  cv::Mat g, f;
-  cv::cvtColor(bgr, g, cv::COLOR_BGR2GRAY);
-  g.convertTo(f, CV_32F);
-  return f;
+struct Sums {
+  double stitched = 0, overlay = 0;
+  size_t count = 0;
+};
+
+// Adds (kSign 1) or removes (-1) row y's terms to the window's column sums ([x][q], q: w, w c,
+// w c^2, w s, w s^2, w s c, w o, w o^2, w o c, with c, s, o the witness's, stitched and
+// overlay luminance and w the validity).
+template <int kSign>
+void AddRowTerms(const uchar* v, const uchar* c, const uchar* s, const uchar* o, int cols,
+                 int32_t* column) {
+  for (int x = 0; x < cols; ++x) {
+    const int32_t w = v[x] != 0, a = c[x], b = s[x], d = o[x];
+    const int32_t wa = w * a, wb = w * b, wd = w * d;
+    int32_t* q = column + 9 * x;
+    q[0] += kSign * w, q[1] += kSign * wa, q[2] += kSign * wa * a;
+    q[3] += kSign * wb, q[4] += kSign * wb * b, q[5] += kSign * wb * a;
+    q[6] += kSign * wd, q[7] += kSign * wd * d, q[8] += kSign * wd * a;
+  }
 }
 
-// Masked local means over a window x window box: sum(w x) / sum(w).
-cv::Mat Box(const cv::Mat& x, int window) {
-  cv::Mat out;
-  cv::boxFilter(x, out, CV_32F, cv::Size(window, window), cv::Point(-1, -1), false,
-                cv::BORDER_CONSTANT);
-  return out;
+// Local ZNCC of the two textures' luminance with the witness's, in window x window boxes
+// weighted by `valid` (zero outside the matrices), summed over the texels of rows [y0, y1) that
+// are valid, whose window is at least half valid and where the witness's local variance is at
+// least min_var. The box sums are running sums down and across the band in integers (exact; at
+// most 63^2 * 255^2), so no plane-sized buffer is made and the floats are those of summing each
+// box whole.
+Sums BandCorrelations(const cv::Mat& valid, const cv::Mat& witness, const cv::Mat& stitched,
+                      const cv::Mat& overlay, int y0, int y1, int window, double min_var) {
+  const int reach = window / 2, cols = valid.cols;
+  const int h0 = std::max(0, y0 - reach), h1 = std::min(valid.rows, y1 + reach);
+  const cv::Rect rows(0, h0, cols, h1 - h0);
+  cv::Mat lc, ls, lo;
+  cv::cvtColor(witness(rows), lc, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(stitched(rows), ls, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(overlay(rows), lo, cv::COLOR_BGR2GRAY);
+  constexpr int kQ = 9;
+  std::vector<int32_t> column(static_cast<size_t>(kQ) * cols, 0);
+  auto row_terms = [&](int y, auto add) {
+    add(valid.ptr<uchar>(y), lc.ptr<uchar>(y - h0), ls.ptr<uchar>(y - h0), lo.ptr<uchar>(y - h0),
+        cols, column.data());
+  };
+  for (int y = h0; y < std::min(h1, y0 + reach); ++y) row_terms(y, AddRowTerms<1>);
+  const double full = 0.5 * window * window;
+  Sums sums;
+  for (int y = y0; y < y1; ++y) {
+    if (y + reach < h1) row_terms(y + reach, AddRowTerms<1>);
+    if (y - reach - 1 >= h0) row_terms(y - reach - 1, AddRowTerms<-1>);
+    const uchar* v = valid.ptr<uchar>(y);
+    int32_t box[kQ] = {};
+    auto add_column = [&](int x, int sign) {
+      for (int q = 0; q < kQ; ++q) box[q] += sign * column[kQ * x + q];
+    };
+    for (int x = 0; x < std::min(reach, cols); ++x) add_column(x, 1);
+    for (int x = 0; x < cols; ++x) {
+      if (x + reach < cols) add_column(x + reach, 1);
+      if (x - reach - 1 >= 0) add_column(x - reach - 1, -1);
+      if (!v[x] || box[0] < full) continue;
+      const float inv_n = 1.0f / static_cast<float>(box[0]);
+      auto mean = [&](int q) { return static_cast<float>(box[q]) * inv_n; };
+      const float mc = mean(1), vc = mean(2) - mc * mc;
+      if (vc < min_var) continue;
+      auto ncc = [&](int q) {
+        const float mt = mean(q), vt = mean(q + 1) - mt * mt, cov = mean(q + 2) - mt * mc;
+        return cov / std::sqrt(std::max(vt, 1e-6f) * std::max(vc, 1e-6f));
+      };
+      sums.stitched += ncc(3), sums.overlay += ncc(6), ++sums.count;
+    }
+  }
+  return sums;
 }
 
 }  // namespace
@@ -63,16 +122,10 @@ StitchGuardResult GuardStitching(const PlaneCandidates& c, int margin, const Pla
   cv::Mat both = stitched.observed & overlay.observed & stitched.region;
   if (!stitched.source.empty() && !overlay.source.empty())
     both &= stitched.source == overlay.source;
-  const double min_var = 2.0 * 2.0, full = 0.5 * o.window * o.window;
+  const double min_var = 2.0 * 2.0;
   // Per witness, in bands of rows with the window's reach above and below (the local sums of a
-  // band's rows are those over the whole texture): a dozen float buffers of a band, not of the
-  // plane (herz-jesu-P8's front: 11 MB each), in parallel; summed in band order.
+  // band's rows are those over the whole texture), in parallel; summed in band order.
   constexpr int kBand = 64;
-  const int reach = o.window / 2;
-  struct Sums {
-    double stitched = 0, overlay = 0;
-    size_t count = 0;
-  };
   double sum_s = 0, sum_o = 0;
   for (size_t j = 0; j < c.images.size(); ++j) {
     const ProjectedImage& p = c.images[j];
@@ -89,34 +142,8 @@ StitchGuardResult GuardStitching(const PlaneCandidates& c, int margin, const Pla
     const cv::Mat candidate = p.image(in_p), ts = stitched.image(in_t), to = overlay.image(in_t);
     std::vector<Sums> bands((valid.rows + kBand - 1) / kBand);
     tbb::parallel_for(0, static_cast<int>(bands.size()), [&](int b) {
-      const int y0 = b * kBand, y1 = std::min(valid.rows, y0 + kBand);
-      const int h0 = std::max(0, y0 - reach), h1 = std::min(valid.rows, y1 + reach);
-      const cv::Rect rows(0, h0, valid.cols, h1 - h0);
-      cv::Mat w;
-      valid(rows).convertTo(w, CV_32F, 1.0 / 255);
-      const cv::Mat lc = Luminance(candidate(rows));
-      const cv::Mat n = Box(w, o.window);
-      const cv::Mat inv_n = 1.0 / cv::max(n, 1e-6);
-      auto mean = [&](const cv::Mat& x) { return cv::Mat(Box(w.mul(x), o.window).mul(inv_n)); };
-      const cv::Mat mc = mean(lc), vc = mean(lc.mul(lc)) - mc.mul(mc);
-      auto ncc = [&](const cv::Mat& lt) {
-        const cv::Mat mt = mean(lt);
-        const cv::Mat vt = mean(lt.mul(lt)) - mt.mul(mt);
-        const cv::Mat cov = mean(lt.mul(lc)) - mt.mul(mc);
-        cv::Mat den;
-        cv::sqrt(cv::max(vt, 1e-6).mul(cv::max(vc, 1e-6)), den);
-        return cv::Mat(cov / den);
-      };
-      const cv::Mat ns = ncc(Luminance(ts(rows))), no = ncc(Luminance(to(rows)));
-      Sums& out = bands[b];
-      for (int y = y0 - h0; y < y1 - h0; ++y) {
-        const uchar* v = valid.ptr<uchar>(y + h0);
-        const float *nn = n.ptr<float>(y), *var = vc.ptr<float>(y);
-        const float *a = ns.ptr<float>(y), *d = no.ptr<float>(y);
-        for (int x = 0; x < valid.cols; ++x)
-          if (v[x] && nn[x] >= full && var[x] >= min_var)
-            out.stitched += a[x], out.overlay += d[x], ++out.count;
-      }
+      bands[b] = BandCorrelations(valid, candidate, ts, to, b * kBand,
+                                  std::min(valid.rows, (b + 1) * kBand), o.window, min_var);
     });
     size_t count = 0;
     for (const Sums& band : bands)
