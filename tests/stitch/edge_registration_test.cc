@@ -117,5 +117,23 @@ TEST(EdgeRegistrationTest, TooLittleOfTheBoundaryInsideThePhotoIsNotDetermined) 
   EXPECT_TRUE(r.transform.t.isZero());
 }
 
+// The magnitude over a part of the image is the whole image's there, to the bit: inside, along
+// the image's borders, and across the bands it is made in.
+TEST(EdgeMagnitudeTest, APartIsTheWholeImagesMagnitudeThere) {
+  cv::Mat gray(400, 300, CV_8UC1);
+  cv::theRNG().state = 3;
+  cv::randu(gray, 0, 256);
+  cv::GaussianBlur(gray, gray, cv::Size(0, 0), 1.5);
+  const EdgeGradient whole = ComputeEdgeGradient(gray);
+  cv::Mat magnitude;
+  cv::magnitude(whole.gx, whole.gy, magnitude);
+  for (const cv::Rect& rect : {cv::Rect(0, 0, 300, 400), cv::Rect(17, 9, 201, 350),
+                               cv::Rect(250, 300, 50, 100), cv::Rect(5, 130, 2, 3)}) {
+    const cv::Mat part = EdgeMagnitude(gray, rect);
+    ASSERT_EQ(part.size(), rect.size());
+    EXPECT_EQ(cv::norm(part, magnitude(rect), cv::NORM_INF), 0.0) << rect;
+  }
+}
+
 }  // namespace
 }  // namespace twintex

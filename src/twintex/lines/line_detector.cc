@@ -57,40 +57,41 @@ class Elsed {
     cv::Sobel(smooth, dx_, CV_16S, 1, 0, 3);
     cv::Sobel(smooth, dy_, CV_16S, 0, 1, 3);
     w_ = gray.cols, h_ = gray.rows;
-    grad_.assign(size_t(w_) * h_, 0);
-    raw_.assign(size_t(w_) * h_, 0);
-    horizontal_.assign(size_t(w_) * h_, 0);
     used_.assign(size_t(w_) * h_, 0);
-    // Sobel on 8-bit data reaches 4 x 255 per axis: scale to the paper's 8-bit range.
-    for (int y = 0; y < h_; ++y)
-      for (int x = 0; x < w_; ++x) {
-        const int gx = std::abs(dx_.at<short>(y, x)) / 4, gy = std::abs(dy_.at<short>(y, x)) / 4;
-        const int g = gx + gy;
-        raw_[Idx(x, y)] = g;
-        grad_[Idx(x, y)] = g >= o.gradient_threshold ? g : 0;
-        horizontal_[Idx(x, y)] = gy >= gx;  // a horizontal edge has a vertical gradient
-      }
   }
+
+  // The gradient as ELSED reads it, from the Sobel responses (kept for the validation) rather
+  // than stored beside them: a large plane's projection holds several million pixels. Sobel on
+  // 8-bit data reaches 4 x 255 per axis: scaled to the paper's 8-bit range.
+  int AxisX(size_t i) const { return std::abs(dx_.ptr<short>()[i]) / 4; }
+  int AxisY(size_t i) const { return std::abs(dy_.ptr<short>()[i]) / 4; }
+  int Raw(size_t i) const { return AxisX(i) + AxisY(i); }
+  int Grad(size_t i) const {
+    const int g = Raw(i);
+    return g >= o_.gradient_threshold ? g : 0;
+  }
+  // A horizontal edge has a vertical gradient.
+  bool Horizontal(size_t i) const { return AxisY(i) >= AxisX(i); }
 
   LineSet Run() {
     std::vector<cv::Point> anchors;
     for (int y = 1; y < h_ - 1; y += o_.scan_interval)
       for (int x = 1; x < w_ - 1; x += o_.scan_interval) {
-        const int g = grad_[Idx(x, y)];
+        const int g = Grad(Idx(x, y));
         if (!g) continue;
-        const bool hz = horizontal_[Idx(x, y)];
-        const int g1 = hz ? grad_[Idx(x, y - 1)] : grad_[Idx(x - 1, y)];
-        int g2 = hz ? grad_[Idx(x, y + 1)] : grad_[Idx(x + 1, y)];
+        const bool hz = Horizontal(Idx(x, y));
+        const int g1 = hz ? Grad(Idx(x, y - 1)) : Grad(Idx(x - 1, y));
+        int g2 = hz ? Grad(Idx(x, y + 1)) : Grad(Idx(x + 1, y));
         // A step edge on a pixel boundary gives a two-pixel plateau: its first pixel anchors.
         if (g2 == g) {
           const int x2 = hz ? x : x + 2, y2 = hz ? y + 2 : y;
-          g2 = x2 < w_ && y2 < h_ ? grad_[Idx(x2, y2)] : 0;
+          g2 = x2 < w_ && y2 < h_ ? Grad(Idx(x2, y2)) : 0;
         }
         if (g - g1 >= o_.anchor_threshold && g - g2 >= o_.anchor_threshold)
           anchors.push_back({x, y});
       }
     std::stable_sort(anchors.begin(), anchors.end(), [&](const cv::Point& a, const cv::Point& b) {
-      return grad_[Idx(a.x, a.y)] > grad_[Idx(b.x, b.y)];
+      return Grad(Idx(a.x, a.y)) > Grad(Idx(b.x, b.y));
     });
     for (const cv::Point& a : anchors) {
       if (used_[Idx(a.x, a.y)]) continue;
@@ -117,13 +118,13 @@ class Elsed {
   std::vector<cv::Point> Walk(cv::Point p, bool forward) {
     std::vector<cv::Point> out;
     int sx = 0, sy = 0;  // last step
-    const bool hz0 = horizontal_[Idx(p.x, p.y)];
+    const bool hz0 = Horizontal(Idx(p.x, p.y));
     if (hz0)
       sx = forward ? 1 : -1;
     else
       sy = forward ? 1 : -1;
     for (int guard = 0; guard < w_ * h_; ++guard) {
-      const bool hz = horizontal_[Idx(p.x, p.y)];
+      const bool hz = Horizontal(Idx(p.x, p.y));
       // Candidate neighbours: the three ahead along the walking axis.
       cv::Point cand[3];
       if (hz) {
@@ -137,11 +138,11 @@ class Elsed {
       for (int k = 0; k < 3; ++k) {
         const cv::Point& c = cand[k];
         if (!Inside(c.x, c.y) || used_[Idx(c.x, c.y)]) continue;
-        const int g = grad_[Idx(c.x, c.y)] + (k == 1 ? 1 : 0);  // ties: straight on
+        const int g = Grad(Idx(c.x, c.y)) + (k == 1 ? 1 : 0);  // ties: straight on
         if (g > best_g) best_g = g, best = k;
       }
       cv::Point next;
-      if (best >= 0 && grad_[Idx(cand[best].x, cand[best].y)] > 0) {
+      if (best >= 0 && Grad(Idx(cand[best].x, cand[best].y)) > 0) {
         next = cand[best];
       } else if (!Jump(out, p, &next)) {
         break;
@@ -151,10 +152,10 @@ class Elsed {
       p = next;
       used_[Idx(p.x, p.y)] = 1;
       // The other pixel of a two-pixel-wide ridge is the same edge.
-      const bool hzp = horizontal_[Idx(p.x, p.y)];
+      const bool hzp = Horizontal(Idx(p.x, p.y));
       for (int side : {-1, 1}) {
         const int ax = hzp ? p.x : p.x + side, ay = hzp ? p.y + side : p.y;
-        if (Inside(ax, ay) && raw_[Idx(ax, ay)] == raw_[Idx(p.x, p.y)]) used_[Idx(ax, ay)] = 1;
+        if (Inside(ax, ay) && Raw(Idx(ax, ay)) == Raw(Idx(p.x, p.y))) used_[Idx(ax, ay)] = 1;
       }
       out.push_back(p);
     }
@@ -162,7 +163,7 @@ class Elsed {
   }
 
   int Gradient(int x, int y) const {
-    return Inside(x, y) && !used_[Idx(x, y)] ? grad_[Idx(x, y)] : 0;
+    return Inside(x, y) && !used_[Idx(x, y)] ? Grad(Idx(x, y)) : 0;
   }
 
   // ELSED's jump: continue the chain's direction (from its last 10 pixels) over a gap.
@@ -177,8 +178,8 @@ class Elsed {
       for (int e = -1; e <= 1; ++e) {  // one pixel of slack across the direction
         const int xx = std::abs(ddx) >= std::abs(ddy) ? x : x + e,
                   yy = std::abs(ddx) >= std::abs(ddy) ? y + e : y;
-        if (Inside(xx, yy) && !used_[Idx(xx, yy)] && grad_[Idx(xx, yy)] > 0 &&
-            horizontal_[Idx(xx, yy)] == horizontal_[Idx(p.x, p.y)]) {
+        if (Inside(xx, yy) && !used_[Idx(xx, yy)] && Grad(Idx(xx, yy)) > 0 &&
+            Horizontal(Idx(xx, yy)) == Horizontal(Idx(p.x, p.y))) {
           *next = {xx, yy};
           return true;
         }
@@ -192,10 +193,10 @@ class Elsed {
   // next one starts at the first outlier.
   // Sub-pixel edge position: a parabola through the gradient magnitudes across the edge.
   Eigen::Vector2d Refined(const cv::Point& p) const {
-    const bool hz = horizontal_[Idx(p.x, p.y)];
+    const bool hz = Horizontal(Idx(p.x, p.y));
     const int ax = hz ? 0 : 1, ay = hz ? 1 : 0;
-    const double g0 = raw_[Idx(p.x - ax, p.y - ay)], g1 = raw_[Idx(p.x, p.y)],
-                 g2 = raw_[Idx(p.x + ax, p.y + ay)];
+    const double g0 = Raw(Idx(p.x - ax, p.y - ay)), g1 = Raw(Idx(p.x, p.y)),
+                 g2 = Raw(Idx(p.x + ax, p.y + ay));
     const double off = ParabolaPeakOffset(g0, g1, g2);
     return {p.x + off * ax, p.y + off * ay};
   }
@@ -253,9 +254,7 @@ class Elsed {
   ElsedOptions o_;
   cv::Mat dx_, dy_;
   int w_ = 0, h_ = 0;
-  // |gx| / 4 + |gy| / 4 <= 510: 16 bits (a large plane's projection holds several million).
-  std::vector<int16_t> grad_, raw_;
-  std::vector<uint8_t> horizontal_, used_;
+  std::vector<uint8_t> used_;
   LineSet segments_;
 };
 

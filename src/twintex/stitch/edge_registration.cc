@@ -48,6 +48,30 @@ EdgeGradient ComputeEdgeGradient(const cv::Mat& gray, const cv::Mat& inside) {
   return g;
 }
 
+cv::Mat EdgeMagnitude(const cv::Mat& gray, const cv::Rect& rect) {
+  // The Gaussian's reach on a float image (sigma 1: a 9-tap kernel) plus the Sobel's, plus one:
+  // beyond it a band's own border handling does not reach the rows it keeps.
+  constexpr int kReach = 4 + 1 + 1, kBand = 128;
+  const cv::Rect image(0, 0, gray.cols, gray.rows);
+  CV_Assert((rect & image) == rect);
+  cv::Mat out(rect.size(), CV_32F);
+  tbb::parallel_for(0, (rect.height + kBand - 1) / kBand, [&](int b) {
+    const int y0 = rect.y + b * kBand, y1 = std::min(rect.y + rect.height, y0 + kBand);
+    const cv::Rect part =
+        cv::Rect(rect.x - kReach, y0 - kReach, rect.width + 2 * kReach, y1 - y0 + 2 * kReach) &
+        image;
+    cv::Mat smooth, gx, gy, magnitude;
+    gray(part).convertTo(smooth, CV_32F);
+    cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), 1.0);
+    cv::Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8);
+    cv::Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8);
+    cv::magnitude(gx, gy, magnitude);
+    magnitude(cv::Rect(rect.x - part.x, y0 - part.y, rect.width, y1 - y0))
+        .copyTo(out.rowRange(y0 - rect.y, y1 - rect.y));
+  });
+  return out;
+}
+
 namespace {
 
 constexpr int kSeenDistance = 3;  // px from B_i to a texel where the plane is visible

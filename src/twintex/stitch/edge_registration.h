@@ -56,6 +56,10 @@ struct EdgeGradient {
   double mean = 0;
 };
 EdgeGradient ComputeEdgeGradient(const cv::Mat& gray, const cv::Mat& inside = {});
+// The magnitude of ComputeEdgeGradient(gray) over `rect` of the image alone, the same values,
+// made in bands of rows with the filters' reach around each: 4 bytes a pixel of `rect` instead
+// of 16 of the whole image.
+cv::Mat EdgeMagnitude(const cv::Mat& gray, const cv::Rect& rect);
 // Bilinear lookup in a CV_32F image at OpenCV index coordinates, x in [0, cols - 1), y in
 // [0, rows - 1).
 double BilinearAt(const cv::Mat& image, double x, double y);

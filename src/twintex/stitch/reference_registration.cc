@@ -29,20 +29,16 @@ ReferenceRegistration RegisterToReference(const cv::Mat& gray, const cv::Mat& ma
   overlap = kept;
   out.overlap = cv::countNonZero(overlap);
   if (out.overlap < kReferenceMinOverlap) return out;
-  auto magnitude = [](const cv::Mat& g) {
-    const EdgeGradient e = ComputeEdgeGradient(g);
-    cv::Mat m;
-    cv::magnitude(e.gx, e.gy, m);
-    return m;
-  };
-  const cv::Mat a = magnitude(gray), b = magnitude(reference);
+  // The gradient magnitudes where the match reads them: the template's box in this image, the
+  // search window in the reference.
   const cv::Rect box = cv::boundingRect(overlap);
   const cv::Rect search(box.x - radius, box.y - radius, box.width + 2 * radius,
                         box.height + 2 * radius);
+  const cv::Mat a = EdgeMagnitude(gray, box), b = EdgeMagnitude(reference, search);
   cv::Mat templ_mask;
   overlap(box).convertTo(templ_mask, CV_32F, 1.0 / 255);
   cv::Mat result;
-  cv::matchTemplate(b(search), a(box), result, cv::TM_CCOEFF_NORMED, templ_mask);
+  cv::matchTemplate(b, a, result, cv::TM_CCOEFF_NORMED, templ_mask);
   cv::Point best;
   double value = 0;
   cv::minMaxLoc(result, nullptr, &value, nullptr, &best);
