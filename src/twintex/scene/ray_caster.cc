@@ -82,6 +82,56 @@ RayCastHit RayCaster::Intersect(const Eigen::Vector3f& o, const Eigen::Vector3f&
   return hit;
 }
 
+bool RayCaster::Occluded(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_min,
+                         float t_max) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRay ray;
+  ray.org_x = o.x();
+  ray.org_y = o.y();
+  ray.org_z = o.z();
+  ray.dir_x = d.x();
+  ray.dir_y = d.y();
+  ray.dir_z = d.z();
+  ray.tnear = t_min;
+  ray.tfar = t_max;
+  ray.mask = 0xFFFFFFFF;
+  ray.flags = 0;
+  ray.time = 0;
+  rtcOccluded1(impl_->scene, &context, &ray);
+  return ray.tfar == -std::numeric_limits<float>::infinity();
+}
+
+void RayCaster::Occluded(const Eigen::Vector3f& o, std::span<const Eigen::Vector3f> directions,
+                         float t_min, std::span<const float> t_max,
+                         std::vector<uint8_t>* occluded) const {
+  const size_t n = directions.size();
+  occluded->assign(n, 0);
+  if (n == 0) return;
+  std::vector<RTCRay> rays(n);
+  for (size_t i = 0; i < n; ++i) {
+    RTCRay& ray = rays[i];
+    ray.org_x = o.x();
+    ray.org_y = o.y();
+    ray.org_z = o.z();
+    ray.dir_x = directions[i].x();
+    ray.dir_y = directions[i].y();
+    ray.dir_z = directions[i].z();
+    ray.tnear = t_min;
+    ray.tfar = t_max[i];
+    ray.mask = 0xFFFFFFFF;
+    ray.flags = 0;
+    ray.time = 0;
+    ray.id = static_cast<unsigned>(i);
+  }
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  rtcOccluded1M(impl_->scene, &context, rays.data(), static_cast<unsigned>(n), sizeof(RTCRay));
+  for (size_t i = 0; i < n; ++i)
+    (*occluded)[i] = rays[i].tfar == -std::numeric_limits<float>::infinity();
+}
+
 float RayCaster::FirstHit(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_min,
                           float t_max, int32_t* face) const {
   const RayCastHit hit = Intersect(o, d, t_min, t_max);

@@ -6,6 +6,7 @@
 #include <array>
 #include <limits>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "twintex/core/mesh.h"
@@ -38,6 +39,14 @@ class RayCaster {
   // Distance to the first hit within (t_min, t_max), or +inf; `face` gets the polygon hit.
   float FirstHit(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, float t_min,
                  float t_max, int32_t* face = nullptr) const;
+  // Whether anything is hit within (t_min, t_max): FirstHit(...) < inf, found by Embree's
+  // occlusion query, which stops at the first hit it meets instead of searching for the nearest.
+  bool Occluded(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, float t_min,
+                float t_max) const;
+  // Occluded for rays from one origin: `occluded[i]` for directions[i] within
+  // (t_min, t_max[i]), the rays traced together in Embree's stream mode (coherent rays).
+  void Occluded(const Eigen::Vector3f& origin, std::span<const Eigen::Vector3f> directions,
+                float t_min, std::span<const float> t_max, std::vector<uint8_t>* occluded) const;
   const std::vector<Triangle>& triangles() const { return triangles_; }
 
  private:

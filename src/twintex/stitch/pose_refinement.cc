@@ -127,8 +127,8 @@ std::vector<Run> VisibleRuns(const std::vector<Edge3>& edges, const Camera& came
       if (ok) {
         const Eigen::Vector3d d = X - center;
         const double dist = d.norm();
-        ok = std::isinf(occluders.FirstHit(center.cast<float>(), (d / dist).cast<float>(), 0.f,
-                                           static_cast<float>(dist * (1 - 1e-3))));
+        ok = !occluders.Occluded(center.cast<float>(), (d / dist).cast<float>(), 0.f,
+                                 static_cast<float>(dist * (1 - 1e-3)));
       }
       if (ok) run.push_back(X);
       if ((!ok || k == n) && !run.empty()) {

@@ -392,7 +392,18 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
       vis.wide_grid = cv::Mat(gh, gw, CV_8UC1, cv::Scalar(0));
       vis.resolution = cv::Mat(gh, gw, CV_32F, cv::Scalar(0));
       vis.cos_angle = cv::Mat(gh, gw, CV_32F, cv::Scalar(0));
-      for (int gy = 0; gy < gh; ++gy)
+      // Row by row: the cells the view could see, then one batch of occlusion rays for them
+      // (coherent rays from the camera centre).
+      struct Cell {
+        int gx;
+        double dist, cos_ray;
+      };
+      std::vector<Cell> cells;
+      std::vector<Eigen::Vector3f> directions;
+      std::vector<float> reach;
+      std::vector<uint8_t> occluded;
+      for (int gy = 0; gy < gh; ++gy) {
+        cells.clear(), directions.clear(), reach.clear();
         for (int gx = 0; gx < gw; ++gx) {
           const int c = std::min(gx * cell + cell / 2, R.width - 1),
                     r = std::min(gy * cell + cell / 2, R.height - 1);
@@ -406,15 +417,21 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
           if (cos_ray < cos_grazing || dist > o.max_texel_distance_factor * scene_scale) continue;
           // Occluded when anything is hit before the texel (the plane itself is not reached).
           const double tol = std::max(1e-3 * dist, 1e-4 * scene_scale);
-          if (std::isfinite(occluders.FirstHit(C.cast<float>(), (ray / dist).cast<float>(), 0,
-                                               static_cast<float>(dist - tol))))
-            continue;
+          cells.push_back({gx, dist, cos_ray});
+          directions.push_back((ray / dist).cast<float>());
+          reach.push_back(static_cast<float>(dist - tol));
+        }
+        occluders.Occluded(C.cast<float>(), directions, 0, reach, &occluded);
+        for (size_t i = 0; i < cells.size(); ++i) {
+          if (occluded[i]) continue;
+          const auto [gx, dist, cos_ray] = cells[i];
           vis.wide_grid.at<uchar>(gy, gx) = 255;
           if (cos_ray >= cos_texel) vis.grid.at<uchar>(gy, gx) = 255;
           vis.resolution.at<float>(gy, gx) =
               static_cast<float>(views[k].focal * std::sqrt(cos_ray) / dist);
           vis.cos_angle.at<float>(gy, gx) = static_cast<float>(cos_ray);
         }
+      }
       vis.cells = cv::boundingRect(vis.wide_grid);
     });
     auto candidate_bytes = [&](const cv::Rect& cells) {
