@@ -22,15 +22,6 @@ std::string EdgeRegistrationOptions::Check() const {
   return {};
 }
 
-double BilinearAt(const cv::Mat& m, double x, double y) {
-  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-  const double fx = x - x0, fy = y - y0;
-  const float* r0 = m.ptr<float>(y0);
-  const float* r1 = m.ptr<float>(y0 + 1);
-  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) +
-         fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
-}
-
 EdgeGradient ComputeEdgeGradient(const cv::Mat& gray, const cv::Mat& inside) {
   EdgeGradient g;
   {

@@ -6,6 +6,7 @@
 // interrupted window edges.
 #pragma once
 
+#include <cmath>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -62,7 +63,15 @@ EdgeGradient ComputeEdgeGradient(const cv::Mat& gray, const cv::Mat& inside = {}
 cv::Mat EdgeMagnitude(const cv::Mat& gray, const cv::Rect& rect);
 // Bilinear lookup in a CV_32F image at OpenCV index coordinates, x in [0, cols - 1), y in
 // [0, rows - 1).
-double BilinearAt(const cv::Mat& image, double x, double y);
+// Inline: the registration and the pose refinement read millions of them.
+inline double BilinearAt(const cv::Mat& image, double x, double y) {
+  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+  const double fx = x - x0, fy = y - y0;
+  const float* r0 = image.ptr<float>(y0);
+  const float* r1 = image.ptr<float>(y0 + 1);
+  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) +
+         fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
+}
 
 // `gray`: the projection (8-bit); `inside`: where it holds photo pixels (non-zero); `visible`:
 // where the photo sees the plane itself (samples of B_i need it within a few pixels: elsewhere
