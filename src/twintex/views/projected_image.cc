@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <opencv2/imgproc.hpp>
 
 namespace twintex {
@@ -69,6 +70,20 @@ cv::Rect SampledPart(const cv::Matx33d& M, cv::Size rect, cv::Size photo) {
   return part.empty() ? whole : part;
 }
 
+// An all-255 8-bit image of `size`: a view of one shared image grown to the largest size asked
+// for (every candidate of an unmasked photo warps one; making it afresh each time was a photo-
+// sized allocation, fill and page faults per candidate). Read-only: warps read only the view's
+// own pixels.
+cv::Mat White(cv::Size size) {
+  static std::mutex mutex;
+  static cv::Mat white;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (white.cols < size.width || white.rows < size.height)
+    white = cv::Mat(std::max(white.rows, size.height), std::max(white.cols, size.width), CV_8UC1,
+                    cv::Scalar(255));
+  return white(cv::Rect(cv::Point(0, 0), size));
+}
+
 // Samples the photo over `rect` of the raster as `p` asks (its blur and homography) into
 // `image`, and into `inside` the texels whose bilinear sample lies wholly inside the photo and
 // its mask: warping the usable pixels (a white frame without a mask) the same way (same
@@ -86,7 +101,8 @@ void Warp(const PhotoCache::Photo& photo, const ProjectedImage& p, const cv::Rec
   // the photo the rect samples is blurred, with the kernel's reach around it, copied out first
   // so that the filter sees a whole image (the same pixels as blurring the whole photo): a plane
   // seen small or at a grazing angle samples a corner of it (castle-P19's ground: blurring whole
-  // photos was a third of its candidates' time).
+  // photos was a third of its candidates' time). OpenCV 4.6 blurs a part left in place (its
+  // border read from the photo around it) differently, by up to a grey level.
   cv::Mat source = photo.image, usable = photo.usable;
   if (p.blur_sigma > 0) {
     const cv::Rect part = SampledPart(M, rect.size(), photo.image.size());
@@ -114,7 +130,7 @@ void Warp(const PhotoCache::Photo& photo, const ProjectedImage& p, const cv::Rec
                       cv::BORDER_CONSTANT);
   // A texel whose sample touches a masked pixel is outside (never texture, lines, registration
   // or colour statistics).
-  if (usable.empty()) usable = cv::Mat(source.size(), CV_8UC1, cv::Scalar(255));
+  if (usable.empty()) usable = White(source.size());
   cv::Mat warped;
   cv::warpPerspective(usable, warped, M, rect.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
                       cv::BORDER_CONSTANT);
