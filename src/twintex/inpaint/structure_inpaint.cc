@@ -174,19 +174,15 @@ void RefineShifts(const cv::Mat& image, const cv::Mat& known, std::vector<cv::Po
           const uchar* kb = known.ptr<uchar>(y + s.y) + s.x;
           const uchar* a = image.ptr<uchar>(y);
           const uchar* b = image.ptr<uchar>(y + s.y) + 3 * s.x;
-          int64_t row_sum = 0;
-          int row_n = 0;
           for (int x = x0; x < x1; x += stride) {
             if (!ka[x] || !kb[x]) continue;
             const int e0 = a[3 * x] - b[3 * x], e1 = a[3 * x + 1] - b[3 * x + 1],
                       e2 = a[3 * x + 2] - b[3 * x + 2];
-            row_sum += e0 * e0 + e1 * e1 + e2 * e2;
-            ++row_n;
+            sum += e0 * e0 + e1 * e1 + e2 * e2;
+            ++n;
           }
-          sum += row_sum, n += row_n;
         }
-        const double mean = double(sum) / n;
-        if (n > 100 && mean < best_cost) best_cost = mean, best = s;
+        if (n > 100 && double(sum) / n < best_cost) best_cost = double(sum) / n, best = s;
       }
     (*shifts)[k] = best;
   });

@@ -9,6 +9,31 @@
 
 namespace twintex {
 
+namespace {
+
+// A ray from o along d over (t_min, t_max), every geometry's mask.
+RTCRay MakeRay(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_min, float t_max) {
+  RTCRay ray;
+  ray.org_x = o.x();
+  ray.org_y = o.y();
+  ray.org_z = o.z();
+  ray.dir_x = d.x();
+  ray.dir_y = d.y();
+  ray.dir_z = d.z();
+  ray.tnear = t_min;
+  ray.tfar = t_max;
+  ray.mask = 0xFFFFFFFF;
+  ray.flags = 0;
+  ray.time = 0;
+  ray.id = 0;
+  return ray;
+}
+
+// rtcOccluded sets tfar to -inf when the ray hits something.
+bool Hit(const RTCRay& ray) { return ray.tfar == -std::numeric_limits<float>::infinity(); }
+
+}  // namespace
+
 struct RayCaster::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
@@ -58,17 +83,7 @@ RayCastHit RayCaster::Intersect(const Eigen::Vector3f& o, const Eigen::Vector3f&
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh;
-  rh.ray.org_x = o.x();
-  rh.ray.org_y = o.y();
-  rh.ray.org_z = o.z();
-  rh.ray.dir_x = d.x();
-  rh.ray.dir_y = d.y();
-  rh.ray.dir_z = d.z();
-  rh.ray.tnear = t_min;
-  rh.ray.tfar = t_max;
-  rh.ray.mask = 0xFFFFFFFF;
-  rh.ray.flags = 0;
-  rh.ray.time = 0;
+  rh.ray = MakeRay(o, d, t_min, t_max);
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(impl_->scene, &context, &rh);
@@ -86,20 +101,9 @@ bool RayCaster::Occluded(const Eigen::Vector3f& o, const Eigen::Vector3f& d, flo
                          float t_max) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-  RTCRay ray;
-  ray.org_x = o.x();
-  ray.org_y = o.y();
-  ray.org_z = o.z();
-  ray.dir_x = d.x();
-  ray.dir_y = d.y();
-  ray.dir_z = d.z();
-  ray.tnear = t_min;
-  ray.tfar = t_max;
-  ray.mask = 0xFFFFFFFF;
-  ray.flags = 0;
-  ray.time = 0;
+  RTCRay ray = MakeRay(o, d, t_min, t_max);
   rtcOccluded1(impl_->scene, &context, &ray);
-  return ray.tfar == -std::numeric_limits<float>::infinity();
+  return Hit(ray);
 }
 
 void RayCaster::Occluded(const Eigen::Vector3f& o, std::span<const Eigen::Vector3f> directions,
@@ -110,26 +114,14 @@ void RayCaster::Occluded(const Eigen::Vector3f& o, std::span<const Eigen::Vector
   if (n == 0) return;
   std::vector<RTCRay> rays(n);
   for (size_t i = 0; i < n; ++i) {
-    RTCRay& ray = rays[i];
-    ray.org_x = o.x();
-    ray.org_y = o.y();
-    ray.org_z = o.z();
-    ray.dir_x = directions[i].x();
-    ray.dir_y = directions[i].y();
-    ray.dir_z = directions[i].z();
-    ray.tnear = t_min;
-    ray.tfar = t_max[i];
-    ray.mask = 0xFFFFFFFF;
-    ray.flags = 0;
-    ray.time = 0;
-    ray.id = static_cast<unsigned>(i);
+    rays[i] = MakeRay(o, directions[i], t_min, t_max[i]);
+    rays[i].id = static_cast<unsigned>(i);
   }
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   rtcOccluded1M(impl_->scene, &context, rays.data(), static_cast<unsigned>(n), sizeof(RTCRay));
-  for (size_t i = 0; i < n; ++i)
-    (*occluded)[i] = rays[i].tfar == -std::numeric_limits<float>::infinity();
+  for (size_t i = 0; i < n; ++i) (*occluded)[i] = Hit(rays[i]);
 }
 
 float RayCaster::FirstHit(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_min,

@@ -22,17 +22,24 @@ std::string EdgeRegistrationOptions::Check() const {
   return {};
 }
 
+namespace {
+
+// Gaussian (sigma 1 px), then Sobel / 8. The smoothed image is released before the caller makes
+// the magnitude: 12 bytes a pixel at most, not 16 (a large plane's projection holds several
+// million).
+void SmoothedGradient(const cv::Mat& gray, cv::Mat* gx, cv::Mat* gy) {
+  cv::Mat smooth;
+  gray.convertTo(smooth, CV_32F);
+  cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), 1.0);
+  cv::Sobel(smooth, *gx, CV_32F, 1, 0, 3, 1.0 / 8);
+  cv::Sobel(smooth, *gy, CV_32F, 0, 1, 3, 1.0 / 8);
+}
+
+}  // namespace
+
 EdgeGradient ComputeEdgeGradient(const cv::Mat& gray, const cv::Mat& inside) {
   EdgeGradient g;
-  {
-    // Released before the magnitude is made: 12 bytes a pixel at most, not 16 (a large plane's
-    // projection holds several million).
-    cv::Mat smooth;
-    gray.convertTo(smooth, CV_32F);
-    cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), 1.0);
-    cv::Sobel(smooth, g.gx, CV_32F, 1, 0, 3, 1.0 / 8);
-    cv::Sobel(smooth, g.gy, CV_32F, 0, 1, 3, 1.0 / 8);
-  }
+  SmoothedGradient(gray, &g.gx, &g.gy);
   cv::Mat magnitude;
   cv::magnitude(g.gx, g.gy, magnitude);
   g.mean = std::max(1e-3, inside.empty() ? cv::mean(magnitude)[0] : cv::mean(magnitude, inside)[0]);
@@ -40,8 +47,8 @@ EdgeGradient ComputeEdgeGradient(const cv::Mat& gray, const cv::Mat& inside) {
 }
 
 cv::Mat EdgeMagnitude(const cv::Mat& gray, const cv::Rect& rect) {
-  // The Gaussian's reach on a float image (sigma 1: a 9-tap kernel) plus the Sobel's, plus one:
-  // beyond it a band's own border handling does not reach the rows it keeps.
+  // SmoothedGradient's reach: the Gaussian's on a float image (sigma 1: a 9-tap kernel) plus the
+  // Sobel's, plus one: beyond it a band's own border handling does not reach the rows it keeps.
   constexpr int kReach = 4 + 1 + 1, kBand = 128;
   const cv::Rect image(0, 0, gray.cols, gray.rows);
   CV_Assert((rect & image) == rect);
@@ -51,11 +58,8 @@ cv::Mat EdgeMagnitude(const cv::Mat& gray, const cv::Rect& rect) {
     const cv::Rect part =
         cv::Rect(rect.x - kReach, y0 - kReach, rect.width + 2 * kReach, y1 - y0 + 2 * kReach) &
         image;
-    cv::Mat smooth, gx, gy, magnitude;
-    gray(part).convertTo(smooth, CV_32F);
-    cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), 1.0);
-    cv::Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8);
-    cv::Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8);
+    cv::Mat gx, gy, magnitude;
+    SmoothedGradient(gray(part), &gx, &gy);
     cv::magnitude(gx, gy, magnitude);
     magnitude(cv::Rect(rect.x - part.x, y0 - part.y, rect.width, y1 - y0))
         .copyTo(out.rowRange(y0 - rect.y, y1 - rect.y));

@@ -35,6 +35,8 @@ struct Sums {
   size_t count = 0;
 };
 
+constexpr int kTerms = 9;  // the box sums per texel (AddRowTerms)
+
 // Adds (kSign 1) or removes (-1) row y's terms to the window's column sums ([x][q], q: w, w c,
 // w c^2, w s, w s^2, w s c, w o, w o^2, w o c, with c, s, o the witness's, stitched and
 // overlay luminance and w the validity).
@@ -44,7 +46,7 @@ void AddRowTerms(const uchar* v, const uchar* c, const uchar* s, const uchar* o,
   for (int x = 0; x < cols; ++x) {
     const int32_t w = v[x] != 0, a = c[x], b = s[x], d = o[x];
     const int32_t wa = w * a, wb = w * b, wd = w * d;
-    int32_t* q = column + 9 * x;
+    int32_t* q = column + kTerms * x;
     q[0] += kSign * w, q[1] += kSign * wa, q[2] += kSign * wa * a;
     q[3] += kSign * wb, q[4] += kSign * wb * b, q[5] += kSign * wb * a;
     q[6] += kSign * wd, q[7] += kSign * wd * d, q[8] += kSign * wd * a;
@@ -66,8 +68,7 @@ Sums BandCorrelations(const cv::Mat& valid, const cv::Mat& witness, const cv::Ma
   cv::cvtColor(witness(rows), lc, cv::COLOR_BGR2GRAY);
   cv::cvtColor(stitched(rows), ls, cv::COLOR_BGR2GRAY);
   cv::cvtColor(overlay(rows), lo, cv::COLOR_BGR2GRAY);
-  constexpr int kQ = 9;
-  std::vector<int32_t> column(static_cast<size_t>(kQ) * cols, 0);
+  std::vector<int32_t> column(static_cast<size_t>(kTerms) * cols, 0);
   auto row_terms = [&](int y, auto add) {
     add(valid.ptr<uchar>(y), lc.ptr<uchar>(y - h0), ls.ptr<uchar>(y - h0), lo.ptr<uchar>(y - h0),
         cols, column.data());
@@ -79,9 +80,9 @@ Sums BandCorrelations(const cv::Mat& valid, const cv::Mat& witness, const cv::Ma
     if (y + reach < h1) row_terms(y + reach, AddRowTerms<1>);
     if (y - reach - 1 >= h0) row_terms(y - reach - 1, AddRowTerms<-1>);
     const uchar* v = valid.ptr<uchar>(y);
-    int32_t box[kQ] = {};
+    int32_t box[kTerms] = {};
     auto add_column = [&](int x, int sign) {
-      for (int q = 0; q < kQ; ++q) box[q] += sign * column[kQ * x + q];
+      for (int q = 0; q < kTerms; ++q) box[q] += sign * column[kTerms * x + q];
     };
     for (int x = 0; x < std::min(reach, cols); ++x) add_column(x, 1);
     for (int x = 0; x < cols; ++x) {
