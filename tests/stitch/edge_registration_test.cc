@@ -135,5 +135,41 @@ TEST(EdgeMagnitudeTest, APartIsTheWholeImagesMagnitudeThere) {
   }
 }
 
+// The mean magnitude made a block of rows at a time is the whole image's, to the bit: the
+// registration's score scale must not depend on how the gradient was made.
+TEST(EdgeMagnitudeTest, TheMeanOverAMaskIsTheWholeImagesToTheBit) {
+  cv::Mat gray(1100, 230, CV_8UC1), inside(gray.size(), CV_8UC1, cv::Scalar(0));
+  cv::theRNG().state = 5;
+  cv::randu(gray, 0, 256);
+  cv::circle(inside, cv::Point(100, 600), 420, cv::Scalar(255), cv::FILLED);
+  EXPECT_EQ(MeanEdgeMagnitude(gray, inside), ComputeEdgeGradient(gray, inside).mean);
+  EXPECT_NE(MeanEdgeMagnitude(gray, inside), MeanEdgeMagnitude(gray, cv::Mat()));
+}
+
+// Registering a projection makes its gradient only in windows along B_i; the motion, scores and
+// contrasts are those found on the whole gradient, to the bit, also for motions at the edge of
+// the search (the windows must hold every lookup the search makes).
+TEST(EdgeRegistrationTest, TheGradientAlongTheBoundaryAloneGivesTheWholeGradientsResult) {
+  for (const auto& [angle, shift] : std::vector<std::pair<double, Eigen::Vector2d>>{
+           {0.3, {4, -3}}, {-0.9, {14, 13}}, {1.1, {-15, 2}}}) {
+    const Facade f = MakeFacade(angle, shift);
+    cv::Mat inside(f.gray.size(), CV_8UC1, cv::Scalar(0));
+    inside(cv::Rect(2, 3, 390, 294)).setTo(255);
+    EdgeRegistrationOptions o;
+    o.max_shift = 15;
+    const EdgeRegistration windows = RegisterToBoundaryEdges(f.gray, inside, inside, f.boundary, o);
+    const EdgeRegistration whole =
+        RegisterToBoundaryEdges(ComputeEdgeGradient(f.gray, inside), inside, inside, f.boundary, o);
+    ASSERT_TRUE(whole.determined) << angle;
+    EXPECT_EQ(windows.determined, whole.determined);
+    EXPECT_EQ(windows.samples, whole.samples);
+    EXPECT_EQ(windows.transform.t, whole.transform.t) << angle;
+    EXPECT_EQ(windows.transform.R, whole.transform.R) << angle;
+    EXPECT_EQ(windows.score, whole.score);
+    EXPECT_EQ(windows.score_identity, whole.score_identity);
+    EXPECT_EQ(windows.contrast, whole.contrast);
+  }
+}
+
 }  // namespace
 }  // namespace twintex

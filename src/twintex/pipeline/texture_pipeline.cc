@@ -352,6 +352,10 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
   r["photo_textured_fraction"] =
       cv::countNonZero(texture.observed & texture.region) / region_texels;
   texture.selection_rank = SelectionRank(texture, selection);
+  // The candidates' projections are done with (inpainting reads the texture alone), and on a
+  // large plane they are the largest part of its memory: let them go before inpainting adds its
+  // own. The debug pictures still draw them.
+  if (debug_dir.empty()) std::vector<ProjectedImage>().swap(candidates.images);
   PlaneResult result;
   if (cv::countNonZero(texture.observed) > 0) {
     result.texture = std::move(texture);

@@ -46,25 +46,57 @@ EdgeGradient ComputeEdgeGradient(const cv::Mat& gray, const cv::Mat& inside) {
   return g;
 }
 
-cv::Mat EdgeMagnitude(const cv::Mat& gray, const cv::Rect& rect) {
+namespace {
+
+// Calls take(rows, gx, gy) for each band of `rect`'s rows (in parallel), gx and gy the values of
+// ComputeEdgeGradient(gray) over that band of `rect`, made with the filters' reach around it.
+template <typename Take>
+void ForGradientBands(const cv::Mat& gray, const cv::Rect& rect, const Take& take) {
   // SmoothedGradient's reach: the Gaussian's on a float image (sigma 1: a 9-tap kernel) plus the
   // Sobel's, plus one: beyond it a band's own border handling does not reach the rows it keeps.
   constexpr int kReach = 4 + 1 + 1, kBand = 128;
   const cv::Rect image(0, 0, gray.cols, gray.rows);
   CV_Assert((rect & image) == rect);
-  cv::Mat out(rect.size(), CV_32F);
   tbb::parallel_for(0, (rect.height + kBand - 1) / kBand, [&](int b) {
     const int y0 = rect.y + b * kBand, y1 = std::min(rect.y + rect.height, y0 + kBand);
     const cv::Rect part =
         cv::Rect(rect.x - kReach, y0 - kReach, rect.width + 2 * kReach, y1 - y0 + 2 * kReach) &
         image;
-    cv::Mat gx, gy, magnitude;
+    cv::Mat gx, gy;
     SmoothedGradient(gray(part), &gx, &gy);
+    const cv::Rect kept(rect.x - part.x, y0 - part.y, rect.width, y1 - y0);
+    take(cv::Range(y0 - rect.y, y1 - rect.y), gx(kept), gy(kept));
+  });
+}
+
+}  // namespace
+
+cv::Mat EdgeMagnitude(const cv::Mat& gray, const cv::Rect& rect) {
+  cv::Mat out(rect.size(), CV_32F);
+  ForGradientBands(gray, rect, [&](const cv::Range& rows, const cv::Mat& gx, const cv::Mat& gy) {
+    cv::Mat magnitude = out.rowRange(rows);
     cv::magnitude(gx, gy, magnitude);
-    magnitude(cv::Rect(rect.x - part.x, y0 - part.y, rect.width, y1 - y0))
-        .copyTo(out.rowRange(y0 - rect.y, y1 - rect.y));
   });
   return out;
+}
+
+double MeanEdgeMagnitude(const cv::Mat& gray, const cv::Mat& inside) {
+  // Summed in the image's row order, as cv::mean sums (the same value to the bit), a block of
+  // rows at a time.
+  constexpr int kBlock = 512;
+  double sum = 0;
+  size_t count = 0;
+  for (int y0 = 0; y0 < gray.rows; y0 += kBlock) {
+    const int y1 = std::min(gray.rows, y0 + kBlock);
+    const cv::Mat magnitude = EdgeMagnitude(gray, cv::Rect(0, y0, gray.cols, y1 - y0));
+    for (int y = y0; y < y1; ++y) {
+      const float* m = magnitude.ptr<float>(y - y0);
+      const uchar* in = inside.empty() ? nullptr : inside.ptr<uchar>(y);
+      for (int x = 0; x < gray.cols; ++x)
+        if (!in || in[x]) sum += m[x], ++count;
+    }
+  }
+  return std::max(1e-3, sum * (count ? 1. / count : 0));
 }
 
 namespace {
@@ -74,7 +106,33 @@ constexpr int kSeenDistance = 3;  // px from B_i to a texel where the plane is v
 struct Sample {
   Eigen::Vector2d q, normal;  // on B_i (texel frame), unit normal of its edge
   int edge = 0;               // index into the boundary's edges
+  int window = 0;             // into the gradient's windows that holds its search
 };
+
+// The gradient over a rectangle of the image: the registration reads it only within its search
+// reach of B_i's samples, so a large plane's is made there alone (a few bytes a texel of a band
+// along B_i, not 16 over the whole projection).
+struct GradientWindow {
+  cv::Rect rect;
+  cv::Mat gx, gy;  // CV_32F, rect's size
+};
+
+// The gradient the samples read: the image's size (the bounds every lookup is held to), its
+// windows, the mean magnitude over where the projection holds photo pixels.
+struct SampledGradient {
+  cv::Size size;
+  std::vector<GradientWindow> windows;
+  double mean = 0;
+};
+
+// BilinearAt on a window, at the image's index coordinates.
+inline double WindowBilinearAt(const cv::Mat& m, const cv::Point& origin, double x, double y) {
+  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+  const double fx = x - x0, fy = y - y0;
+  const float* r0 = m.ptr<float>(y0 - origin.y) + (x0 - origin.x);
+  const float* r1 = m.ptr<float>(y0 + 1 - origin.y) + (x0 - origin.x);
+  return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+}
 
 // The motion p = R(φ)(q - c) + c + u of B_i's samples into the projection.
 struct Motion {
@@ -86,9 +144,9 @@ struct Motion {
 // moved outside the image count as no edge.
 class EdgeMeans {
  public:
-  EdgeMeans(const cv::Mat& gx, const cv::Mat& gy, const std::vector<Sample>& samples, int edges,
+  EdgeMeans(const SampledGradient& g, const std::vector<Sample>& samples, int edges,
             const Eigen::Vector2d& c)
-      : gx_(gx), gy_(gy), samples_(samples), c_(c), counts_(edges, 0) {
+      : g_(g), samples_(samples), c_(c), counts_(edges, 0) {
     for (const Sample& s : samples_) ++counts_[s.edge];
   }
   const std::vector<int>& counts() const { return counts_; }
@@ -101,17 +159,20 @@ class EdgeMeans {
       // Continuous coordinates (pixel centres at +0.5) to OpenCV indices.
       const double x = cs * d.x() - sn * d.y() + c_.x() + m.u.x() - 0.5;
       const double y = sn * d.x() + cs * d.y() + c_.y() + m.u.y() - 0.5;
-      if (!(x >= 0 && y >= 0 && x < gx_.cols - 1 && y < gx_.rows - 1)) continue;
+      if (!(x >= 0 && y >= 0 && x < g_.size.width - 1 && y < g_.size.height - 1)) continue;
       const double nx = cs * s.normal.x() - sn * s.normal.y(),
                    ny = sn * s.normal.x() + cs * s.normal.y();
-      sums[s.edge] += std::abs(BilinearAt(gx_, x, y) * nx + BilinearAt(gy_, x, y) * ny);
+      const GradientWindow& w = g_.windows[s.window];
+      const cv::Point o = w.rect.tl();
+      sums[s.edge] +=
+          std::abs(WindowBilinearAt(w.gx, o, x, y) * nx + WindowBilinearAt(w.gy, o, x, y) * ny);
     }
     for (size_t e = 0; e < sums.size(); ++e) sums[e] = counts_[e] ? sums[e] / counts_[e] : 0;
     return sums;
   }
 
  private:
-  const cv::Mat &gx_, &gy_;
+  const SampledGradient& g_;
   const std::vector<Sample>& samples_;
   Eigen::Vector2d c_;
   std::vector<int> counts_;
@@ -144,9 +205,9 @@ struct CoarseTable {
 
 constexpr size_t kCoarseStride = 2;
 
-CoarseTable BuildCoarseTable(const cv::Mat& gx, const cv::Mat& gy,
-                             const std::vector<Sample>& samples, int edges,
-                             const Eigen::Vector2d& c, const EdgeRegistrationOptions& o) {
+CoarseTable BuildCoarseTable(const SampledGradient& g, const std::vector<Sample>& samples,
+                             int edges, const Eigen::Vector2d& c,
+                             const EdgeRegistrationOptions& o) {
   std::vector<int> counts(edges, 0);
   for (size_t i = 0; i < samples.size(); i += kCoarseStride) ++counts[samples[i].edge];
   CoarseTable t;
@@ -182,11 +243,13 @@ CoarseTable BuildCoarseTable(const cv::Mat& gx, const cv::Mat& gy,
     for (size_t i = 0; i < rotated[k].size(); ++i) {
       const Rotated& p = rotated[k][i];
       const int y = p.y + dy;
-      if (y < 0 || y >= gx.rows) continue;
-      const int lo = std::max(-t.r, -p.x), hi = std::min(t.r, gx.cols - 1 - p.x);
-      const float* gxr = gx.ptr<float>(y) + p.x;
-      const float* gyr = gy.ptr<float>(y) + p.x;
-      float* acc = sums.data() + size_t(samples[i * kCoarseStride].edge) * n + t.r;
+      if (y < 0 || y >= g.size.height) continue;
+      const int lo = std::max(-t.r, -p.x), hi = std::min(t.r, g.size.width - 1 - p.x);
+      const Sample& s = samples[i * kCoarseStride];
+      const GradientWindow& w = g.windows[s.window];
+      const float* gxr = w.gx.ptr<float>(y - w.rect.y) + (p.x - w.rect.x);
+      const float* gyr = w.gy.ptr<float>(y - w.rect.y) + (p.x - w.rect.x);
+      float* acc = sums.data() + size_t(s.edge) * n + t.r;
       for (int dx = lo; dx <= hi; ++dx) acc[dx] += std::abs(gxr[dx] * p.nx + gyr[dx] * p.ny);
     }
     for (int dx = -t.r; dx <= t.r; ++dx) {
@@ -273,22 +336,12 @@ EdgeRegistration Search(const std::vector<Sample>& samples, const std::vector<bo
   return out;
 }
 
-}  // namespace
-
-EdgeRegistration RegisterToBoundaryEdges(const cv::Mat& gray, const cv::Mat& inside,
-                                         const cv::Mat& visible,
-                                         const std::vector<BoundaryEdge>& boundary,
-                                         const EdgeRegistrationOptions& o) {
-  return RegisterToBoundaryEdges(ComputeEdgeGradient(gray, inside), inside, visible, boundary, o);
-}
-
-EdgeRegistration RegisterToBoundaryEdges(const EdgeGradient& gradient, const cv::Mat& inside,
-                                         const cv::Mat& visible,
-                                         const std::vector<BoundaryEdge>& boundary,
-                                         const EdgeRegistrationOptions& o) {
+// Samples of B_i whose whole search window lies inside the photo (the frame's own edge is
+// strong), next to texels where the plane itself is visible.
+std::vector<Sample> BoundarySamples(const cv::Mat& inside, const cv::Mat& visible,
+                                    const std::vector<BoundaryEdge>& boundary,
+                                    const EdgeRegistrationOptions& o) {
   const int r = static_cast<int>(std::ceil(o.max_shift));
-  // Samples whose whole search window lies inside the photo (the frame's own edge is strong),
-  // next to texels where the plane itself is visible.
   cv::Mat safe, seen;
   cv::erode(inside, safe,
             cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * (r + 4) + 1, 2 * (r + 4) + 1)));
@@ -311,19 +364,73 @@ EdgeRegistration RegisterToBoundaryEdges(const EdgeGradient& gradient, const cv:
       samples.push_back({q, normal, i});
     }
   }
-  EdgeRegistration out;
-  out.samples = samples.size();
-  if (samples.size() < static_cast<size_t>(o.min_samples)) return out;
+  return samples;
+}
+
+Eigen::Vector2d Centroid(const std::vector<Sample>& samples) {
   Eigen::Vector2d c = Eigen::Vector2d::Zero();
   for (const Sample& s : samples) c += s.q;
-  c /= samples.size();
-  const cv::Mat &gx = gradient.gx, &gy = gradient.gy;
-  const double s0 = gradient.mean;
-  const EdgeMeans means(gx, gy, samples, edges, c);
-  const CoarseTable table = BuildCoarseTable(gx, gy, samples, edges, c, o);
+  return c / static_cast<double>(samples.size());
+}
+
+// The gradient of `gray` where the search reads it: around each run of an edge's samples, as
+// far as a sample moves (every rotation about `c` and shift the search tries, and the bilinear
+// lookup's neighbour). Where those windows would hold more than the image, one window holds it
+// whole. The values are ComputeEdgeGradient's to the bit.
+SampledGradient GradientAroundSamples(const cv::Mat& gray, const cv::Mat& inside,
+                                      const Eigen::Vector2d& c, const EdgeRegistrationOptions& o,
+                                      std::vector<Sample>* samples) {
+  constexpr double kRunLength = 256;  // px of an edge per window
+  const double turn = (o.max_rotation_deg + o.rotation_step_deg) * M_PI / 180;
+  const int r = static_cast<int>(std::ceil(o.max_shift));
+  const cv::Rect image(0, 0, gray.cols, gray.rows);
+  std::vector<cv::Rect> rects;
+  int edge = -1;
+  Eigen::Vector2d start = Eigen::Vector2d::Zero();
+  for (Sample& s : *samples) {
+    if (s.edge != edge || (s.q - start).norm() > kRunLength)
+      rects.emplace_back(), edge = s.edge, start = s.q;
+    // The refinement's shifts reach 2 px past the coarse search's, the lookup 1 px further.
+    const int reach = static_cast<int>(std::ceil((s.q - c).norm() * turn)) + r + 4;
+    const int x = static_cast<int>(std::floor(s.q.x() - 0.5)),
+              y = static_cast<int>(std::floor(s.q.y() - 0.5));
+    const cv::Rect square(x - reach, y - reach, 2 * reach + 2, 2 * reach + 2);
+    rects.back() = rects.back().empty() ? square : rects.back() | square;
+    s.window = static_cast<int>(rects.size()) - 1;
+  }
+  double area = 0;
+  for (cv::Rect& rect : rects) rect &= image, area += rect.area();
+  if (area >= image.area()) {
+    rects = {image};
+    for (Sample& s : *samples) s.window = 0;
+  }
+  SampledGradient g;
+  g.size = gray.size();
+  g.windows.resize(rects.size());
+  tbb::parallel_for(size_t(0), rects.size(), [&](size_t i) {
+    GradientWindow& w = g.windows[i];
+    w.rect = rects[i];
+    w.gx.create(w.rect.size(), CV_32F);
+    w.gy.create(w.rect.size(), CV_32F);
+    ForGradientBands(gray, w.rect,
+                     [&](const cv::Range& rows, const cv::Mat& gx, const cv::Mat& gy) {
+                       gx.copyTo(w.gx.rowRange(rows));
+                       gy.copyTo(w.gy.rowRange(rows));
+                     });
+  });
+  g.mean = MeanEdgeMagnitude(gray, inside);
+  return g;
+}
+
+EdgeRegistration RegisterSamples(const std::vector<Sample>& samples, int edges,
+                                 const Eigen::Vector2d& c, const SampledGradient& g,
+                                 const EdgeRegistrationOptions& o) {
+  const double s0 = g.mean;
+  const EdgeMeans means(g, samples, edges, c);
+  const CoarseTable table = BuildCoarseTable(g, samples, edges, c, o);
   std::vector<bool> active(edges, true);
   Motion first;
-  out = Search(samples, active, means, table, s0, o, c, &first);
+  EdgeRegistration out = Search(samples, active, means, table, s0, o, c, &first);
   if (!out.determined) return out;
   // Edges without contrast where they were placed (a wall meeting a wall of the same colour)
   // cannot fix the motion across them: search again without them (fewer degrees of freedom).
@@ -347,6 +454,36 @@ EdgeRegistration RegisterToBoundaryEdges(const EdgeGradient& gradient, const cv:
     out.single_edge_held = true;
   }
   return out;
+}
+
+}  // namespace
+
+EdgeRegistration RegisterToBoundaryEdges(const cv::Mat& gray, const cv::Mat& inside,
+                                         const cv::Mat& visible,
+                                         const std::vector<BoundaryEdge>& boundary,
+                                         const EdgeRegistrationOptions& o) {
+  std::vector<Sample> samples = BoundarySamples(inside, visible, boundary, o);
+  EdgeRegistration out;
+  out.samples = samples.size();
+  if (samples.size() < static_cast<size_t>(o.min_samples)) return out;
+  const Eigen::Vector2d c = Centroid(samples);
+  const SampledGradient g = GradientAroundSamples(gray, inside, c, o, &samples);
+  return RegisterSamples(samples, static_cast<int>(boundary.size()), c, g, o);
+}
+
+EdgeRegistration RegisterToBoundaryEdges(const EdgeGradient& gradient, const cv::Mat& inside,
+                                         const cv::Mat& visible,
+                                         const std::vector<BoundaryEdge>& boundary,
+                                         const EdgeRegistrationOptions& o) {
+  const std::vector<Sample> samples = BoundarySamples(inside, visible, boundary, o);
+  EdgeRegistration out;
+  out.samples = samples.size();
+  if (samples.size() < static_cast<size_t>(o.min_samples)) return out;
+  const SampledGradient g{
+      gradient.gx.size(),
+      {{cv::Rect(0, 0, gradient.gx.cols, gradient.gx.rows), gradient.gx, gradient.gy}},
+      gradient.mean};
+  return RegisterSamples(samples, static_cast<int>(boundary.size()), Centroid(samples), g, o);
 }
 
 }  // namespace twintex

@@ -61,6 +61,9 @@ EdgeGradient ComputeEdgeGradient(const cv::Mat& gray, const cv::Mat& inside = {}
 // made in bands of rows with the filters' reach around each: 4 bytes a pixel of `rect` instead
 // of 16 of the whole image.
 cv::Mat EdgeMagnitude(const cv::Mat& gray, const cv::Rect& rect);
+// ComputeEdgeGradient(gray, inside).mean, made a block of rows at a time: to the bit where
+// `inside` is given (cv::mean sums a masked image in row order, as this does).
+double MeanEdgeMagnitude(const cv::Mat& gray, const cv::Mat& inside);
 // Bilinear lookup in a CV_32F image at OpenCV index coordinates, x in [0, cols - 1), y in
 // [0, rows - 1).
 // Inline: the registration and the pose refinement read millions of them.
@@ -75,7 +78,8 @@ inline double BilinearAt(const cv::Mat& image, double x, double y) {
 
 // `gray`: the projection (8-bit); `inside`: where it holds photo pixels (non-zero); `visible`:
 // where the photo sees the plane itself (samples of B_i need it within a few pixels: elsewhere
-// the projection shows an occluder).
+// the projection shows an occluder). The gradient is made only where the search reads it (a
+// band along B_i); the result is that of the overload below on ComputeEdgeGradient(gray, inside).
 EdgeRegistration RegisterToBoundaryEdges(const cv::Mat& gray, const cv::Mat& inside,
                                          const cv::Mat& visible,
                                          const std::vector<BoundaryEdge>& boundary,
