@@ -1,6 +1,7 @@
 #include "twintex/views/view_selection.h"
 
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -179,6 +180,39 @@ TEST(ProjectedImageTest, ProjectingLeavesTheCachedPhotosAsTheyWere) {
   for (size_t k = 0; k < first.images.size(); ++k)
     EXPECT_EQ(cv::norm(first.images[k].image, again.images[k].image, cv::NORM_INF), 0)
         << first.images[k].name;
+}
+
+// With room for only some of a plane's photos, the next plane that shares them first projects
+// the views whose photos are still cached: it decodes only the others (asked in the same order
+// both times, the cache evicted each photo just before it was asked for again, and every photo
+// was decoded twice). The projections are the same.
+TEST(ProjectedImageTest, APlaneSharingPhotosTakesTheCachedOnesFirst) {
+  const SynthPlaneScene s(test::SmallPreset("facade", 320, 240, 6), -Eigen::Vector3d::UnitY());
+  ASSERT_TRUE(s.plane);
+  const Scene& scene = s.scene;
+  const RayCaster occluders(*scene.mesh);
+  const double diagonal = scene.mesh->Bounds().Diagonal();
+  PhotoCache everything(scene, size_t(1) << 30);
+  const PlaneCandidates reference =
+      FindCandidates(*s.plane, scene, {}, occluders, diagonal, &everything, ViewOptions());
+  const size_t n = reference.images.size();
+  ASSERT_GE(n, 4u);
+  size_t photo_bytes = 0;
+  for (const ProjectedImage& p : reference.images)
+    photo_bytes = std::max(photo_bytes, size_t(320 / p.reduction) * (240 / p.reduction) * 3);
+  const size_t kept = n / 2;
+  PhotoCache photos(scene, kept * photo_bytes);
+  tbb::task_arena one_thread(1);  // the order of the asks, not a race, decides
+  one_thread.execute([&] {
+    for (int pass = 0; pass < 2; ++pass) {
+      const PlaneCandidates c =
+          FindCandidates(*s.plane, scene, {}, occluders, diagonal, &photos, ViewOptions());
+      ASSERT_EQ(c.images.size(), n);
+      for (size_t k = 0; k < n; ++k)
+        EXPECT_EQ(cv::norm(c.images[k].image, reference.images[k].image, cv::NORM_INF), 0);
+    }
+  });
+  EXPECT_EQ(photos.decodes(), 2 * n - kept);
 }
 
 // Bounded memory: a candidate holds the bounding box of what it sees, not the whole raster; the

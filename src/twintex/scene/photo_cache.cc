@@ -60,6 +60,12 @@ std::shared_ptr<const PhotoCache::Photo> PhotoCache::Decode(size_t view_index,
   return photo;
 }
 
+bool PhotoCache::Holds(size_t view_index, int reduction) {
+  const Key key{view_index, reduction};
+  std::lock_guard<std::mutex> lock(mutex_);
+  return entries_.count(key) || decoding_.count(key);
+}
+
 std::shared_ptr<const PhotoCache::Photo> PhotoCache::Get(size_t view_index, int reduction) {
   const Key key{view_index, reduction};
   std::promise<std::shared_ptr<const Photo>> decoded;

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -552,79 +553,100 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
   const double region_texels = std::max(1, cv::countNonZero(out.region));
   std::vector<ProjectedImage> images(views.size());
   std::vector<bool> keep(views.size(), false);
+  // Decode at the reduction that keeps at least one photo pixel per texel along the viewing
+  // direction (where the footprint is longest).
+  std::vector<int> reductions(views.size());
+  for (size_t k = 0; k < views.size(); ++k) {
+    const double cos_centre = std::max(views[k].cos_angle, 0.1);
+    const double pixels_per_texel = texel * views[k].focal * cos_centre / views[k].distance;
+    int reduction = 1;
+    while (reduction < 8 && pixels_per_texel / (2 * reduction) >= 1.0) reduction *= 2;
+    reductions[k] = reduction;
+  }
+  // The views whose photos the cache holds first, the others after, taken strictly in that
+  // order. Planes sharing photos ask for them in the same index order: with a cache smaller
+  // than a plane's photos, each plane evicted what the next wanted first (the cache's classic
+  // loop), and nearly every photo was decoded again for every plane. The projections do not
+  // depend on the order.
+  std::vector<size_t> order;
+  for (int pass = 0; pass < 2; ++pass)
+    for (size_t k = 0; k < views.size(); ++k)
+      if (photos->Holds(views[k].index, reductions[k]) == (pass == 0)) order.push_back(k);
+  auto project_view = [&](size_t k) {
+    const View& v = scene.views[views[k].index];
+    const Eigen::Vector3d C = v.Center();
+    const cv::Mat grid = seen[k].grid, wide_grid = seen[k].wide_grid;
+    const cv::Mat resolution = seen[k].resolution, cos_angle = seen[k].cos_angle;
+    seen[k] = Visibility();
+    auto to_texels = [&](const cv::Mat& g) {
+      cv::Mat m;
+      cv::resize(g, m, cv::Size(gw * cell, gh * cell), 0, 0, cv::INTER_NEAREST);
+      return cv::Mat(m(cv::Rect(0, 0, R.width, R.height)) & out.region);
+    };
+    cv::Mat wide = to_texels(wide_grid);
+    const double fraction = cv::countNonZero(wide) / region_texels;
+    if (fraction < std::max(o.min_visible_fraction, 1e-9)) {
+      spdlog::debug("plane {}: {} sees {:.4f} of it, below views.min_visible_fraction", plane.id,
+                    v.name, fraction);
+      return;
+    }
+    // What the candidate keeps: the bounding box of what it sees, grown by kRoiPadding texels
+    // (the erosion and Sobel of view selection's G, the occluders' cell grid read no further).
+    constexpr int kRoiPadding = 4;
+    cv::Rect roi = cv::boundingRect(wide);
+    roi = cv::Rect(roi.x - kRoiPadding, roi.y - kRoiPadding, roi.width + 2 * kRoiPadding,
+                   roi.height + 2 * kRoiPadding) &
+          cv::Rect(0, 0, R.width, R.height);
+    cv::Mat mask = to_texels(grid)(roi).clone();
+    wide = wide(roi).clone();
+    const double cos_centre = std::max(views[k].cos_angle, 0.1);
+    const double pixels_per_texel = texel * views[k].focal * cos_centre / views[k].distance;
+    const int reduction = reductions[k];
+    const auto photo = photos->Get(views[k].index, reduction);
+    // Homography from continuous texel coordinates to continuous photo pixels (Eq.: x ~ K [R|t]
+    // X).
+    Eigen::Matrix3d A;
+    A.col(0) = v.R * (texel * R.u);
+    A.col(1) = v.R * (-texel * R.v);
+    A.col(2) = v.R * R.corner + v.t;
+    const Eigen::Matrix3d H = photo->camera.CalibrationMatrix() * A;
+    Eigen::Matrix3d shift_in = Eigen::Matrix3d::Identity(), shift_out = Eigen::Matrix3d::Identity();
+    shift_in(0, 2) = shift_in(1, 2) = 0.5;     // OpenCV texel index -> continuous
+    shift_out(0, 2) = shift_out(1, 2) = -0.5;  // continuous pixel -> OpenCV index
+    const Eigen::Matrix3d M = shift_out * H * shift_in;
+    ProjectedImage& p = images[k];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) p.texel_to_pixel(i, j) = M(i, j);
+    p.reduction = reduction;
+    // Area-correct minification: blur by the remaining scale across the viewing direction
+    // (where a texel spans the most pixels) before sampling; along it an oblique photo is
+    // magnified. Blurring by the along scale left oblique photos aliased across, and aliasing
+    // raises G (§4), so view selection favoured oblique photos.
+    const double remaining = pixels_per_texel / cos_centre / reduction;
+    p.blur_sigma = remaining > 1.2 ? 0.5 * std::sqrt(remaining * remaining - 1) : 0.0;
+    cv::Mat inside;
+    Warp(*photo, p, roi, &p.image, &inside);
+    mask &= inside;
+    wide &= inside;
+    p.view_index = views[k].index;
+    p.name = v.name;
+    p.offset = roi.tl();
+    p.mask = mask;
+    p.grazing = wide;
+    p.resolution = resolution;
+    p.cos_angle = cos_angle;
+    p.resolution_cell = cell;
+    p.visible_fraction = fraction;
+    p.direction = (views[k].looked_at - C).normalized();
+    p.gsd = views[k].gsd;
+    keep[k] = true;
+  };
   auto project_views = [&] {
-    tbb::parallel_for(size_t(0), views.size(), [&](size_t k) {
-      const View& v = scene.views[views[k].index];
-      const Eigen::Vector3d C = v.Center();
-      const cv::Mat grid = seen[k].grid, wide_grid = seen[k].wide_grid;
-      const cv::Mat resolution = seen[k].resolution, cos_angle = seen[k].cos_angle;
-      seen[k] = Visibility();
-      auto to_texels = [&](const cv::Mat& g) {
-        cv::Mat m;
-        cv::resize(g, m, cv::Size(gw * cell, gh * cell), 0, 0, cv::INTER_NEAREST);
-        return cv::Mat(m(cv::Rect(0, 0, R.width, R.height)) & out.region);
-      };
-      cv::Mat wide = to_texels(wide_grid);
-      const double fraction = cv::countNonZero(wide) / region_texels;
-      if (fraction < std::max(o.min_visible_fraction, 1e-9)) {
-        spdlog::debug("plane {}: {} sees {:.4f} of it, below views.min_visible_fraction", plane.id,
-                      v.name, fraction);
-        return;
-      }
-      // What the candidate keeps: the bounding box of what it sees, grown by kRoiPadding texels
-      // (the erosion and Sobel of view selection's G, the occluders' cell grid read no further).
-      constexpr int kRoiPadding = 4;
-      cv::Rect roi = cv::boundingRect(wide);
-      roi = cv::Rect(roi.x - kRoiPadding, roi.y - kRoiPadding, roi.width + 2 * kRoiPadding,
-                     roi.height + 2 * kRoiPadding) &
-            cv::Rect(0, 0, R.width, R.height);
-      cv::Mat mask = to_texels(grid)(roi).clone();
-      wide = wide(roi).clone();
-      // Decode at the reduction that keeps at least one photo pixel per texel along the viewing
-      // direction (where the footprint is longest).
-      const double cos_centre = std::max(views[k].cos_angle, 0.1);
-      const double pixels_per_texel = texel * views[k].focal * cos_centre / views[k].distance;
-      int reduction = 1;
-      while (reduction < 8 && pixels_per_texel / (2 * reduction) >= 1.0) reduction *= 2;
-      const auto photo = photos->Get(views[k].index, reduction);
-      // Homography from continuous texel coordinates to continuous photo pixels (Eq.: x ~ K [R|t]
-      // X).
-      Eigen::Matrix3d A;
-      A.col(0) = v.R * (texel * R.u);
-      A.col(1) = v.R * (-texel * R.v);
-      A.col(2) = v.R * R.corner + v.t;
-      const Eigen::Matrix3d H = photo->camera.CalibrationMatrix() * A;
-      Eigen::Matrix3d shift_in = Eigen::Matrix3d::Identity(),
-                      shift_out = Eigen::Matrix3d::Identity();
-      shift_in(0, 2) = shift_in(1, 2) = 0.5;     // OpenCV texel index -> continuous
-      shift_out(0, 2) = shift_out(1, 2) = -0.5;  // continuous pixel -> OpenCV index
-      const Eigen::Matrix3d M = shift_out * H * shift_in;
-      ProjectedImage& p = images[k];
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) p.texel_to_pixel(i, j) = M(i, j);
-      p.reduction = reduction;
-      // Area-correct minification: blur by the remaining scale across the viewing direction
-      // (where a texel spans the most pixels) before sampling; along it an oblique photo is
-      // magnified. Blurring by the along scale left oblique photos aliased across, and aliasing
-      // raises G (§4), so view selection favoured oblique photos.
-      const double remaining = pixels_per_texel / cos_centre / reduction;
-      p.blur_sigma = remaining > 1.2 ? 0.5 * std::sqrt(remaining * remaining - 1) : 0.0;
-      cv::Mat inside;
-      Warp(*photo, p, roi, &p.image, &inside);
-      mask &= inside;
-      wide &= inside;
-      p.view_index = views[k].index;
-      p.name = v.name;
-      p.offset = roi.tl();
-      p.mask = mask;
-      p.grazing = wide;
-      p.resolution = resolution;
-      p.cos_angle = cos_angle;
-      p.resolution_cell = cell;
-      p.visible_fraction = fraction;
-      p.direction = (views[k].looked_at - C).normalized();
-      p.gsd = views[k].gsd;
-      keep[k] = true;
+    std::atomic<size_t> next{0};
+    const int workers =
+        std::min<int>(static_cast<int>(order.size()), tbb::this_task_arena::max_concurrency());
+    tbb::parallel_for(0, workers, [&](int) {
+      for (size_t i; (i = next.fetch_add(1)) < order.size();) project_view(order[i]);
     });
   };
   // The plane holds its admission from here on: its thread, waiting for the projections, must
