@@ -49,6 +49,27 @@ TEST(PhotoCacheTest, AKnownScheduleKeepsThePhotoNeededNext) {
   EXPECT_EQ(DecodesForThreePlanes(scene, true), 3u);
 }
 
+// A plane under way asks for each photo once (again only to re-project a selected view): a
+// photo it has had goes before one a later plane still needs, though both are the planes'
+// under way.
+TEST(PhotoCacheTest, APhotoThePlaneUnderWayHasHadGoesBeforeOneALaterPlaneNeeds) {
+  test::TempDir tmp;
+  test::WriteSmallBoxScene(tmp / "box", 3);
+  const Scene scene = LoadScene(ResolveSceneFolder(tmp / "box"));
+  PhotoCache photos(scene, 2 * 64 * 48 * 3 + 1);  // room for two photos
+  photos.SetSchedule({{0, 1}, {2}, {0}});
+  photos.Started(0);
+  photos.Get(0, 1), photos.Get(1, 1);  // plane 0 goes on (stitching) with both had
+  photos.Started(1);
+  photos.Get(2, 1);  // view 1 goes: plane 2 asks for view 0
+  photos.Finished(0);
+  photos.Finished(1);
+  photos.Started(2);
+  photos.Get(0, 1);
+  photos.Finished(2);
+  EXPECT_EQ(photos.decodes(), 3u);
+}
+
 TEST(PhotoCacheTest, AFinishedPlaneLetsGoOfThePhotosNoLaterPlaneNeeds) {
   test::TempDir tmp;
   test::WriteSmallBoxScene(tmp / "box", 3);

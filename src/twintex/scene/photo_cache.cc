@@ -71,6 +71,7 @@ std::shared_ptr<const PhotoCache::Photo> PhotoCache::Get(size_t view_index, int 
   std::promise<std::shared_ptr<const Photo>> decoded;
   {
     std::unique_lock<std::mutex> lock(mutex_);
+    MarkTaken(view_index);
     auto it = entries_.find(key);
     if (it != entries_.end()) {
       lru_.splice(lru_.begin(), lru_, it->second.second);
@@ -123,6 +124,7 @@ void PhotoCache::SetSchedule(const std::vector<std::vector<size_t>>& views_per_s
     for (size_t v : views_per_step[step])
       if (v < steps_of_view_.size()) steps_of_view_[v].push_back(step);  // ascending
   under_way_.clear();
+  taken_.clear();
   next_start_ = 0;
 }
 
@@ -135,6 +137,7 @@ void PhotoCache::Started(size_t step) {
 void PhotoCache::Finished(size_t step) {
   std::lock_guard<std::mutex> lock(mutex_);
   under_way_.erase(step);
+  taken_.erase(taken_.lower_bound({step, 0}), taken_.lower_bound({step + 1, 0}));
   if (steps_of_view_.empty()) return;  // no schedule: no photo is known to be done with
   for (auto it = lru_.begin(); it != lru_.end();) {
     const auto entry = it++;
@@ -160,9 +163,22 @@ size_t PhotoCache::NextUse(size_t view) const {
   if (view >= steps_of_view_.size()) return SIZE_MAX;
   const std::vector<size_t>& steps = steps_of_view_[view];
   auto it = std::lower_bound(steps.begin(), steps.end(), from);
-  // A step before `next_start_` that is not under way is done: it asks for nothing more.
-  while (it != steps.end() && *it < next_start_ && !under_way_.count(*it)) ++it;
-  return it == steps.end() ? SIZE_MAX : *it;
+  // A step before `next_start_` that is not under way is done: it asks for nothing more. One
+  // under way that has had the photo asks for it again only to re-project a selected view.
+  bool taken = false;
+  for (; it != steps.end() && *it < next_start_; ++it) {
+    if (!under_way_.count(*it)) continue;
+    if (!taken_.count({*it, view})) break;
+    taken = true;
+  }
+  if (it != steps.end()) return *it;
+  return taken ? kTakenOnly : SIZE_MAX;
+}
+
+void PhotoCache::MarkTaken(size_t view) {
+  if (view >= steps_of_view_.size()) return;
+  for (size_t step : steps_of_view_[view])
+    if (under_way_.count(step) && taken_.insert({step, view}).second) return;
 }
 
 void PhotoCache::EvictBeyondBudget(size_t keep) {

@@ -4,6 +4,7 @@
 // recently used.
 #pragma once
 
+#include <cstdint>
 #include <future>
 #include <list>
 #include <map>
@@ -58,8 +59,12 @@ class PhotoCache {
   void Evict(std::list<Key>::iterator entry);  // under mutex_
   void EvictBeyondBudget(size_t keep);         // under mutex_: the `keep` most recent always stay
   // Under mutex_: the first step at or after the oldest plane under way that asks for `view`
-  // (SIZE_MAX: none).
+  // and has not had it yet; kTakenOnly: only planes under way that have had it (they may ask
+  // again, to re-project a selected view); SIZE_MAX: none.
+  static constexpr size_t kTakenOnly = SIZE_MAX - 1;
   size_t NextUse(size_t view) const;
+  // Under mutex_: the oldest plane under way that asks for `view` and has not had it yet has now.
+  void MarkTaken(size_t view);
   const Scene& scene_;
   size_t budget_, used_ = 0, decodes_ = 0;
   std::mutex mutex_;
@@ -68,6 +73,7 @@ class PhotoCache {
   std::map<Key, std::shared_future<std::shared_ptr<const Photo>>> decoding_;  // under way
   std::vector<std::vector<size_t>> steps_of_view_;                            // empty: no schedule
   std::set<size_t> under_way_;
+  std::set<std::pair<size_t, size_t>> taken_;  // (step under way, view) it has had
   size_t next_start_ = 0;
 };
 
