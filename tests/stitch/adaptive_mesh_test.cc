@@ -86,6 +86,43 @@ TEST(AdaptiveMeshTest, ABandOfTheMapIsThoseRowsOfTheWholeMap) {
   }
 }
 
+// The map written row by row between the triangle's edges is the one every texel of the
+// triangle's bounding box tested gives, to the bit, on a mesh of long thin triangles (many
+// lines, nearly parallel, some nearly along the rows).
+TEST(AdaptiveMeshTest, TheMapIsThatOfTestingEveryTexelOfEachTrianglesBox) {
+  LineSet lines;
+  for (int i = 0; i < 12; ++i)
+    lines.push_back({{3.0 + 7 * i, 2.0 + 0.37 * i}, {250.0 - 3 * i, 9.0 + 8.1 * i + 0.01 * i * i}});
+  for (int i = 0; i < 5; ++i) lines.push_back({{20.0 + 45 * i, 1.0}, {24.0 + 44 * i, 118.5}});
+  lines.push_back({{0.5, 60.5}, {255.5, 60.5}});  // exactly along a row of texel centres
+  const cv::Size size(256, 120);
+  AdaptiveMesh mesh = BuildAdaptiveMesh(lines, size);
+  for (size_t v = 0; v < mesh.offsets.size(); ++v)
+    mesh.offsets[v] = Eigen::Vector2d(0.8 * std::sin(0.7 * v), 0.6 * std::cos(1.3 * v));
+  const cv::Mat map = InverseWarpMap(mesh, size);
+  cv::Mat brute(size, CV_32FC2, cv::Scalar(-1e6f, -1e6f));
+  auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
+    return 0.5 * ((b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x()));
+  };
+  for (const auto& t : mesh.triangles) {
+    const Eigen::Vector2d p0 = mesh.Deformed(t[0]), p1 = mesh.Deformed(t[1]),
+                          p2 = mesh.Deformed(t[2]);
+    const double area = cross(p0, p1, p2);
+    if (std::abs(area) < 1e-9) continue;
+    for (int y = 0; y < size.height; ++y)
+      for (int x = 0; x < size.width; ++x) {
+        const Eigen::Vector2d p(x + 0.5, y + 0.5);
+        const double l1 = cross(p0, p, p2) / area, l2 = cross(p0, p1, p) / area, l0 = 1 - l1 - l2;
+        if (l0 < -1e-9 || l1 < -1e-9 || l2 < -1e-9) continue;
+        const Eigen::Vector2d q =
+            l0 * mesh.vertices[t[0]] + l1 * mesh.vertices[t[1]] + l2 * mesh.vertices[t[2]];
+        brute.at<cv::Vec2f>(y, x) = cv::Vec2f(static_cast<float>(q.x()), static_cast<float>(q.y()));
+      }
+  }
+  EXPECT_GT(mesh.triangles.size(), 100u);
+  EXPECT_EQ(cv::norm(map, brute, cv::NORM_INF), 0);
+}
+
 TEST(AdaptiveMeshTest, RepairsFoldOvers) {
   // Pulling one line across a neighbouring parallel one would fold the triangles between them.
   const LineSet lines = {{{20, 40}, {180, 40}}, {{20, 46}, {180, 46}}};

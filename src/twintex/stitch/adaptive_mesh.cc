@@ -9,6 +9,7 @@
 #include <Eigen/Sparse>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 namespace twintex {
@@ -227,9 +228,30 @@ cv::Mat InverseWarpMap(const AdaptiveMesh& mesh, const cv::Size& output, cv::Ran
         std::min(rows.end - 1, static_cast<int>(std::ceil(std::max({p0.y(), p1.y(), p2.y()}))));
     const Eigen::Vector2d q0 = mesh.vertices[t[0]], q1 = mesh.vertices[t[1]],
                           q2 = mesh.vertices[t[2]];
+    const Eigen::Vector2d* corners[] = {&p0, &p1, &p2};
     for (int y = y0; y <= y1; ++y) {
+      // The row's texel centres the triangle can hold: between where its edges cross the row,
+      // a texel wider on each side. The test below decides; the barycentric tolerance grows the
+      // triangle by a few parts in a billion. A long thin triangle's bounding box holds many
+      // times its texels (the mesh follows the lines).
+      const double yc = y + 0.5;
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (int e = 0; e < 3; ++e) {
+        const Eigen::Vector2d &a = *corners[e], &b = *corners[(e + 1) % 3];
+        if (yc < std::min(a.y(), b.y()) - 1e-3 || yc > std::max(a.y(), b.y()) + 1e-3) continue;
+        const double dy = b.y() - a.y();
+        if (std::abs(dy) < 1e-12) {  // along the row
+          lo = std::min({lo, a.x(), b.x()}), hi = std::max({hi, a.x(), b.x()});
+          continue;
+        }
+        const double x = a.x() + std::clamp((yc - a.y()) / dy, 0.0, 1.0) * (b.x() - a.x());
+        lo = std::min(lo, x), hi = std::max(hi, x);
+      }
+      if (!(lo <= hi)) continue;
+      const int xs = std::max(x0, static_cast<int>(std::floor(lo - 0.5)) - 1),
+                xe = std::min(x1, static_cast<int>(std::ceil(hi - 0.5)) + 1);
       auto* out = map.ptr<cv::Vec2f>(y - rows.start);
-      for (int x = x0; x <= x1; ++x) {
+      for (int x = xs; x <= xe; ++x) {
         const Eigen::Vector2d p(x + 0.5, y + 0.5);
         const double l1 = SignedArea(p0, p, p2) / area, l2 = SignedArea(p0, p1, p) / area,
                      l0 = 1 - l1 - l2;
