@@ -125,15 +125,6 @@ struct SampledGradient {
   double mean = 0;
 };
 
-// BilinearAt on a window, at the image's index coordinates.
-inline double WindowBilinearAt(const cv::Mat& m, const cv::Point& origin, double x, double y) {
-  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-  const double fx = x - x0, fy = y - y0;
-  const float* r0 = m.ptr<float>(y0 - origin.y) + (x0 - origin.x);
-  const float* r1 = m.ptr<float>(y0 + 1 - origin.y) + (x0 - origin.x);
-  return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
-}
-
 // The motion p = R(φ)(q - c) + c + u of B_i's samples into the projection.
 struct Motion {
   double phi = 0;
@@ -164,8 +155,7 @@ class EdgeMeans {
                    ny = sn * s.normal.x() + cs * s.normal.y();
       const GradientWindow& w = g_.windows[s.window];
       const cv::Point o = w.rect.tl();
-      sums[s.edge] +=
-          std::abs(WindowBilinearAt(w.gx, o, x, y) * nx + WindowBilinearAt(w.gy, o, x, y) * ny);
+      sums[s.edge] += std::abs(BilinearAt(w.gx, o, x, y) * nx + BilinearAt(w.gy, o, x, y) * ny);
     }
     for (size_t e = 0; e < sums.size(); ++e) sums[e] = counts_[e] ? sums[e] / counts_[e] : 0;
     return sums;

@@ -64,16 +64,18 @@ cv::Mat EdgeMagnitude(const cv::Mat& gray, const cv::Rect& rect);
 // ComputeEdgeGradient(gray, inside).mean, made a block of rows at a time: to the bit where
 // `inside` is given (cv::mean sums a masked image in row order, as this does).
 double MeanEdgeMagnitude(const cv::Mat& gray, const cv::Mat& inside);
-// Bilinear lookup in a CV_32F image at OpenCV index coordinates, x in [0, cols - 1), y in
-// [0, rows - 1).
+// Bilinear lookup in a CV_32F image whose top-left pixel is `origin` of a larger one, at that
+// larger image's OpenCV index coordinates, x in [origin.x, origin.x + cols - 1), y likewise.
 // Inline: the registration and the pose refinement read millions of them.
-inline double BilinearAt(const cv::Mat& image, double x, double y) {
+inline double BilinearAt(const cv::Mat& image, const cv::Point& origin, double x, double y) {
   const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
   const double fx = x - x0, fy = y - y0;
-  const float* r0 = image.ptr<float>(y0);
-  const float* r1 = image.ptr<float>(y0 + 1);
-  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) +
-         fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
+  const float* r0 = image.ptr<float>(y0 - origin.y) + (x0 - origin.x);
+  const float* r1 = image.ptr<float>(y0 + 1 - origin.y) + (x0 - origin.x);
+  return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+}
+inline double BilinearAt(const cv::Mat& image, double x, double y) {
+  return BilinearAt(image, cv::Point(0, 0), x, y);
 }
 
 // `gray`: the projection (8-bit); `inside`: where it holds photo pixels (non-zero); `visible`:
