@@ -35,19 +35,6 @@ void SmoothedGradient(const cv::Mat& gray, cv::Mat* gx, cv::Mat* gy) {
   cv::Sobel(smooth, *gy, CV_32F, 0, 1, 3, 1.0 / 8);
 }
 
-}  // namespace
-
-EdgeGradient ComputeEdgeGradient(const cv::Mat& gray, const cv::Mat& inside) {
-  EdgeGradient g;
-  SmoothedGradient(gray, &g.gx, &g.gy);
-  cv::Mat magnitude;
-  cv::magnitude(g.gx, g.gy, magnitude);
-  g.mean = std::max(1e-3, inside.empty() ? cv::mean(magnitude)[0] : cv::mean(magnitude, inside)[0]);
-  return g;
-}
-
-namespace {
-
 // Calls take(rows, gx, gy) for each band of `rect`'s rows (in parallel), gx and gy the values of
 // ComputeEdgeGradient(gray) over that band of `rect`, made with the filters' reach around it.
 template <typename Take>
@@ -70,6 +57,15 @@ void ForGradientBands(const cv::Mat& gray, const cv::Rect& rect, const Take& tak
 }
 
 }  // namespace
+
+EdgeGradient ComputeEdgeGradient(const cv::Mat& gray, const cv::Mat& inside) {
+  EdgeGradient g;
+  SmoothedGradient(gray, &g.gx, &g.gy);
+  cv::Mat magnitude;
+  cv::magnitude(g.gx, g.gy, magnitude);
+  g.mean = std::max(1e-3, inside.empty() ? cv::mean(magnitude)[0] : cv::mean(magnitude, inside)[0]);
+  return g;
+}
 
 cv::Mat EdgeMagnitude(const cv::Mat& gray, const cv::Rect& rect) {
   cv::Mat out(rect.size(), CV_32F);

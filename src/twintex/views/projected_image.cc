@@ -553,15 +553,24 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
   const double region_texels = std::max(1, cv::countNonZero(out.region));
   std::vector<ProjectedImage> images(views.size());
   std::vector<bool> keep(views.size(), false);
-  // Decode at the reduction that keeps at least one photo pixel per texel along the viewing
-  // direction (where the footprint is longest).
-  std::vector<int> reductions(views.size());
+  // How each view's photo is sampled: decoded at the reduction that keeps at least one photo
+  // pixel per texel along the viewing direction (where the footprint is longest), then
+  // area-correct minification: blurred by the remaining scale across the viewing direction
+  // (where a texel spans the most pixels) before sampling; along it an oblique photo is
+  // magnified. Blurring by the along scale left oblique photos aliased across, and aliasing
+  // raises G (§4), so view selection favoured oblique photos.
+  struct Sampling {
+    int reduction = 1;
+    double blur_sigma = 0;
+  };
+  std::vector<Sampling> sampling(views.size());
   for (size_t k = 0; k < views.size(); ++k) {
     const double cos_centre = std::max(views[k].cos_angle, 0.1);
     const double pixels_per_texel = texel * views[k].focal * cos_centre / views[k].distance;
     int reduction = 1;
     while (reduction < 8 && pixels_per_texel / (2 * reduction) >= 1.0) reduction *= 2;
-    reductions[k] = reduction;
+    const double remaining = pixels_per_texel / cos_centre / reduction;
+    sampling[k] = {reduction, remaining > 1.2 ? 0.5 * std::sqrt(remaining * remaining - 1) : 0.0};
   }
   // The views whose photos the cache holds first, the others after, taken strictly in that
   // order. Planes sharing photos ask for them in the same index order: with a cache smaller
@@ -571,7 +580,7 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
   std::vector<size_t> order;
   for (int pass = 0; pass < 2; ++pass)
     for (size_t k = 0; k < views.size(); ++k)
-      if (photos->Holds(views[k].index, reductions[k]) == (pass == 0)) order.push_back(k);
+      if (photos->Holds(views[k].index, sampling[k].reduction) == (pass == 0)) order.push_back(k);
   auto project_view = [&](size_t k) {
     const View& v = scene.views[views[k].index];
     const Eigen::Vector3d C = v.Center();
@@ -599,10 +608,7 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
           cv::Rect(0, 0, R.width, R.height);
     cv::Mat mask = to_texels(grid)(roi).clone();
     wide = wide(roi).clone();
-    const double cos_centre = std::max(views[k].cos_angle, 0.1);
-    const double pixels_per_texel = texel * views[k].focal * cos_centre / views[k].distance;
-    const int reduction = reductions[k];
-    const auto photo = photos->Get(views[k].index, reduction);
+    const auto photo = photos->Get(views[k].index, sampling[k].reduction);
     // Homography from continuous texel coordinates to continuous photo pixels (Eq.: x ~ K [R|t]
     // X).
     Eigen::Matrix3d A;
@@ -617,13 +623,8 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     ProjectedImage& p = images[k];
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) p.texel_to_pixel(i, j) = M(i, j);
-    p.reduction = reduction;
-    // Area-correct minification: blur by the remaining scale across the viewing direction
-    // (where a texel spans the most pixels) before sampling; along it an oblique photo is
-    // magnified. Blurring by the along scale left oblique photos aliased across, and aliasing
-    // raises G (§4), so view selection favoured oblique photos.
-    const double remaining = pixels_per_texel / cos_centre / reduction;
-    p.blur_sigma = remaining > 1.2 ? 0.5 * std::sqrt(remaining * remaining - 1) : 0.0;
+    p.reduction = sampling[k].reduction;
+    p.blur_sigma = sampling[k].blur_sigma;
     cv::Mat inside;
     Warp(*photo, p, roi, &p.image, &inside);
     mask &= inside;
