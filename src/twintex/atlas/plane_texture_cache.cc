@@ -5,6 +5,10 @@
 #include <fstream>
 #include <functional>
 #include <opencv2/imgcodecs.hpp>
+#include <string_view>
+
+#include "twintex/io/file_util.h"
+#include "twintex/io/png_encode.h"
 
 namespace twintex {
 namespace fs = std::filesystem;
@@ -52,11 +56,9 @@ void WriteCachedPlane(const fs::path& work, int id, const std::string& key, cons
       const cv::Mat& image = *images[i];
       if (image.empty()) continue;
       const fs::path path = File(work, id, kPictures[i]);
-      WriteAtomically(path, [&](const fs::path& tmp) {
-        if (!cv::imwrite(tmp.string() + ".png", image))
-          throw std::runtime_error("cannot write " + tmp.string());
-        fs::rename(tmp.string() + ".png", tmp);
-      });
+      const std::vector<unsigned char> png = EncodePng(image);
+      WriteFileAtomically(path,
+                          std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
       files[kPictures[i]] = fs::file_size(path);
     }
   }

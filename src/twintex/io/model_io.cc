@@ -11,7 +11,6 @@
 #include <cstring>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <span>
 
@@ -20,6 +19,7 @@
 #include "twintex/io/file_util.h"
 #include "twintex/io/image_io.h"
 #include "twintex/io/mesh_io.h"
+#include "twintex/io/png_encode.h"
 
 namespace twintex {
 namespace fs = std::filesystem;
@@ -29,9 +29,9 @@ EncodedAtlases EncodeAtlases(const TexturedModel& model, const fs::path& destina
   std::vector<std::string> failed(png.size());
   tbb::parallel_for(size_t(0), png.size(), [&](size_t k) {
     try {
-      if (!cv::imencode(".png", model.atlases[k], png[k])) failed[k] = "the encoder refused it";
-    } catch (const cv::Exception& e) {
-      failed[k] = e.err;
+      png[k] = EncodePng(model.atlases[k]);
+    } catch (const std::exception& e) {
+      failed[k] = e.what();
     }
   });
   for (size_t k = 0; k < png.size(); ++k)

@@ -5,11 +5,12 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <opencv2/imgcodecs.hpp>
+#include <string_view>
 
 #include "twintex/inpaint/unseen_plane.h"
 #include "twintex/io/file_util.h"
 #include "twintex/io/model_io.h"
+#include "twintex/io/png_encode.h"
 
 namespace twintex {
 namespace fs = std::filesystem;
@@ -109,8 +110,9 @@ void WriteModel(const std::filesystem::path& dir, const TexturedModel& model) {
   WriteGlb(dir / "model.glb", model, &png);
   for (size_t k = 0; k < model.selection_atlases.size(); ++k) {
     const fs::path path = dir / fmt::format("model_selection_{}.png", k);
-    if (!cv::imwrite(path.string(), model.selection_atlases[k]))
-      throw InputError(path, "cannot write the picture");
+    const std::vector<unsigned char> png = EncodePng(model.selection_atlases[k]);
+    WriteFileAtomically(path,
+                        std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
   }
 }
 
