@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
 #include <fstream>
 #include <latch>
 #include <opencv2/imgcodecs.hpp>
@@ -103,6 +105,45 @@ TEST(PhotoCacheTest, ClearDropsEveryPhotoButThoseInUse) {
   EXPECT_EQ(cv::norm(held->image, pixels, cv::NORM_INF), 0);  // its user still has it
   photos.Get(0, 2);
   EXPECT_EQ(photos.decodes(), 3u);  // decoded again: the cache no longer held it
+}
+
+TEST(PhotoCacheTest, AvailabilityFollowsTheDecode) {
+  test::TempDir tmp;
+  DemoSceneOptions o;
+  o.width = 1600;
+  o.height = 1200;
+  o.num_views = 2;
+  o.camera_model = CameraModelId::kOpenCV;  // undistorted on decode: a decode of some length
+  o.distortion = {-0.05, 0.01, 0, 0};
+  WriteDemoScene(o, tmp / "box");
+  const Scene scene = LoadScene(ResolveSceneFolder(tmp / "box"));
+  using A = PhotoCache::Availability;
+  PhotoCache photos(scene, size_t(1) << 30);
+  EXPECT_EQ(photos.Available(0, 1), A::kNotHeld);
+  // While another thread decodes it: not held, then being decoded, then cached, never back.
+  std::atomic<bool> done{false};
+  std::thread asker([&] {
+    photos.Get(0, 1);
+    done = true;
+  });
+  std::vector<A> seen;
+  while (!done) {
+    const A now = photos.Available(0, 1);
+    if (seen.empty() || seen.back() != now) seen.push_back(now);
+  }
+  asker.join();
+  const A last = photos.Available(0, 1);
+  if (seen.empty() || seen.back() != last) seen.push_back(last);
+  EXPECT_EQ(seen.back(), A::kCached);
+  const std::vector<A> order = {A::kNotHeld, A::kBeingDecoded, A::kCached};
+  for (size_t i = 1; i < seen.size(); ++i)
+    EXPECT_LT(std::find(order.begin(), order.end(), seen[i - 1]),
+              std::find(order.begin(), order.end(), seen[i]));
+  EXPECT_EQ(photos.Available(0, 2), A::kNotHeld);  // another reduction is another photo
+  EXPECT_EQ(photos.Available(1, 1), A::kNotHeld);
+  photos.Clear();
+  EXPECT_EQ(photos.Available(0, 1), A::kNotHeld);
+  EXPECT_EQ(photos.decodes(), 1u);
 }
 
 // A photo's mask comes with it at every reduction; a reduced pixel is usable only where all

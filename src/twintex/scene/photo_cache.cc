@@ -60,10 +60,11 @@ std::shared_ptr<const PhotoCache::Photo> PhotoCache::Decode(size_t view_index,
   return photo;
 }
 
-bool PhotoCache::Holds(size_t view_index, int reduction) {
+PhotoCache::Availability PhotoCache::Available(size_t view_index, int reduction) {
   const Key key{view_index, reduction};
   std::lock_guard<std::mutex> lock(mutex_);
-  return entries_.count(key) || decoding_.count(key);
+  if (entries_.count(key)) return Availability::kCached;
+  return decoding_.count(key) ? Availability::kBeingDecoded : Availability::kNotHeld;
 }
 
 std::shared_ptr<const PhotoCache::Photo> PhotoCache::Get(size_t view_index, int reduction) {

@@ -33,9 +33,10 @@ class PhotoCache {
   };
   // Thread-safe. `reduction` in {1, 2, 4, 8}.
   std::shared_ptr<const Photo> Get(size_t view_index, int reduction);
-  // Thread-safe: whether Get would return the photo without decoding it (cached or being
-  // decoded), as of now.
-  bool Holds(size_t view_index, int reduction);
+  // Thread-safe, as of now: whether Get would return the photo at once (kCached), would wait
+  // for another caller's decode of it (kBeingDecoded), or would decode it (kNotHeld).
+  enum class Availability { kCached = 0, kNotHeld = 1, kBeingDecoded = 2 };
+  Availability Available(size_t view_index, int reduction);
   size_t decodes() const { return decodes_; }
   // The planes' order, known ahead: `views_per_step[i]` are the views the i-th plane asks for.
   // Eviction then keeps the photos the planes under way and the next ones need. Which photos are

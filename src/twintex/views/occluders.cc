@@ -1,5 +1,6 @@
 #include "twintex/views/occluders.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <Eigen/Core>
@@ -91,21 +92,27 @@ size_t FindOutliers(const std::vector<CellColours>& cells, const std::vector<Eig
   consensus->assign(m, Eigen::Vector3f::Zero());
   decided->assign(m, 0);
   const float t2 = static_cast<float>(o.threshold * o.threshold);
-  tbb::parallel_for(size_t(0), m, [&](size_t k) {
+  // The cells' colour lists are reused along a range of cells: a pair of vectors per cell was
+  // half of a plane's calls to malloc, and its threads queued on the allocator's lock.
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, m), [&](const tbb::blocked_range<size_t>& r) {
     std::vector<Eigen::Vector3f> x;
     std::vector<size_t> who;
-    for (size_t i = 0; i < n; ++i)
-      if (cells[i].valid[k])
-        x.push_back(cells[i].colour[k].cwiseProduct(gain[i])), who.push_back(i);
-    if (static_cast<int>(x.size()) < o.min_agreeing) return;
-    const Eigen::Vector3f mode = DensestMode(x, static_cast<float>(o.threshold / 2));
-    size_t agreeing = 0;
-    for (const auto& c : x) agreeing += (c - mode).squaredNorm() <= t2;
-    if (static_cast<int>(agreeing) < o.min_agreeing || 2 * agreeing <= x.size()) return;
-    (*consensus)[k] = mode;
-    (*decided)[k] = 1;
-    for (size_t j = 0; j < x.size(); ++j)
-      if ((x[j] - mode).squaredNorm() > t2) (*outlier)[who[j]][k] = 1;
+    x.reserve(n), who.reserve(n);
+    for (size_t k = r.begin(); k != r.end(); ++k) {
+      x.clear(), who.clear();
+      for (size_t i = 0; i < n; ++i)
+        if (cells[i].valid[k])
+          x.push_back(cells[i].colour[k].cwiseProduct(gain[i])), who.push_back(i);
+      if (static_cast<int>(x.size()) < o.min_agreeing) continue;
+      const Eigen::Vector3f mode = DensestMode(x, static_cast<float>(o.threshold / 2));
+      size_t agreeing = 0;
+      for (const auto& c : x) agreeing += (c - mode).squaredNorm() <= t2;
+      if (static_cast<int>(agreeing) < o.min_agreeing || 2 * agreeing <= x.size()) continue;
+      (*consensus)[k] = mode;
+      (*decided)[k] = 1;
+      for (size_t j = 0; j < x.size(); ++j)
+        if ((x[j] - mode).squaredNorm() > t2) (*outlier)[who[j]][k] = 1;
+    }
   });
   return std::count(decided->begin(), decided->end(), 1);
 }
@@ -125,13 +132,13 @@ size_t FindPairOutliers(const std::vector<CellColours>& cells,
   const float t2 = static_cast<float>(o.threshold * o.threshold);
   std::vector<Eigen::Vector3f> agreed;
   std::vector<std::pair<size_t, size_t>> pairs;  // cell, first candidate; the second follows
-  std::vector<size_t> second;
+  std::vector<size_t> second, who;
   for (size_t k = 0; k < m; ++k) {
     if (decided[k]) {
       agreed.push_back(consensus[k]);
       continue;
     }
-    std::vector<size_t> who;
+    who.clear();
     for (size_t i = 0; i < n; ++i)
       if (cells[i].valid[k]) who.push_back(i);
     if (who.size() < 2) continue;

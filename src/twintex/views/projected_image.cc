@@ -7,12 +7,12 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <mutex>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 namespace twintex {
 
@@ -572,15 +572,28 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     const double remaining = pixels_per_texel / cos_centre / reduction;
     sampling[k] = {reduction, remaining > 1.2 ? 0.5 * std::sqrt(remaining * remaining - 1) : 0.0};
   }
-  // The views whose photos the cache holds first, the others after, taken strictly in that
-  // order. Planes sharing photos ask for them in the same index order: with a cache smaller
-  // than a plane's photos, each plane evicted what the next wanted first (the cache's classic
-  // loop), and nearly every photo was decoded again for every plane. The projections do not
-  // depend on the order.
-  std::vector<size_t> order;
-  for (int pass = 0; pass < 2; ++pass)
-    for (size_t k = 0; k < views.size(); ++k)
-      if (photos->Holds(views[k].index, sampling[k].reduction) == (pass == 0)) order.push_back(k);
+  // Each worker takes, of the views not taken yet, the first whose photo the cache holds now,
+  // else the first whose photo no plane is decoding (decoded here, beside the other decodes),
+  // else one another plane is decoding (waited for). Planes sharing photos ask for them in the
+  // same index order: with a cache smaller than a plane's photos, each plane evicted what the
+  // next wanted first (the cache's classic loop), and nearly every photo was decoded again for
+  // every plane; and two planes starting together waited for each other's decodes with a core
+  // idle. The projections do not depend on the order.
+  std::mutex taking;
+  std::vector<bool> taken(views.size(), false);
+  auto take = [&]() -> std::optional<size_t> {
+    std::lock_guard<std::mutex> lock(taking);
+    std::optional<size_t> best;
+    auto best_rank = PhotoCache::Availability::kBeingDecoded;
+    for (size_t k = 0; k < views.size(); ++k) {
+      if (taken[k]) continue;
+      const auto rank = photos->Available(views[k].index, sampling[k].reduction);
+      if (!best || rank < best_rank) best = k, best_rank = rank;
+      if (rank == PhotoCache::Availability::kCached) break;
+    }
+    if (best) taken[*best] = true;
+    return best;
+  };
   auto project_view = [&](size_t k) {
     const View& v = scene.views[views[k].index];
     const Eigen::Vector3d C = v.Center();
@@ -643,11 +656,10 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     keep[k] = true;
   };
   auto project_views = [&] {
-    std::atomic<size_t> next{0};
     const int workers =
-        std::min<int>(static_cast<int>(order.size()), tbb::this_task_arena::max_concurrency());
+        std::min<int>(static_cast<int>(views.size()), tbb::this_task_arena::max_concurrency());
     tbb::parallel_for(0, workers, [&](int) {
-      for (size_t i; (i = next.fetch_add(1)) < order.size();) project_view(order[i]);
+      while (const std::optional<size_t> k = take()) project_view(*k);
     });
   };
   // The plane holds its admission from here on: its thread, waiting for the projections, must
