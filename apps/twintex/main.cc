@@ -32,9 +32,10 @@ void KeepFreedMemory() {
 }
 
 // Transparent huge pages for the heap (glibc's malloc.hugetlb tunable: malloc advises the kernel
-// to back what it maps with 2 MB pages). The tunable is read only at start-up, so it is set in
-// the environment and the process executes itself again, once; a malloc.hugetlb the user set is
-// left as it is (GLIBC_TUNABLES=glibc.malloc.hugetlb=0 turns this off). Page faults on a
+// to back what it maps with 2 MB pages). The tunable is read only at start-up: the `twintex`
+// launcher (launcher/launcher.cc) sets it before it starts this program; run directly, the
+// program sets it in the environment and executes itself again, once. A malloc.hugetlb the user
+// set is left as it is (GLIBC_TUNABLES=glibc.malloc.hugetlb=0 turns this off). Page faults on a
 // plane's image-sized buffers were 6-8 % of castle-P19's and herz-jesu-P8's CPU (perf).
 void UseHugePages(char** argv) {
   const char* set = std::getenv("GLIBC_TUNABLES");

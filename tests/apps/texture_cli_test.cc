@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -102,6 +103,18 @@ TEST_F(TextureCliTest, SinglePlaneAndBadInputs) {
   EXPECT_FALSE(report["heap_huge_pages"].get<bool>());
   ASSERT_EQ(report["planes"].size(), 1u);
   EXPECT_EQ(report["planes"][0]["id"], 3);
+  // twintex-core run directly (not through the `twintex` launcher) sets the tunable itself and
+  // executes itself again: the same heap, the same texture.
+  const fs::path core = fs::path(TWINTEX_CLI).parent_path() / "twintex-core";
+  ASSERT_TRUE(fs::exists(core));
+  ASSERT_EQ(std::system((core.string() + " -q texture " + scene.string() + " --plane 3 --out " +
+                         (*dir_ / "core").string())
+                            .c_str()),
+            0);
+  const auto direct = nlohmann::json::parse(test::ReadText(*dir_ / "core" / "report.json"));
+  EXPECT_TRUE(direct["heap_huge_pages"].get<bool>());
+  EXPECT_EQ(test::ReadText(*dir_ / "core" / "model_atlas_0.png"),
+            test::ReadText(*dir_ / "one" / "model_atlas_0.png"));
   r = test::RunCli("texture " + scene.string() + " --plane 999 --out " + (*dir_ / "bad").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_FALSE(fs::exists(*dir_ / "bad"));

@@ -107,16 +107,22 @@ TEST(PhotoCacheTest, ClearDropsEveryPhotoButThoseInUse) {
   EXPECT_EQ(photos.decodes(), 3u);  // decoded again: the cache no longer held it
 }
 
-TEST(PhotoCacheTest, AvailabilityFollowsTheDecode) {
-  test::TempDir tmp;
+// Two photos of 1600 x 1200 with lens distortion: undistorted on decode, a decode of some
+// length.
+Scene WriteDistortedScene(const fs::path& dir) {
   DemoSceneOptions o;
   o.width = 1600;
   o.height = 1200;
   o.num_views = 2;
-  o.camera_model = CameraModelId::kOpenCV;  // undistorted on decode: a decode of some length
+  o.camera_model = CameraModelId::kOpenCV;
   o.distortion = {-0.05, 0.01, 0, 0};
-  WriteDemoScene(o, tmp / "box");
-  const Scene scene = LoadScene(ResolveSceneFolder(tmp / "box"));
+  WriteDemoScene(o, dir);
+  return LoadScene(ResolveSceneFolder(dir));
+}
+
+TEST(PhotoCacheTest, AvailabilityFollowsTheDecode) {
+  test::TempDir tmp;
+  const Scene scene = WriteDistortedScene(tmp / "box");
   using A = PhotoCache::Availability;
   PhotoCache photos(scene, size_t(1) << 30);
   EXPECT_EQ(photos.Available(0, 1), A::kNotHeld);
@@ -194,14 +200,7 @@ std::vector<std::shared_ptr<const PhotoCache::Photo>> AskAtOnce(PhotoCache* phot
 // that fails fails for each of them, and again when asked again.
 TEST(PhotoCacheTest, ThreadsAskingAtOnceShareOneDecode) {
   test::TempDir tmp;
-  DemoSceneOptions o;
-  o.width = 1600;
-  o.height = 1200;
-  o.num_views = 2;
-  o.camera_model = CameraModelId::kOpenCV;
-  o.distortion = {-0.05, 0.01, 0, 0};
-  WriteDemoScene(o, tmp / "box");
-  const Scene scene = LoadScene(ResolveSceneFolder(tmp / "box"));
+  const Scene scene = WriteDistortedScene(tmp / "box");
   {
     PhotoCache photos(scene, size_t(1) << 30);
     const auto got = AskAtOnce(&photos, 8);
