@@ -56,10 +56,12 @@ struct Refined {
   std::vector<PoseRefinement> results;
   std::vector<double> before, after;  // per accepted view
   size_t views = 0;
+  size_t decodes = 0, cached_full = 0;  // photo decodes; photos the cache then holds at full size
 };
 
 Refined RefineSynthetic(double noise_deg, double noise_dist, double proxy_error = 0,
-                        bool tie_points = true) {
+                        bool tie_points = true, int max_side = 2000,
+                        size_t photo_budget = size_t(1) << 30) {
   test::TempDir tmp;
   synth::SynthOptions o = test::SmallPreset("building", 800, 600, 12);
   o.pose_noise_deg = noise_deg;
@@ -73,13 +75,17 @@ Refined RefineSynthetic(double noise_deg, double noise_dist, double proxy_error 
   const auto truth = TruePoses(tmp.path());
   const auto planes = SegmentPlanes(*scene.mesh, EstimateUp(scene));
   const RayCaster occluders(*scene.mesh);
-  PhotoCache photos(scene, 1 << 30);
+  PhotoCache photos(scene, photo_budget);
   Refined r;
   r.views = scene.views.size();
   PoseRefinementOptions options;
   options.check_tie_points = tie_points;
+  options.max_side = max_side;
   r.results = RefinePoses(&scene, planes, occluders, std::vector<bool>(scene.views.size(), false),
                           &photos, EdgeRegistrationOptions(), options);
+  r.decodes = photos.decodes();
+  for (size_t v = 0; v < scene.views.size(); ++v)
+    r.cached_full += photos.Available(v, 1) == PhotoCache::Availability::kCached;
   for (const PoseRefinement& p : r.results) {
     const View& refined = scene.views[p.view_index];
     const View& original = input.views[p.view_index];
@@ -113,6 +119,28 @@ TEST(PoseRefinementTest, RecoversTheTruePoses) {
   // Measured over all the proxy's vertices, seen or not: a photo whose error was already small
   // may lose a little where it sees no edge (0.25 px at most here).
   for (size_t k = 0; k < r.after.size(); ++k) EXPECT_LT(r.after[k], r.before[k] + 1.0);
+}
+
+// Photos larger than the refinement works at (here 800 px wide, worked at 400): where the
+// cache holds them all at full size, they are decoded once at full size, reduced in memory, and
+// left there for the planes; with a smaller cache, decoded at the refinement's reduction. Both
+// recover the poses alike.
+TEST(PoseRefinementTest, ReducedPhotosComeFromTheFullSizeOnesTheCacheKeeps) {
+  const Refined kept = RefineSynthetic(0.3, 0.05, 0, true, 400);
+  const Refined decoded = RefineSynthetic(0.3, 0.05, 0, true, 400, 800 * 600 * 3 * 2);
+  for (const Refined* r : {&kept, &decoded}) {
+    std::cerr << (r == &kept ? "kept: " : "decoded: ") << r->after.size() << " refined, "
+              << Median(r->before) << " -> " << Median(r->after) << " px\n";
+    ASSERT_EQ(r->results.size(), r->views);
+    ASSERT_GE(r->after.size(), r->views / 3);
+    EXPECT_LT(Median(r->after), 0.4 * Median(r->before));  // 2.6 -> 0.8 px at half size
+    EXPECT_EQ(r->decodes, r->views);
+    for (const PoseRefinement& p : r->results) EXPECT_EQ(p.reduction, 2);
+  }
+  EXPECT_EQ(kept.cached_full, kept.views);
+  EXPECT_EQ(decoded.cached_full, 0u);
+  EXPECT_LE(std::abs(double(kept.after.size()) - double(decoded.after.size())), 1.0);
+  EXPECT_LT(std::abs(Median(kept.after) - Median(decoded.after)), 0.2);
 }
 
 // Poses that already agree with the edges stay where they are.

@@ -148,13 +148,14 @@ PreparedScene PrepareScene(const Scene& scene, const PolygonMesh* occluder_mesh,
 void RefineScenePoses(Scene* scene, PreparedScene* prepared, PhotoCache* photos,
                       const TextureConfig& config) {
   if (!config.stitch.enabled || !config.poses.enabled) return;
+  const bool kept = PoseRefinementKeepsFullPhotos(*scene, prepared->excluded, photos);
   prepared->poses = RefinePoses(scene, prepared->planes, *prepared->occluders, prepared->excluded,
                                 photos, config.stitch.edges, config.poses);
   for (const PoseRefinement& p : prepared->poses)
     if (p.accepted) prepared->refined[p.view_index] = true;
-  // The planes ask for the photos at their own reductions (castle-P19 reused none of the 16
-  // decoded here): held on, these would only add to the plane stage's peak.
-  photos->Clear();
+  // Photos decoded at the refinement's reduction: the planes ask for their own (castle-P19
+  // reused none of its 16), and held on, these would only add to the plane stage's peak.
+  if (!kept) photos->Clear();
 }
 
 std::vector<size_t> PhotoSharingOrder(const PreparedScene& prepared,

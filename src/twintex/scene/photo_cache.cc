@@ -112,6 +112,11 @@ std::shared_ptr<const PhotoCache::Photo> PhotoCache::Get(size_t view_index, int 
   return photo;
 }
 
+size_t PhotoCache::budget() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return budget_;
+}
+
 void PhotoCache::SetBudget(size_t budget_bytes) {
   std::lock_guard<std::mutex> lock(mutex_);
   budget_ = budget_bytes;

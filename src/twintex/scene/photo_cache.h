@@ -38,6 +38,7 @@ class PhotoCache {
   enum class Availability { kCached = 0, kNotHeld = 1, kBeingDecoded = 2 };
   Availability Available(size_t view_index, int reduction);
   size_t decodes() const { return decodes_; }
+  size_t budget();  // thread-safe: the budget in bytes, as of now
   // The planes' order, known ahead: `views_per_step[i]` are the views the i-th plane asks for.
   // Eviction then keeps the photos the planes under way and the next ones need. Which photos are
   // decoded changes, never their pixels.

@@ -11,6 +11,7 @@
 
 #include "twintex/core/progress.h"
 #include "twintex/core/subpixel.h"
+#include "twintex/scene/undistort.h"
 
 namespace twintex {
 
@@ -278,9 +279,28 @@ double MedianTieError(const View& view, const Camera& camera, const Eigen::Matri
   return errors[errors.size() / 2];
 }
 
+// The photo at `reduction`: decoded at it, or (`from_full`) the full-size photo of the cache
+// reduced here by area averaging, as a reduced JPEG decode averages (libjpeg's scaled IDCT).
+std::shared_ptr<const PhotoCache::Photo> ReducedPhoto(PhotoCache* photos, const Camera& full,
+                                                      size_t index, int reduction, bool from_full) {
+  if (!from_full || reduction == 1) return photos->Get(index, reduction);
+  const auto whole = photos->Get(index, 1);
+  auto photo = std::make_shared<PhotoCache::Photo>();
+  const cv::Size size((whole->image.cols + reduction - 1) / reduction,
+                      (whole->image.rows + reduction - 1) / reduction);
+  cv::resize(whole->image, photo->image, size, 0, 0, cv::INTER_AREA);
+  if (!whole->usable.empty()) {
+    cv::Mat usable;
+    cv::resize(whole->usable, usable, size, 0, 0, cv::INTER_AREA);
+    photo->usable = usable == 255;
+  }
+  photo->camera = ReducedPinhole(full, size);
+  return photo;
+}
+
 PoseRefinement RefineView(View* view, const Camera& full, const std::vector<Edge3>& edges,
                           const RayCaster& occluders, PhotoCache* photos, size_t index,
-                          const EdgeRegistrationOptions& registration,
+                          bool from_full, const EdgeRegistrationOptions& registration,
                           const PoseRefinementOptions& o,
                           const std::unordered_map<int64_t, Eigen::Vector3d>& points) {
   PoseRefinement out;
@@ -288,7 +308,7 @@ PoseRefinement RefineView(View* view, const Camera& full, const std::vector<Edge
   out.R = view->R, out.t = view->t;
   while (out.reduction < 8 && std::max(full.width, full.height) / out.reduction > o.max_side)
     out.reduction *= 2;
-  const auto photo = photos->Get(index, out.reduction);
+  const auto photo = ReducedPhoto(photos, full, index, out.reduction, from_full);
   const Camera& camera = photo->camera;
   const Eigen::Matrix3d K = camera.CalibrationMatrix();
   const std::vector<Run> runs =
@@ -428,6 +448,19 @@ PoseRefinement RefineView(View* view, const Camera& full, const std::vector<Edge
 
 }  // namespace
 
+bool PoseRefinementKeepsFullPhotos(const Scene& scene, const std::vector<bool>& excluded,
+                                   PhotoCache* photos) {
+  size_t bytes = 0;
+  for (size_t i = 0; i < scene.views.size(); ++i) {
+    const View& v = scene.views[i];
+    if ((i < excluded.size() && excluded[i]) || v.image_path.empty()) continue;
+    const Camera& c = scene.CameraOf(v);
+    bytes += size_t(std::max(0, c.width)) * size_t(std::max(0, c.height)) *
+             (v.mask_path.empty() ? 3 : 4);
+  }
+  return bytes <= photos->budget();
+}
+
 std::vector<PoseRefinement> RefinePoses(Scene* scene, const std::vector<Plane>& planes,
                                         const RayCaster& occluders,
                                         const std::vector<bool>& excluded, PhotoCache* photos,
@@ -441,11 +474,12 @@ std::vector<PoseRefinement> RefinePoses(Scene* scene, const std::vector<Plane>& 
     if (!excluded[i] && !scene->views[i].image_path.empty()) todo.push_back(i);
   std::unordered_map<int64_t, Eigen::Vector3d> points;
   for (const Point3D& p : scene->points3d) points[static_cast<int64_t>(p.id)] = p.xyz;
+  const bool from_full = PoseRefinementKeepsFullPhotos(*scene, excluded, photos);
   std::vector<PoseRefinement> out(todo.size());
   Progress progress("texture: poses", todo.size(), "photos");
   tbb::parallel_for(size_t(0), todo.size(), [&](size_t k) {
     View& view = scene->views[todo[k]];
-    out[k] = RefineView(&view, scene->CameraOf(view), edges, occluders, photos, todo[k],
+    out[k] = RefineView(&view, scene->CameraOf(view), edges, occluders, photos, todo[k], from_full,
                         registration, o, points);
     out[k].view_index = todo[k];
     out[k].t = scene->WorldTranslation(view);
