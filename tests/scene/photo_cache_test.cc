@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <fstream>
 #include <latch>
 #include <opencv2/imgcodecs.hpp>
@@ -122,7 +123,8 @@ Scene WriteDistortedScene(const fs::path& dir) {
 
 TEST(PhotoCacheTest, AvailabilityFollowsTheDecode) {
   test::TempDir tmp;
-  const Scene scene = WriteDistortedScene(tmp / "box");
+  test::WriteSmallBoxScene(tmp / "box", 3);
+  const Scene scene = LoadScene(ResolveSceneFolder(tmp / "box"));
   using A = PhotoCache::Availability;
   PhotoCache photos(scene, size_t(1) << 30);
   EXPECT_EQ(photos.Available(0, 1), A::kNotHeld);
@@ -136,6 +138,8 @@ TEST(PhotoCacheTest, AvailabilityFollowsTheDecode) {
   while (!done) {
     const A now = photos.Available(0, 1);
     if (seen.empty() || seen.back() != now) seen.push_back(now);
+    // Not a spin: the decode's thread takes the same lock to finish.
+    std::this_thread::sleep_for(std::chrono::microseconds(100));
   }
   asker.join();
   const A last = photos.Available(0, 1);
