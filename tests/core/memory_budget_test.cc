@@ -82,6 +82,48 @@ TEST(MemoryGateTest, ALargerItemBorrowsAndGivesBack) {
   EXPECT_EQ(lent, (std::vector<size_t>{30, 0, 50, 0}));
 }
 
+// An item whose working set shrinks gives the rest back at once: a waiting item starts beside
+// it instead of after it.
+TEST(MemoryGateTest, AShrunkItemLetsAWaitingOneStartBesideIt) {
+  MemoryGate gate(100);
+  auto a = gate.Admit(70);
+  std::atomic<bool> admitted{false};
+  std::thread waiter([&] {
+    auto b = gate.Admit(50);
+    admitted = true;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_FALSE(admitted);  // 120 > 100
+  a->ShrinkTo(80);         // 130: still waits
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_FALSE(admitted);
+  EXPECT_EQ(a->bytes(), 70u);  // never grows
+  a->ShrinkTo(40);             // 90 fits
+  waiter.join();
+  EXPECT_TRUE(admitted);
+  EXPECT_EQ(a->bytes(), 40u);
+  EXPECT_EQ(gate.peak_admitted(), 90u);
+  a.reset();
+  auto c = gate.Admit(100);  // everything was given back
+  EXPECT_EQ(gate.peak_admitted(), 100u);
+}
+
+// A larger item running alone on borrowed memory gives it back once it has shrunk into the
+// limit, and others may join it from then on.
+TEST(MemoryGateTest, ALargerItemGivesBackWhatItBorrowedWhenItShrinks) {
+  std::vector<size_t> lent;
+  MemoryGate gate(100, 50, [&](size_t bytes) { lent.push_back(bytes); });
+  auto big = gate.Admit(140);
+  ASSERT_EQ(lent, std::vector<size_t>{40});
+  big->ShrinkTo(120);  // still on borrowed memory
+  EXPECT_EQ(lent, std::vector<size_t>{40});
+  big->ShrinkTo(60);
+  EXPECT_EQ(lent, (std::vector<size_t>{40, 0}));
+  auto small = gate.Admit(40);  // 100 of 100, beside it
+  big.reset();
+  EXPECT_EQ(lent, (std::vector<size_t>{40, 0}));
+}
+
 // Two tasks on two threads, the second waiting for the first's memory: its thread works on the
 // first one's parallel loop meanwhile (the task is suspended, not its thread blocked).
 TEST(MemoryGateTest, AWaitingTaskLendsItsThreadToTheAdmittedWork) {

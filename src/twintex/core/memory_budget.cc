@@ -27,7 +27,7 @@ std::string MemoryBudget::Describe() const {
                      photo_bytes() / g, plane_bytes() / g);
 }
 
-std::shared_ptr<void> MemoryGate::Admit(size_t bytes) {
+std::shared_ptr<MemoryGate::Admission> MemoryGate::Admit(size_t bytes) {
   std::unique_lock lock(mutex_);
   // While an item runs on borrowed memory, nothing joins it.
   auto fits = [&] { return running_ == 0 || (lent_ == 0 && in_use_ + bytes <= limit_); };
@@ -53,16 +53,23 @@ std::shared_ptr<void> MemoryGate::Admit(size_t bytes) {
     lent_ = std::min(in_use_ - limit_, borrowable_);
     if (lend_) lend_(lent_);
   }
-  return std::shared_ptr<void>(nullptr, [this, bytes](void*) { Release(bytes); });
+  return std::make_shared<Admission>(this, bytes);
 }
 
-void MemoryGate::Release(size_t bytes) {
+void MemoryGate::Admission::ShrinkTo(size_t bytes) {
+  if (bytes >= bytes_) return;
+  gate_->Release(bytes_ - bytes, /*finished=*/false);
+  bytes_ = bytes;
+}
+
+void MemoryGate::Release(size_t bytes, bool finished) {
   std::vector<std::function<void()>> resume;
   {
     std::lock_guard lock(mutex_);
     in_use_ -= bytes;
-    --running_;
-    if (lent_ > 0 && running_ == 0) {
+    if (finished) --running_;
+    // What an item borrowed goes back when it is done or has shrunk into the limit.
+    if (lent_ > 0 && (running_ == 0 || in_use_ <= limit_)) {
       lent_ = 0;
       if (lend_) lend_(0);
     }

@@ -50,14 +50,32 @@ class MemoryGate {
   explicit MemoryGate(size_t limit_bytes, size_t borrowable_bytes = 0,
                       std::function<void(size_t)> lend = {})
       : limit_(limit_bytes), borrowable_(borrowable_bytes), lend_(std::move(lend)) {}
-  // Blocks until `bytes` fit; the returned token gives them back when destroyed.
-  std::shared_ptr<void> Admit(size_t bytes);
+  // What one admitted item holds; given back when destroyed.
+  class Admission {
+   public:
+    Admission(MemoryGate* gate, size_t bytes) : gate_(gate), bytes_(bytes) {}
+    ~Admission() { gate_->Release(bytes_, /*finished=*/true); }
+    Admission(const Admission&) = delete;
+    Admission& operator=(const Admission&) = delete;
+    size_t bytes() const { return bytes_; }
+    // The item's working set shrank to `bytes` (a plane past its stitching, or past its
+    // candidates' projections): the rest is given back now, so that waiting items may start
+    // while this one finishes, rather than when it is done.
+    void ShrinkTo(size_t bytes);
+
+   private:
+    MemoryGate* gate_;
+    size_t bytes_;
+  };
+  // Blocks until `bytes` fit.
+  std::shared_ptr<Admission> Admit(size_t bytes);
   size_t limit() const { return limit_; }
   size_t largest_item() const { return limit_ + borrowable_; }  // what one item may use alone
   size_t peak_admitted() const { return peak_; }
 
  private:
-  void Release(size_t bytes);
+  // Gives back `bytes`; `finished`: the item is done (else it goes on with less).
+  void Release(size_t bytes, bool finished);
   size_t limit_, borrowable_, in_use_ = 0, running_ = 0, peak_ = 0, lent_ = 0;
   std::function<void(size_t)> lend_;
   std::mutex mutex_;

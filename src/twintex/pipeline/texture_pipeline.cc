@@ -148,7 +148,7 @@ PreparedScene PrepareScene(const Scene& scene, const PolygonMesh* occluder_mesh,
 void RefineScenePoses(Scene* scene, PreparedScene* prepared, PhotoCache* photos,
                       const TextureConfig& config) {
   if (!config.stitch.enabled || !config.poses.enabled) return;
-  const bool kept = PoseRefinementKeepsFullPhotos(*scene, prepared->excluded, photos);
+  const bool kept = photos->HoldsEveryPhoto(prepared->excluded);
   prepared->poses = RefinePoses(scene, prepared->planes, *prepared->occluders, prepared->excluded,
                                 photos, config.stitch.edges, config.poses);
   for (const PoseRefinement& p : prepared->poses)
@@ -300,8 +300,13 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
   if (stitch) {
     // Stitching warps the selected views beyond what they see (into the margin, across their
     // frame): they are projected over the whole raster.
-    for (const SelectionStep& st : selection.steps)
-      ProjectOverRaster(&candidates.images[st.candidate], candidates, photos);
+    size_t grown_bytes = 0;  // what the selected views grew by, held until the candidates go
+    for (const SelectionStep& st : selection.steps) {
+      ProjectedImage& view = candidates.images[st.candidate];
+      const size_t before = view.Bytes();
+      ProjectOverRaster(&view, candidates, photos);
+      grown_bytes += view.Bytes() - std::min(before, view.Bytes());
+    }
     clock.Lap("stitch_projection");
     StitchReport stitch_report;
     // The guard's verdict on the warped views alone, before the composition: on the planes it
@@ -343,6 +348,11 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
                              candidates.margin);
     }
     clock.Lap("stitch_guard");
+    // Stitching's buffers are gone: a plane waiting at the memory gate may start beside this
+    // one's blend and inpainting.
+    if (candidates.admitted)
+      candidates.admitted->ShrinkTo(candidates.estimated_bytes - candidates.estimated_stitch_bytes +
+                                    grown_bytes);
   }
   r["stitched"] = stitched_kept;
   // What no selected photo saw but some candidate sees (up to
@@ -356,7 +366,10 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
   // The candidates' projections are done with (inpainting reads the texture alone), and on a
   // large plane they are the largest part of its memory: let them go before inpainting adds its
   // own. The debug pictures still draw them.
-  if (debug_dir.empty()) std::vector<ProjectedImage>().swap(candidates.images);
+  if (debug_dir.empty()) {
+    std::vector<ProjectedImage>().swap(candidates.images);
+    if (candidates.admitted) candidates.admitted->ShrinkTo(candidates.estimated_raster_bytes);
+  }
   PlaneResult result;
   if (cv::countNonZero(texture.observed) > 0) {
     result.texture = std::move(texture);

@@ -117,6 +117,18 @@ size_t PhotoCache::budget() {
   return budget_;
 }
 
+bool PhotoCache::HoldsEveryPhoto(const std::vector<bool>& excluded) {
+  size_t bytes = 0;
+  for (size_t i = 0; i < scene_.views.size(); ++i) {
+    const View& v = scene_.views[i];
+    if ((i < excluded.size() && excluded[i]) || v.image_path.empty()) continue;
+    const Camera& c = scene_.CameraOf(v);
+    bytes += size_t(std::max(0, c.width)) * size_t(std::max(0, c.height)) *
+             (v.mask_path.empty() ? 3 : 4);
+  }
+  return bytes <= budget();
+}
+
 void PhotoCache::SetBudget(size_t budget_bytes) {
   std::lock_guard<std::mutex> lock(mutex_);
   budget_ = budget_bytes;

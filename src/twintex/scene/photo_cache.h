@@ -39,6 +39,9 @@ class PhotoCache {
   Availability Available(size_t view_index, int reduction);
   size_t decodes() const { return decodes_; }
   size_t budget();  // thread-safe: the budget in bytes, as of now
+  // Thread-safe, as of now: whether the budget holds every photo not in `excluded` at full size
+  // (and its mask) at once; the order of the planes then does not decide what is decoded.
+  bool HoldsEveryPhoto(const std::vector<bool>& excluded);
   // The planes' order, known ahead: `views_per_step[i]` are the views the i-th plane asks for.
   // Eviction then keeps the photos the planes under way and the next ones need. Which photos are
   // decoded changes, never their pixels.

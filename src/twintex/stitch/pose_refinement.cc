@@ -448,19 +448,6 @@ PoseRefinement RefineView(View* view, const Camera& full, const std::vector<Edge
 
 }  // namespace
 
-bool PoseRefinementKeepsFullPhotos(const Scene& scene, const std::vector<bool>& excluded,
-                                   PhotoCache* photos) {
-  size_t bytes = 0;
-  for (size_t i = 0; i < scene.views.size(); ++i) {
-    const View& v = scene.views[i];
-    if ((i < excluded.size() && excluded[i]) || v.image_path.empty()) continue;
-    const Camera& c = scene.CameraOf(v);
-    bytes += size_t(std::max(0, c.width)) * size_t(std::max(0, c.height)) *
-             (v.mask_path.empty() ? 3 : 4);
-  }
-  return bytes <= photos->budget();
-}
-
 std::vector<PoseRefinement> RefinePoses(Scene* scene, const std::vector<Plane>& planes,
                                         const RayCaster& occluders,
                                         const std::vector<bool>& excluded, PhotoCache* photos,
@@ -474,7 +461,10 @@ std::vector<PoseRefinement> RefinePoses(Scene* scene, const std::vector<Plane>& 
     if (!excluded[i] && !scene->views[i].image_path.empty()) todo.push_back(i);
   std::unordered_map<int64_t, Eigen::Vector3d> points;
   for (const Point3D& p : scene->points3d) points[static_cast<int64_t>(p.id)] = p.xyz;
-  const bool from_full = PoseRefinementKeepsFullPhotos(*scene, excluded, photos);
+  // Where every photo fits the cache at full size, the refinement takes them at full size and
+  // reduces them itself (the planes then find them decoded: each photo is decoded once), rather
+  // than decoding each at its reduction and again at the planes'.
+  const bool from_full = photos->HoldsEveryPhoto(excluded);
   std::vector<PoseRefinement> out(todo.size());
   Progress progress("texture: poses", todo.size(), "photos");
   tbb::parallel_for(size_t(0), todo.size(), [&](size_t k) {

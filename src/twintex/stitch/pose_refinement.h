@@ -80,13 +80,6 @@ struct PoseRefinement {
   Eigen::Vector3d t = Eigen::Vector3d::Zero();
 };
 
-// Whether pose refinement takes its photos at full size from `photos` and reduces them itself:
-// where every photo not `excluded` fits the cache's budget at full size (the planes then find
-// them decoded, and each photo is decoded once), rather than decoding each at the refinement's
-// reduction and again at the planes'.
-bool PoseRefinementKeepsFullPhotos(const Scene& scene, const std::vector<bool>& excluded,
-                                   PhotoCache* photos);
-
 // Rotates the views not `excluded` about their centres. `planes` give the edges (their loops
 // B_i); `occluders` decides which parts of an edge a photo sees.
 std::vector<PoseRefinement> RefinePoses(Scene* scene, const std::vector<Plane>& planes,

@@ -218,6 +218,13 @@ cv::Mat PlacedOn(const cv::Mat& part, cv::Point part_offset, const cv::Rect& rec
   return out;
 }
 
+size_t ProjectedImage::Bytes() const {
+  size_t bytes = 0;
+  for (const cv::Mat* m : {&image, &mask, &frame, &occluded, &grazing, &resolution, &cos_angle})
+    bytes += m->total() * m->elemSize();
+  return bytes;
+}
+
 void ProjectOverRaster(ProjectedImage* p, const PlaneCandidates& c, PhotoCache* photos) {
   const cv::Rect whole(0, 0, c.raster.width, c.raster.height);
   const auto photo = photos->Get(p->view_index, p->reduction);
@@ -538,6 +545,11 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     if (bytes <= max_bytes || attempt >= 9) break;
     shrink(bytes);
   }
+  const double raster_texels = double(out.raster.width) * out.raster.height;
+  out.estimated_raster_bytes =
+      static_cast<size_t>(raster_texels * PlaneCandidates::kRasterBytesPerTexel);
+  out.estimated_stitch_bytes =
+      stitch ? static_cast<size_t>(raster_texels * PlaneCandidates::kStitchBytesPerTexel) : 0;
   if (!out.texel_limit.empty())
     spdlog::debug("plane {}: texel {} (limited by {})", plane.id, texel, out.texel_limit);
   if (out.views_per_cell)

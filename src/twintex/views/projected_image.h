@@ -95,6 +95,7 @@ struct ProjectedImage {
   // footprint's longer side): distance / (f cos angle), the angle's cosine at least 0.1.
   double gsd = 0;
   bool pose_refined = false;  // the photo's pose was refined to the proxy's edges (stitch/)
+  size_t Bytes() const;       // of its matrices
 };
 
 struct PlaneCandidates {
@@ -121,8 +122,13 @@ struct PlaneCandidates {
   int views_per_cell = 0;
   cv::Mat region;  // CV_8UC1, 255 inside the plane's polygon
   std::vector<ProjectedImage> images;
-  size_t estimated_bytes = 0;         // the working-set estimate (above)
-  std::shared_ptr<void> admitted;     // the run's memory gate admitted the plane while this lives
+  size_t estimated_bytes = 0;  // the working-set estimate (above)
+  // Its parts that the plane holds to the end (the raster's, kRasterBytesPerTexel) and that
+  // stitching adds (kStitchBytesPerTexel; 0 without stitching); the rest is the candidates'.
+  size_t estimated_raster_bytes = 0, estimated_stitch_bytes = 0;
+  // The run's memory gate admitted the plane while this lives; the plane shrinks it as its
+  // working set shrinks (TexturePlane).
+  std::shared_ptr<MemoryGate::Admission> admitted;
   double admission_wait_seconds = 0;  // how long the plane waited for the gate
   // The raster less its margin (where no mask reaches). Per-cell statistics (occluders, photo
   // consistency) lay their cells from its corner, so that they fall on the same texels with a
