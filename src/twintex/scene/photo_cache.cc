@@ -13,6 +13,13 @@
 
 namespace twintex {
 
+cv::Mat ReducedUsableMask(const cv::Mat& usable, cv::Size size) {
+  if (usable.size() == size) return usable;
+  cv::Mat reduced;
+  cv::resize(usable, reduced, size, 0, 0, cv::INTER_AREA);
+  return reduced == 255;
+}
+
 std::shared_ptr<const PhotoCache::Photo> PhotoCache::Decode(size_t view_index,
                                                             int reduction) const {
   const View& view = scene_.views[view_index];
@@ -20,18 +27,10 @@ std::shared_ptr<const PhotoCache::Photo> PhotoCache::Decode(size_t view_index,
   auto photo = std::make_shared<Photo>();
   const cv::Mat decoded = ReadImage(view.image_path, reduction);
   const Camera reduced = ReducedPinhole(camera, decoded.size());
-  // The mask at the photo's reduction: a reduced pixel is usable only where all the full-size
-  // pixels it averages are (COLMAP's convention: 0 = masked).
+  // The mask at the photo's reduction (COLMAP's convention: 0 = masked).
   cv::Mat usable;
-  if (!view.mask_path.empty()) {
-    const cv::Mat full = ReadGrayImage(view.mask_path) > 0;
-    if (full.size() == decoded.size()) {
-      usable = full;
-    } else {
-      cv::resize(full, usable, decoded.size(), 0, 0, cv::INTER_AREA);
-      usable = usable == 255;
-    }
-  }
+  if (!view.mask_path.empty())
+    usable = ReducedUsableMask(ReadGrayImage(view.mask_path) > 0, decoded.size());
   if (camera.IsPinhole()) {
     photo->image = decoded;
   } else {

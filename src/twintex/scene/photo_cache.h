@@ -18,6 +18,10 @@
 
 namespace twintex {
 
+// `usable` (CV_8UC1, 255 = usable) at `size`, area-averaged: a reduced pixel is usable only
+// where every pixel it averages is (COLMAP's mask convention).
+cv::Mat ReducedUsableMask(const cv::Mat& usable, cv::Size size);
+
 class PhotoCache {
  public:
   PhotoCache(const Scene& scene, size_t budget_bytes) : scene_(scene), budget_(budget_bytes) {}

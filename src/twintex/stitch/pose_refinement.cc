@@ -289,11 +289,7 @@ std::shared_ptr<const PhotoCache::Photo> ReducedPhoto(PhotoCache* photos, const 
   const cv::Size size((whole->image.cols + reduction - 1) / reduction,
                       (whole->image.rows + reduction - 1) / reduction);
   cv::resize(whole->image, photo->image, size, 0, 0, cv::INTER_AREA);
-  if (!whole->usable.empty()) {
-    cv::Mat usable;
-    cv::resize(whole->usable, usable, size, 0, 0, cv::INTER_AREA);
-    photo->usable = usable == 255;
-  }
+  if (!whole->usable.empty()) photo->usable = ReducedUsableMask(whole->usable, size);
   photo->camera = ReducedPinhole(full, size);
   return photo;
 }
