@@ -284,7 +284,7 @@ void RegisterTexture(CLI::App* app) {
     prepared.memory_gate = &plane_gate;
     if (config.stitch.enabled && config.poses.enabled && stages != "atlas") {
       if (lead) RefineScenePoses(&scene, &prepared, &photos, config);
-      queue.BroadcastPoses(&scene, &prepared.refined);
+      queue.BroadcastPoses(&scene, &prepared.refined, &prepared.boundary_agreement);
       lap("poses");
     }
     const std::vector<PoseRefinement>& poses = prepared.poses;

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "test_util.h"
@@ -169,6 +170,40 @@ TEST(PoseRefinementTest, TiePointsRefuseAPullOntoAProxyThatIsOff) {
   }
   EXPECT_GE(checked, 1u);
   EXPECT_TRUE(r.after.empty());
+}
+
+// Per plane, the agreeing share of its boundary's clearly seen length over all photos (NaN
+// where no photo saw it clearly), as RefineScenePoses sums it.
+std::map<int, double> BoundaryAgreement(const Refined& r) {
+  std::map<int, std::pair<double, double>> sums;
+  for (const PoseRefinement& p : r.results)
+    for (const PoseRefinement::PlaneEdges& e : p.plane_edges)
+      sums[e.plane].first += e.informative, sums[e.plane].second += e.agreeing;
+  std::map<int, double> out;
+  for (const auto& [plane, s] : sums)
+    if (s.first > 0) out[plane] = s.second / s.first;
+  return out;
+}
+
+// The share of the planes' boundary length that agrees: with an exact proxy, and with noisy
+// poses once refined, most of it; with exact photos and a proxy 0.15 m off (walls moved along
+// their normals and tilted, as modelled proxies are), little.
+TEST(PoseRefinementTest, BoundaryAgreementTellsAProxyThatIsOffFromOneThatFits) {
+  auto confirmed_share = [](const std::map<int, double>& agreement) {
+    size_t confirmed = 0;
+    for (const auto& [plane, a] : agreement) confirmed += a >= 0.5;
+    return agreement.empty() ? 0.0 : double(confirmed) / agreement.size();
+  };
+  const std::map<int, double> exact = BoundaryAgreement(RefineSynthetic(0, 0));
+  const std::map<int, double> noisy = BoundaryAgreement(RefineSynthetic(0.3, 0.05));
+  const std::map<int, double> off = BoundaryAgreement(RefineSynthetic(0, 0, 0.15));
+  std::cerr << "planes confirmed: exact " << confirmed_share(exact) << " of " << exact.size()
+            << ", noisy poses refined " << confirmed_share(noisy) << " of " << noisy.size()
+            << ", proxy off " << confirmed_share(off) << " of " << off.size() << "\n";
+  for (const auto* a : {&exact, &noisy, &off}) EXPECT_GE(a->size(), 5u);
+  EXPECT_GE(confirmed_share(exact), 0.7);
+  EXPECT_GE(confirmed_share(noisy), 0.6);
+  EXPECT_LE(confirmed_share(off), 0.4);
 }
 
 TEST(PoseRefinementTest, OptionsCheck) {

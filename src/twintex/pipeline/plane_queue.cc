@@ -90,7 +90,8 @@ void PlaneQueue::Barrier() {
 #endif
 }
 
-void PlaneQueue::BroadcastPoses(Scene* scene, std::vector<bool>* refined) {
+void PlaneQueue::BroadcastPoses(Scene* scene, std::vector<bool>* refined,
+                                std::vector<double>* boundary_agreement) {
 #ifdef TWINTEX_HAVE_MPI
   if (size_ <= 1) return;
   std::vector<double> poses;
@@ -101,6 +102,9 @@ void PlaneQueue::BroadcastPoses(Scene* scene, std::vector<bool>* refined) {
   std::vector<int> flags(refined->begin(), refined->end());
   MPI_Bcast(poses.data(), static_cast<int>(poses.size()), MPI_DOUBLE, 0, MPI_COMM_WORLD);
   MPI_Bcast(flags.data(), static_cast<int>(flags.size()), MPI_INT, 0, MPI_COMM_WORLD);
+  // Every rank prepared the same planes, so the sizes agree.
+  MPI_Bcast(boundary_agreement->data(), static_cast<int>(boundary_agreement->size()), MPI_DOUBLE, 0,
+            MPI_COMM_WORLD);
   for (size_t k = 0; k < scene->views.size(); ++k) {
     View& v = scene->views[k];
     for (int i = 0; i < 9; ++i) v.R(i / 3, i % 3) = poses[12 * k + i];
@@ -108,7 +112,7 @@ void PlaneQueue::BroadcastPoses(Scene* scene, std::vector<bool>* refined) {
     (*refined)[k] = flags[k] != 0;
   }
 #else
-  (void)scene, (void)refined;
+  (void)scene, (void)refined, (void)boundary_agreement;
 #endif
 }
 

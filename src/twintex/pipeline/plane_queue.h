@@ -36,8 +36,10 @@ class PlaneQueue {
   std::optional<size_t> Next();
   // Waits until every rank reached it.
   void Barrier();
-  // Rank 0's poses of every view, and which were refined, to every rank.
-  void BroadcastPoses(Scene* scene, std::vector<bool>* refined);
+  // Rank 0's poses of every view, which were refined, and the planes' boundary agreement
+  // (PreparedScene), to every rank.
+  void BroadcastPoses(Scene* scene, std::vector<bool>* refined,
+                      std::vector<double>* boundary_agreement);
   // Per rank (at rank 0; empty elsewhere): `value` summed over each rank's calls.
   std::vector<double> Gather(double value);
 

@@ -324,6 +324,12 @@ const std::vector<Option>& Options() {
     t.Add("stitch", "registration", [](auto& c) -> auto& { return c.stitch.registration; },
           "edges (ours: B_i against the photo's gradients) | icp (the paper's)", {"edges", "icp"});
     t.Add(
+        "stitch", "min_boundary_agreement",
+        [](auto& c) -> auto& { return c.stitch.min_boundary_agreement; },
+        "ours: stitch a plane only where at least this fraction of its boundary edges lies within "
+        "1 px of where the photos show them (pose refinement's verification); 0: every plane",
+        Closed(0, 1));
+    t.Add(
         "stitch", "guard", [](auto& c) -> auto& { return c.stitch.guard.enabled; },
         "ours: keep the stitched plane only where it agrees better than the overlay with the "
         "photos that did not give its texels (stitch/stitch_guard)");

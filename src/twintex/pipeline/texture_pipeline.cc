@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
@@ -133,6 +134,7 @@ PreparedScene PrepareScene(const Scene& scene, const PolygonMesh* occluder_mesh,
   p.scene_scale = scene.mesh->Bounds().Diagonal();
   p.excluded = std::move(excluded);
   p.refined.assign(scene.views.size(), false);
+  p.boundary_agreement.assign(p.planes.size(), std::numeric_limits<double>::quiet_NaN());
   p.view_options = config.views;
   p.view_options.margin_fraction = config.stitch.enabled ? config.stitch.margin_fraction : 0;
   p.view_options.stitching = config.stitch.enabled;
@@ -151,8 +153,14 @@ void RefineScenePoses(Scene* scene, PreparedScene* prepared, PhotoCache* photos,
   const bool kept = photos->HoldsEveryPhoto(prepared->excluded);
   prepared->poses = RefinePoses(scene, prepared->planes, *prepared->occluders, prepared->excluded,
                                 photos, config.stitch.edges, config.poses);
-  for (const PoseRefinement& p : prepared->poses)
+  std::vector<double> informative(prepared->planes.size(), 0), agreeing(informative);
+  for (const PoseRefinement& p : prepared->poses) {
     if (p.accepted) prepared->refined[p.view_index] = true;
+    for (const PoseRefinement::PlaneEdges& e : p.plane_edges)
+      informative[e.plane] += e.informative, agreeing[e.plane] += e.agreeing;
+  }
+  for (size_t i = 0; i < informative.size(); ++i)
+    if (informative[i] > 0) prepared->boundary_agreement[i] = agreeing[i] / informative[i];
   // Photos decoded at the refinement's reduction: the planes ask for their own (castle-P19
   // reused none of its 16), and held on, these would only add to the plane stage's peak.
   if (!kept) photos->Clear();
@@ -220,10 +228,12 @@ cv::Mat SelectionRank(const PlaneTexture& t, const Selection& selection) {
 }
 
 // TexturePlane once the plane's candidates are projected.
-PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& plane,
+// `boundary_confirmed`: stitching may run (BoundaryConfirmed).
+PlaneResult TextureFromCandidates(const PreparedScene& prepared, size_t plane_index,
                                   PlaneCandidates& candidates, const TextureConfig& config,
-                                  PhotoCache* photos, const fs::path& debug_dir,
-                                  nlohmann::json* seconds) {
+                                  bool boundary_confirmed, PhotoCache* photos,
+                                  const fs::path& debug_dir, nlohmann::json* seconds) {
+  const Plane& plane = prepared.planes.at(plane_index);
   StepClock clock([seconds](const char* step, double t) { (*seconds)[step] = t; });
   for (ProjectedImage& p : candidates.images) p.pose_refined = prepared.refined[p.view_index];
   const OccluderReport hidden = MaskOccluders(&candidates, config.occluders);
@@ -251,6 +261,12 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
   // A texel coarsened, stitching left out or candidates thinned to fit depends on the cap (the
   // resume cache checks it).
   if (candidates.stitch_skipped) r["stitch_skipped"] = "memory";
+  if (!boundary_confirmed) r["stitch_skipped"] = "boundary_unconfirmed";
+  if (const double a = prepared.boundary_agreement.empty()
+                           ? std::numeric_limits<double>::quiet_NaN()
+                           : prepared.boundary_agreement.at(plane_index);
+      !std::isnan(a))
+    r["boundary_agreement"] = a;
   if (candidates.views_per_cell) r["views_per_cell_limit"] = candidates.views_per_cell;
   if (candidates.texel_limit == "memory" || candidates.stitch_skipped || candidates.views_per_cell)
     r["memory_cap_mb"] = prepared.view_options.max_plane_memory_mb;
@@ -288,8 +304,8 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
   // did not give the texels (stitch/stitch_guard). The guard holds the stitched texture against
   // the frontal overlay: a blend holds every photo that sees a texel well, and would leave the
   // guard no photo that did not give it.
-  const bool stitch =
-      !selection.steps.empty() && config.stitch.enabled && !candidates.stitch_skipped;
+  const bool stitch = !selection.steps.empty() && config.stitch.enabled && boundary_confirmed &&
+                      !candidates.stitch_skipped;
   SelectOptions overlay_options = config.select;
   if (stitch && overlay_options.compose == SelectOptions::Compose::kBlend)
     overlay_options.compose = SelectOptions::Compose::kFrontal;
@@ -389,14 +405,27 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, const Plane& pl
 
 }  // namespace
 
+bool BoundaryConfirmed(const PreparedScene& prepared, size_t plane_index,
+                       const StitchOptions& options) {
+  const double agreement = prepared.boundary_agreement.empty()
+                               ? std::numeric_limits<double>::quiet_NaN()
+                               : prepared.boundary_agreement.at(plane_index);
+  return std::isnan(agreement) || agreement >= options.min_boundary_agreement;
+}
+
 PlaneResult TexturePlane(const PreparedScene& prepared, size_t plane_index,
                          const TextureConfig& config, PhotoCache* photos,
                          const fs::path& debug_dir) {
   const Plane& plane = prepared.planes.at(plane_index);
   const auto start = std::chrono::steady_clock::now();
+  // A plane left unstitched needs no stitching margin nor stitching's share of the memory.
+  const bool boundary_confirmed =
+      !config.stitch.enabled || BoundaryConfirmed(prepared, plane_index, config.stitch);
+  ViewOptions view_options = prepared.view_options;
+  if (!boundary_confirmed) view_options.stitching = false, view_options.margin_fraction = 0;
   PlaneCandidates candidates =
       FindCandidates(plane, *prepared.scene, prepared.excluded, *prepared.occluders,
-                     prepared.scene_scale, photos, prepared.view_options, prepared.memory_gate);
+                     prepared.scene_scale, photos, view_options, prepared.memory_gate);
   // The wait for the memory gate apart (`memory_wait`): that is the budget's cost, not the
   // plane's work.
   nlohmann::json seconds = {
@@ -409,8 +438,8 @@ PlaneResult TexturePlane(const PreparedScene& prepared, size_t plane_index,
   // plane waits for its own parallel work, its thread must not start another plane, which
   // could wait at the gate for this one.
   tbb::this_task_arena::isolate([&] {
-    result =
-        TextureFromCandidates(prepared, plane, candidates, config, photos, debug_dir, &seconds);
+    result = TextureFromCandidates(prepared, plane_index, candidates, config, boundary_confirmed,
+                                   photos, debug_dir, &seconds);
   });
   result.report["seconds"] = std::move(seconds);
   return result;

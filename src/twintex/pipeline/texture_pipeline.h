@@ -30,6 +30,10 @@ struct PreparedScene {
   std::vector<bool> excluded;            // per view: never used (held out)
   std::vector<bool> refined;             // per view: pose refined to the proxy's edges
   std::vector<PoseRefinement> poses;
+  // Per plane: the fraction of its boundary edges' length, over the photos that show a clear
+  // edge there, that lies within 1 px of where each photo's pose puts it (pose refinement's
+  // verification); NaN where no photo gave such evidence (or poses were not refined).
+  std::vector<double> boundary_agreement;
   ViewOptions view_options;  // config.views with the stitching margin and the atlas's limit
   // Admits planes side by side while their working sets fit (the run's memory budget); none:
   // no gate.
@@ -56,6 +60,15 @@ void RefineScenePoses(Scene* scene, PreparedScene* prepared, PhotoCache* photos,
 std::vector<size_t> PhotoSharingOrder(const PreparedScene& prepared,
                                       const std::vector<size_t>& plane_indices, size_t in_flight,
                                       std::vector<std::vector<size_t>>* views_in_order = nullptr);
+
+// Whether stitching (§5.2) may run on the plane: where the photos show its boundary edges
+// where the proxy puts them (PreparedScene::boundary_agreement at least
+// stitch.min_boundary_agreement), or where there is no evidence either way. Stitching pulls the
+// selected views onto B_i; where the photos see the building's edges elsewhere (a modelled
+// proxy off by decimetres), the pull moves the texture away from where every other photo sees
+// it, and the guard refuses the result on every such plane of the real scenes (not in the paper).
+bool BoundaryConfirmed(const PreparedScene& prepared, size_t plane_index,
+                       const StitchOptions& options);
 
 struct PlaneResult {
   PlaneTexture texture;   // empty image when no photo sees the plane

@@ -5,8 +5,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <opencv2/imgproc.hpp>
-#include <set>
 #include <unordered_map>
 
 #include "twintex/core/progress.h"
@@ -59,6 +59,7 @@ namespace {
 
 struct Edge3 {
   Eigen::Vector3d a, b;
+  std::vector<int> planes;  // whose boundary it is (indices into the planes)
 };
 
 // The pixel of camera coordinates x (in front of the camera) in a pinhole photo of matrix K.
@@ -69,7 +70,7 @@ Eigen::Vector2d Pixel(const Eigen::Matrix3d& K, const Eigen::Vector3d& x) {
 // Every plane's boundary edges in the world, an edge two planes share once.
 std::vector<Edge3> ProxyEdges(const std::vector<Plane>& planes, double tolerance) {
   std::vector<Edge3> out;
-  std::set<std::array<int64_t, 6>> seen;
+  std::map<std::array<int64_t, 6>, size_t> seen;  // -> index into out
   auto key = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& q) {
     std::array<int64_t, 6> k;
     for (int i = 0; i < 3; ++i) {
@@ -78,15 +79,21 @@ std::vector<Edge3> ProxyEdges(const std::vector<Plane>& planes, double tolerance
     }
     return k;
   };
-  for (const Plane& plane : planes)
+  for (size_t p = 0; p < planes.size(); ++p) {
+    const Plane& plane = planes[p];
     for (const auto& loop : plane.loops)
       for (size_t i = 0; i < loop.size(); ++i) {
         Eigen::Vector3d a = plane.ToWorld(loop[i]), b = plane.ToWorld(loop[(i + 1) % loop.size()]);
         if ((a - b).norm() < tolerance) continue;
         if (std::lexicographical_compare(b.data(), b.data() + 3, a.data(), a.data() + 3))
           std::swap(a, b);
-        if (seen.insert(key(a, b)).second) out.push_back({a, b});
+        const auto [it, fresh] = seen.emplace(key(a, b), out.size());
+        if (fresh) out.push_back({a, b, {}});
+        std::vector<int>& owners = out[it->second].planes;
+        if (owners.empty() || owners.back() != static_cast<int>(p))
+          owners.push_back(static_cast<int>(p));
       }
+  }
   return out;
 }
 
@@ -100,7 +107,8 @@ using Run = std::vector<Eigen::Vector3d>;
 // every `step` px of `camera`'s image.
 std::vector<Run> VisibleRuns(const std::vector<Edge3>& edges, const Camera& camera,
                              const Eigen::Matrix3d& R, const Eigen::Vector3d& t,
-                             const RayCaster& occluders, double step) {
+                             const RayCaster& occluders, double step,
+                             std::vector<size_t>* run_edges) {
   const Eigen::Vector3d center = -R.transpose() * t;
   const Eigen::Matrix3d K = camera.CalibrationMatrix();
   auto pixel = [&](const Eigen::Vector3d& X, Eigen::Vector2d* p) {
@@ -110,7 +118,9 @@ std::vector<Run> VisibleRuns(const std::vector<Edge3>& edges, const Camera& came
     return p->x() >= 0 && p->y() >= 0 && p->x() < camera.width && p->y() < camera.height;
   };
   std::vector<Run> runs;
-  for (const Edge3& e : edges) {
+  run_edges->clear();
+  for (size_t edge = 0; edge < edges.size(); ++edge) {
+    const Edge3& e = edges[edge];
     // Pixel length from the end points in front of the camera (clipped at the image plane).
     const double za = (R * e.a + t).z(), zb = (R * e.b + t).z();
     if (za <= 1e-6 && zb <= 1e-6) continue;
@@ -133,7 +143,7 @@ std::vector<Run> VisibleRuns(const std::vector<Edge3>& edges, const Camera& came
       }
       if (ok) run.push_back(X);
       if ((!ok || k == n) && !run.empty()) {
-        if (run.size() >= 3) runs.push_back(std::move(run));
+        if (run.size() >= 3) runs.push_back(std::move(run)), run_edges->push_back(edge);
         run.clear();
       }
     }
@@ -307,8 +317,9 @@ PoseRefinement RefineView(View* view, const Camera& full, const std::vector<Edge
   const auto photo = ReducedPhoto(photos, full, index, out.reduction, from_full);
   const Camera& camera = photo->camera;
   const Eigen::Matrix3d K = camera.CalibrationMatrix();
+  std::vector<size_t> run_edges;  // per run, its edge
   const std::vector<Run> runs =
-      VisibleRuns(edges, camera, view->R, view->t, occluders, o.sample_step);
+      VisibleRuns(edges, camera, view->R, view->t, occluders, o.sample_step, &run_edges);
   out.edges = static_cast<int>(runs.size());
   if (runs.empty()) return out;
   cv::Mat gray;
@@ -404,13 +415,24 @@ PoseRefinement RefineView(View* view, const Camera& full, const std::vector<Edge
   double total = 0, informative = 0, agree_before = 0, agree_after = 0;
   int informative_edges = 0;
   const double tolerance = std::max(1.0, 1.0 / out.reduction);
+  // The same per plane of each edge, with the length in full-size pixels.
+  std::map<int, std::array<double, 3>> per_plane;  // informative, agreeing before, after
   for (size_t e = 0; e < original.size(); ++e) {
     const double length = (original[e].second - original[e].first).norm();
     total += length;
     if (std::isnan(peaks[e])) continue;
+    const bool before_agrees = std::abs(peaks[e]) <= tolerance,
+               after_agrees = std::abs(peaks[e] - predicted[e]) <= tolerance;
     informative += length, ++informative_edges;
-    agree_before += std::abs(peaks[e]) <= tolerance ? length : 0;
-    agree_after += std::abs(peaks[e] - predicted[e]) <= tolerance ? length : 0;
+    agree_before += before_agrees ? length : 0;
+    agree_after += after_agrees ? length : 0;
+    for (const int plane : edges[run_edges[e]].planes) {
+      std::array<double, 3>& sums = per_plane[plane];
+      const double full_length = length * out.reduction;
+      sums[0] += full_length;
+      sums[1] += before_agrees ? full_length : 0;
+      sums[2] += after_agrees ? full_length : 0;
+    }
   }
   out.informative_fraction = total > 0 ? informative / total : 0;
   out.agreement_before = informative > 0 ? agree_before / informative : 0;
@@ -436,6 +458,8 @@ PoseRefinement RefineView(View* view, const Camera& full, const std::vector<Edge
       out.accepted = !out.refused_by_tie_points;
     }
   }
+  for (const auto& [plane, sums] : per_plane)
+    out.plane_edges.push_back({plane, sums[0], out.accepted ? sums[2] : sums[1]});
   if (!out.accepted) return out;
   view->R = out.R = R;
   view->t = out.t = t;

@@ -75,7 +75,15 @@ struct PoseRefinement {
   size_t tie_points = 0;
   double tie_error_before_px = 0, tie_error_after_px = 0;
   bool refused_by_tie_points = false;
-  bool accepted = false;                            // the refined pose was taken
+  bool accepted = false;  // the refined pose was taken
+  // Per plane (index into RefinePoses' planes) whose boundary edges the photo sees: the length
+  // (px) of those edges with a clear gradient peak across them, and of those whose peak lies
+  // within 1 px of where the pose the photo keeps (refined or original) puts them.
+  struct PlaneEdges {
+    int plane = 0;
+    double informative = 0, agreeing = 0;
+  };
+  std::vector<PlaneEdges> plane_edges;
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  // the refined pose, world to camera
   Eigen::Vector3d t = Eigen::Vector3d::Zero();
 };

@@ -25,6 +25,8 @@ std::string StitchOptions::Check() const {
     return "stitch fallback limits must be positive";
   if (!(registered_match_distance > 0)) return "lines.match_distance_registered must be positive";
   if (!(refined_max_shift >= 0)) return "registration.refined_max_shift must be >= 0";
+  if (!(min_boundary_agreement >= 0 && min_boundary_agreement <= 1))
+    return "stitch.min_boundary_agreement must be in [0, 1]";
   for (const std::string& p : {lines.Check(), icp.Check(), warp.Check(), edges.Check(),
                                illumination.Check(), guard.Check()})
     if (!p.empty()) return p;

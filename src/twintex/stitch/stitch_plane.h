@@ -33,6 +33,10 @@ struct StitchOptions {
   double max_icp_rms_fraction =
       0.5;                      // fall back when the ICP residual exceeds this x icp.max_distance
   double max_rotation_deg = 5;  // fall back when ICP rotates more than this
+  // stitch.min_boundary_agreement: a plane is stitched only where at least this fraction of
+  // its boundary edges' clearly seen length lies within 1 px of where the photos' poses put it
+  // (pose refinement's verification, BoundaryConfirmed); 0: every plane.
+  double min_boundary_agreement = 0.5;
   // stitch.registration: edges (ours, stitch/edge_registration; ICP where B_i is not seen
   // enough) or icp (the paper's).
   enum class Registration { kEdges, kIcp };
