@@ -30,11 +30,11 @@ PlaneTexture ComposeOverlay(const Plane& plane, const PlaneCandidates& c, const 
   t.region = c.region;
   t.image = cv::Mat(c.region.size(), CV_8UC3, cv::Scalar::all(0));
   t.observed = cv::Mat(c.region.size(), CV_8UC1, cv::Scalar(0));
-  t.source = cv::Mat(c.region.size(), CV_16S, cv::Scalar(-1));
   // One selected view: frontal keeps that view (selection decides what is seen); blend
   // blends every candidate that sees a texel well, whatever selection kept.
   const bool blend = o.compose == SelectOptions::Compose::kBlend;
   if (o.compose == SelectOptions::Compose::kOrder || (s.steps.size() < 2 && !blend)) {
+    t.source = cv::Mat(c.region.size(), CV_16S, cv::Scalar(-1));
     for (auto it = s.steps.rbegin(); it != s.steps.rend(); ++it) {
       const ProjectedImage& p = c.images[it->candidate];
       p.image.copyTo(t.image(p.Roi()), p.mask);

@@ -61,30 +61,38 @@ cv::Mat ChooseTexelSources(const PlaneCandidates& c, const std::vector<size_t>& 
   const cv::Size size = c.region.size();
   cv::Mat source(size, CV_16S, cv::Scalar(-1));
   const std::vector<std::vector<int>> columns = CellColumns(c);
-  const cv::Mat floor = FinestResolution(c, columns, 0, size.height) * min_resolution_ratio;
-  cv::Mat best(size, CV_32F, cv::Scalar(-1));  // the chosen view's cos_angle
-  for (size_t j : order) {
-    if (columns[j].empty()) continue;
-    const ProjectedImage& p = c.images[j];
-    const int cell = std::max(1, p.resolution_cell);
-    const std::vector<int>& col = columns[j];
-    const cv::Rect roi = p.Roi();
-    for (int y = roi.y; y < roi.y + roi.height; ++y) {
-      const int row = std::min(y / cell, p.resolution.rows - 1);
-      const uchar* m = p.mask.ptr<uchar>(y - roi.y);
-      const float* r = p.resolution.ptr<float>(row);
-      const float* a = p.cos_angle.empty() ? nullptr : p.cos_angle.ptr<float>(row);
-      const float* f = floor.ptr<float>(y);
-      float* b = best.ptr<float>(y);
-      int16_t* s = source.ptr<int16_t>(y);
-      for (int x = roi.x; x < roi.x + roi.width; ++x) {
-        if (!m[x - roi.x]) continue;
-        const float frontal = a ? a[col[x]] : 0.0f;
-        const float score = r[col[x]] >= f[x] ? frontal : -1.0f;
-        if (score > b[x]) b[x] = score, s[x] = static_cast<int16_t>(j);
+  // In bands of rows, in parallel (each texel's choice is its own): the finest resolution and
+  // the chosen view's cos_angle are held for a band, not for the plane (8 bytes a texel: on
+  // herz-jesu-P8's front wall 43 MB of the run's peak).
+  constexpr int kBand = 64;
+  tbb::parallel_for(0, (size.height + kBand - 1) / kBand, [&](int band) {
+    const int y0 = band * kBand, y1 = std::min(size.height, y0 + kBand);
+    const cv::Mat floor = FinestResolution(c, columns, y0, y1) * min_resolution_ratio;
+    cv::Mat best(y1 - y0, size.width, CV_32F, cv::Scalar(-1));  // the chosen view's cos_angle
+    for (size_t j : order) {
+      if (columns[j].empty()) continue;
+      const ProjectedImage& p = c.images[j];
+      const int cell = std::max(1, p.resolution_cell);
+      const std::vector<int>& col = columns[j];
+      const cv::Rect roi = p.Roi();
+      const auto [from, to] = RowsOf(p, y0, y1);
+      for (int y = from; y < to; ++y) {
+        const int row = std::min(y / cell, p.resolution.rows - 1);
+        const uchar* m = p.mask.ptr<uchar>(y - roi.y);
+        const float* r = p.resolution.ptr<float>(row);
+        const float* a = p.cos_angle.empty() ? nullptr : p.cos_angle.ptr<float>(row);
+        const float* f = floor.ptr<float>(y - y0);
+        float* b = best.ptr<float>(y - y0);
+        int16_t* s = source.ptr<int16_t>(y);
+        for (int x = roi.x; x < roi.x + roi.width; ++x) {
+          if (!m[x - roi.x]) continue;
+          const float frontal = a ? a[col[x]] : 0.0f;
+          const float score = r[col[x]] >= f[x] ? frontal : -1.0f;
+          if (score > b[x]) b[x] = score, s[x] = static_cast<int16_t>(j);
+        }
       }
     }
-  }
+  });
   return source;
 }
 
