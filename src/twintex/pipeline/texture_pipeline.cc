@@ -227,6 +227,12 @@ cv::Mat SelectionRank(const PlaneTexture& t, const Selection& selection) {
   return rank;
 }
 
+// PreparedScene::boundary_agreement of a plane; NaN where it has none (or none was computed).
+double BoundaryAgreement(const PreparedScene& prepared, size_t plane_index) {
+  return prepared.boundary_agreement.empty() ? std::numeric_limits<double>::quiet_NaN()
+                                             : prepared.boundary_agreement.at(plane_index);
+}
+
 // TexturePlane once the plane's candidates are projected.
 // `boundary_confirmed`: stitching may run (BoundaryConfirmed).
 PlaneResult TextureFromCandidates(const PreparedScene& prepared, size_t plane_index,
@@ -262,10 +268,7 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, size_t plane_in
   // resume cache checks it).
   if (candidates.stitch_skipped) r["stitch_skipped"] = "memory";
   if (!boundary_confirmed) r["stitch_skipped"] = "boundary_unconfirmed";
-  if (const double a = prepared.boundary_agreement.empty()
-                           ? std::numeric_limits<double>::quiet_NaN()
-                           : prepared.boundary_agreement.at(plane_index);
-      !std::isnan(a))
+  if (const double a = BoundaryAgreement(prepared, plane_index); !std::isnan(a))
     r["boundary_agreement"] = a;
   if (candidates.views_per_cell) r["views_per_cell_limit"] = candidates.views_per_cell;
   if (candidates.texel_limit == "memory" || candidates.stitch_skipped || candidates.views_per_cell)
@@ -321,7 +324,8 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, size_t plane_in
       ProjectedImage& view = candidates.images[st.candidate];
       const size_t before = view.Bytes();
       ProjectOverRaster(&view, candidates, photos);
-      grown_bytes += view.Bytes() - std::min(before, view.Bytes());
+      const size_t after = view.Bytes();
+      grown_bytes += after > before ? after - before : 0;
     }
     clock.Lap("stitch_projection");
     StitchReport stitch_report;
@@ -407,9 +411,7 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, size_t plane_in
 
 bool BoundaryConfirmed(const PreparedScene& prepared, size_t plane_index,
                        const StitchOptions& options) {
-  const double agreement = prepared.boundary_agreement.empty()
-                               ? std::numeric_limits<double>::quiet_NaN()
-                               : prepared.boundary_agreement.at(plane_index);
+  const double agreement = BoundaryAgreement(prepared, plane_index);
   return std::isnan(agreement) || agreement >= options.min_boundary_agreement;
 }
 
