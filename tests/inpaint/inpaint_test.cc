@@ -130,5 +130,26 @@ TEST(InpaintOptionsTest, RejectsAnUnknownBackend) {
   }
 }
 
+// The masks handed down the inpainting chain are the caller's own where they already are what
+// is asked (a large plane's inpainting held three copies of each), and correct where not.
+TEST(StructureInpaintTest, MasksAreSharedWhereTheyAreAlreadyBinaryAndDisjoint) {
+  cv::Mat known(40, 60, CV_8UC1, cv::Scalar(0)), fill(40, 60, CV_8UC1, cv::Scalar(0));
+  known(cv::Rect(0, 0, 30, 40)).setTo(255);
+  fill(cv::Rect(35, 10, 10, 10)).setTo(255);
+  EXPECT_EQ(BinaryMask(known).data, known.data);
+  EXPECT_EQ(HoleMask(known, fill).data, fill.data);
+  const cv::Mat ones = known / 255;  // non-zero, not 255
+  const cv::Mat binary = BinaryMask(ones);
+  EXPECT_NE(binary.data, ones.data);
+  EXPECT_EQ(cv::norm(binary, known, cv::NORM_INF), 0);
+  cv::Mat overlapping = fill.clone();
+  overlapping(cv::Rect(20, 0, 20, 5)).setTo(255);  // partly known: not to fill there
+  const cv::Mat hole = HoleMask(known, overlapping);
+  EXPECT_NE(hole.data, overlapping.data);
+  EXPECT_EQ(cv::countNonZero(hole & known), 0);
+  EXPECT_EQ(cv::countNonZero(hole), 100 + 10 * 5);
+  EXPECT_EQ(cv::norm(HoleMask(known, cv::Mat()), known == 0, cv::NORM_INF), 0);
+}
+
 }  // namespace
 }  // namespace twintex

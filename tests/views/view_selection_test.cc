@@ -235,10 +235,10 @@ TEST(ProjectedImageTest, CandidatesHoldWhatTheySeeAndReprojectToTheSame) {
     const cv::Rect roi = p.Roi();
     ASSERT_EQ((roi & whole), roi) << p.name;
     ASSERT_EQ(p.image.size(), roi.size());
-    ASSERT_EQ(p.grazing.size(), roi.size());
+    ASSERT_EQ(p.Grazing().size(), roi.size());
     held += double(roi.area()) / whole.area();
     // The mask reaches no border of the box it is held in, but where the raster ends.
-    const cv::Rect seen = cv::boundingRect(p.grazing) + roi.tl();
+    const cv::Rect seen = cv::boundingRect(p.Grazing()) + roi.tl();
     EXPECT_TRUE(seen.x - roi.x >= 4 || roi.x == 0) << p.name;
     EXPECT_TRUE(roi.br().x - seen.br().x >= 4 || roi.br().x == whole.width) << p.name;
     const cv::Mat image = p.image.clone(), mask = p.mask.clone();
@@ -252,6 +252,32 @@ TEST(ProjectedImageTest, CandidatesHoldWhatTheySeeAndReprojectToTheSame) {
   }
   // Together the candidates hold well under a whole raster each.
   EXPECT_LT(held / c.images.size(), 0.8);
+}
+
+// A candidate holds its grazing mask only where it adds texels to its mask (one byte a texel
+// of each of a wall's candidates otherwise); Grazing() is then the mask itself.
+TEST(ProjectedImageTest, GrazingIsHeldOnlyWhereItAddsToTheMask) {
+  const SynthPlaneScene s(test::SmallPreset("building", 400, 300, 16), Eigen::Vector3d::UnitZ());
+  const Scene& scene = s.scene;
+  const RayCaster occluders(*scene.mesh);
+  PhotoCache photos(scene, 1 << 30);
+  int held = 0, not_held = 0;
+  for (const Plane& plane : s.planes) {
+    const PlaneCandidates c = FindCandidates(
+        plane, scene, {}, occluders, scene.mesh->Bounds().Diagonal(), &photos, ViewOptions());
+    for (const ProjectedImage& p : c.images) {
+      ASSERT_EQ(p.Grazing().size(), p.mask.size()) << p.name;
+      EXPECT_EQ(cv::countNonZero(p.mask & ~p.Grazing()), 0) << p.name;
+      if (p.grazing.empty()) {
+        ++not_held;
+      } else {
+        ++held;
+        EXPECT_GT(cv::countNonZero(p.grazing & ~p.mask), 0) << p.name;
+      }
+    }
+  }
+  EXPECT_GT(held, 0);      // photos that see a plane at 75-88 degrees
+  EXPECT_GT(not_held, 0);  // photos that see all they see of a plane within 75 degrees
 }
 
 }  // namespace

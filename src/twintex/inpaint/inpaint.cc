@@ -111,8 +111,8 @@ InpaintResult Inpaint(const cv::Mat& image, const cv::Mat& known_in, const Inpai
   CV_Assert(image.type() == CV_8UC3 && known_in.type() == CV_8UC1 &&
             known_in.size() == image.size());
   const auto start = std::chrono::steady_clock::now();
-  const cv::Mat known = known_in != 0;
-  const cv::Mat hole = fill.empty() ? cv::Mat(known == 0) : cv::Mat((fill != 0) & (known == 0));
+  const cv::Mat known = BinaryMask(known_in);
+  const cv::Mat hole = HoleMask(known, fill);
   InpaintResult r;
   if (cv::countNonZero(hole) == 0 || cv::countNonZero(known) == 0) {
     r.image = image.clone();  // nothing to fill, or nothing to fill from

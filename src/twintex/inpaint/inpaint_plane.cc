@@ -25,12 +25,13 @@ nlohmann::json InpaintPlaneTexture(PlaneTexture* t, const InpaintOptions& o) {
   nlohmann::json r = {{"backend", ToString(o.backend)},
                       {"unobserved_texels", holes},
                       {"unobserved_fraction", region ? double(holes) / region : 0.0}};
-  t->inpainted = cv::Mat(t->image.size(), CV_8UC1, cv::Scalar(0));
   if (holes == 0) {
+    t->inpainted = cv::Mat(t->image.size(), CV_8UC1, cv::Scalar(0));
     r["filled_texels"] = 0;
     return r;
   }
   if (cv::countNonZero(known) == 0) {
+    t->inpainted = cv::Mat(t->image.size(), CV_8UC1, cv::Scalar(0));
     r["filled_texels"] = 0;
     r["skipped"] = "no observed texel to fill from";
     return r;

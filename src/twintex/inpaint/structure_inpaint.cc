@@ -17,16 +17,37 @@ namespace {
 // One pyramid level: the image being completed, what is original (known), and the offset field
 // of the hole pixels (source = p + offset, always a known pixel).
 struct Level {
-  cv::Mat image;   // CV_8UC3, the hole progressively filled
-  cv::Mat known;   // CV_8UC1, 255 = original
-  cv::Mat hole;    // CV_8UC1, 255 = to fill
-  cv::Mat offset;  // CV_32SC2
+  cv::Mat image;  // CV_8UC3, the hole progressively filled
+  cv::Mat known;  // CV_8UC1, 255 = original
+  cv::Mat hole;   // CV_8UC1, 255 = to fill
+  // CV_32SC2 at the coarsest level (the shift labels' graph cut writes it), CV_16SC2 at the
+  // finer ones: an offset is bounded by the level's size (the texture's, at most 8192 texels a
+  // side), and in 32 bits the finest level's field was 8 bytes a texel of a large wall, the
+  // largest part of its inpainting's memory.
+  cv::Mat offset;
   cv::Mat filled;  // CV_8UC1, known or filled
 };
 
-Level MakeLevel(const cv::Mat& image, const cv::Mat& known, const cv::Mat& hole) {
-  return {image.clone(), known, hole, cv::Mat(image.size(), CV_32SC2, cv::Scalar(0, 0)),
-          known.clone()};
+Level MakeLevel(const cv::Mat& image, const cv::Mat& known, const cv::Mat& hole, bool coarsest) {
+  const bool compact = !coarsest && std::max(image.cols, image.rows) <= INT16_MAX;
+  return {image.clone(), known, hole,
+          cv::Mat(image.size(), compact ? CV_16SC2 : CV_32SC2, cv::Scalar(0, 0)), known.clone()};
+}
+
+cv::Point OffsetAt(const cv::Mat& offset, cv::Point p) {
+  if (offset.depth() == CV_16S) {
+    const cv::Vec2s v = offset.at<cv::Vec2s>(p);
+    return {v[0], v[1]};
+  }
+  const cv::Vec2i v = offset.at<cv::Vec2i>(p);
+  return {v[0], v[1]};
+}
+
+void SetOffset(cv::Mat* offset, cv::Point p, cv::Point o) {
+  if (offset->depth() == CV_16S)
+    offset->at<cv::Vec2s>(p) = cv::Vec2s(static_cast<int16_t>(o.x), static_cast<int16_t>(o.y));
+  else
+    offset->at<cv::Vec2i>(p) = cv::Vec2i(o.x, o.y);
 }
 
 class OffsetField {
@@ -74,21 +95,17 @@ class OffsetField {
       if (q.x < 0 || q.y < 0 || q.x >= W || q.y >= H || l_.known.at<uchar>(q) ||
           !l_.filled.at<uchar>(q))
         continue;
-      const cv::Vec2i v = l_.offset.at<cv::Vec2i>(q);
-      if (v[0] != o.x || v[1] != o.y) cost += coherence_;
+      if (OffsetAt(l_.offset, q) != o) cost += coherence_;
     }
     return cost;
   }
 
   void Set(cv::Point p, cv::Point o) {
-    l_.offset.at<cv::Vec2i>(p) = cv::Vec2i(o.x, o.y);
+    SetOffset(&l_.offset, p, o);
     l_.image.at<cv::Vec3b>(p) = l_.image.at<cv::Vec3b>(p + o);
     l_.filled.at<uchar>(p) = 255;
   }
-  cv::Point Get(cv::Point p) const {
-    const cv::Vec2i v = l_.offset.at<cv::Vec2i>(p);
-    return {v[0], v[1]};
-  }
+  cv::Point Get(cv::Point p) const { return OffsetAt(l_.offset, p); }
 
  private:
   Level& l_;
@@ -274,12 +291,33 @@ cv::Mat LabelledPixels(const cv::Mat& hole, const cv::Mat& dist, double depth) {
 
 }  // namespace
 
+cv::Mat BinaryMask(const cv::Mat& mask) {
+  CV_Assert(mask.type() == CV_8UC1);
+  for (int y = 0; y < mask.rows; ++y) {
+    const uchar* m = mask.ptr<uchar>(y);
+    for (int x = 0; x < mask.cols; ++x)
+      if (m[x] != 0 && m[x] != 255) return mask != 0;
+  }
+  return mask;
+}
+
+cv::Mat HoleMask(const cv::Mat& known, const cv::Mat& fill) {
+  if (fill.empty()) return known == 0;
+  CV_Assert(fill.type() == CV_8UC1 && known.type() == CV_8UC1 && fill.size() == known.size());
+  for (int y = 0; y < fill.rows; ++y) {
+    const uchar *f = fill.ptr<uchar>(y), *k = known.ptr<uchar>(y);
+    for (int x = 0; x < fill.cols; ++x)
+      if ((f[x] != 0 && f[x] != 255) || (f[x] && k[x])) return (fill != 0) & (known == 0);
+  }
+  return fill;
+}
+
 cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in,
                          const std::vector<double>& directions, const StructureInpaintOptions& o,
                          StructureInpaintReport* report, const cv::Mat& fill) {
   CV_Assert(image.type() == CV_8UC3 && known_in.size() == image.size());
-  const cv::Mat known = known_in != 0;
-  const cv::Mat hole0 = fill.empty() ? cv::Mat(known == 0) : cv::Mat((fill != 0) & (known == 0));
+  const cv::Mat known = BinaryMask(known_in);
+  const cv::Mat hole0 = HoleMask(known, fill);
   StructureInpaintReport rep;
   rep.hole_pixels = static_cast<size_t>(cv::countNonZero(hole0));
   if (rep.hole_pixels == 0 || cv::countNonZero(known) == 0) {
@@ -311,7 +349,7 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in,
       DominantOffsets(images[top], knowns[top], o.offsets), directions, o.lattice_reach);
   for (const cv::Point& c : candidates) rep.offsets.push_back(c * (1 << top));
 
-  Level level = MakeLevel(images[top], knowns[top], holes[top]);
+  Level level = MakeLevel(images[top], knowns[top], holes[top], /*coarsest=*/true);
   // Distance of the coarsest hole's pixels to the known region: the peel's order, and the depth
   // at which the label optimisation takes over.
   cv::Mat dist;
@@ -384,7 +422,7 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in,
   for (int lev = top; lev >= 0; --lev) {
     if (lev != top) {
       // Upsample the offsets (x2) to the finer level and fill by copying.
-      Level fine = MakeLevel(images[lev], knowns[lev], holes[lev]);
+      Level fine = MakeLevel(images[lev], knowns[lev], holes[lev], /*coarsest=*/false);
       NearestKnown nearest(fine.known);
       OffsetField field(&fine, o.patch, 1, o.coherence);
       for (int y = 0; y < fine.image.rows; ++y)
@@ -392,8 +430,7 @@ cv::Mat InpaintStructure(const cv::Mat& image, const cv::Mat& known_in,
           if (!fine.hole.at<uchar>(y, x)) continue;
           const int py = std::min(y / 2, level.offset.rows - 1),
                     px = std::min(x / 2, level.offset.cols - 1);
-          const cv::Vec2i v = level.offset.at<cv::Vec2i>(py, px);
-          cv::Point o2(2 * v[0], 2 * v[1]);
+          cv::Point o2 = 2 * OffsetAt(level.offset, {px, py});
           const cv::Point p(x, y);
           if (!field.ValidSource(p, o2)) {
             bool found = false;

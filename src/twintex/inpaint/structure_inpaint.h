@@ -40,6 +40,13 @@ struct StructureInpaintReport {
   double label_energy_before = 0, label_energy_after = 0;  // seam energy of the coarsest level
 };
 
+// `mask` (CV_8UC1) as 0 / 255: `mask` itself where it is already (no copy: on a large plane
+// each copy of its masks is a byte a texel), else mask != 0.
+cv::Mat BinaryMask(const cv::Mat& mask);
+// What to fill: `fill` non-zero (empty: everything) and `known` (0 / 255) zero; `fill` itself
+// where it already is that.
+cv::Mat HoleMask(const cv::Mat& known, const cv::Mat& fill);
+
 // `image` 8-bit BGR; `known` non-zero where kept (the only copy sources). `directions`:
 // principal line directions (radians, PrincipalDirections), may be empty. `fill`: the texels to
 // fill (default: all that are not known); others are left as they are. Returns the image with

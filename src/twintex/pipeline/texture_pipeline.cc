@@ -309,6 +309,13 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, size_t plane_in
   // guard no photo that did not give it.
   const bool stitch = !selection.steps.empty() && config.stitch.enabled && boundary_confirmed &&
                       !candidates.stitch_skipped;
+  if (!stitch && debug_dir.empty()) {
+    // Where a candidate's grazing texels are its mask's, its occluded texels are out of both
+    // already: only stitching (which grows the masks) and the debug pictures read them again.
+    // Let them go before the overlay adds its own memory (a byte a texel of each candidate).
+    for (ProjectedImage& p : candidates.images)
+      if (p.grazing.empty()) p.occluded.release();
+  }
   SelectOptions overlay_options = config.select;
   if (stitch && overlay_options.compose == SelectOptions::Compose::kBlend)
     overlay_options.compose = SelectOptions::Compose::kFrontal;

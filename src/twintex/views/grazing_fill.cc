@@ -3,81 +3,123 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <opencv2/imgproc.hpp>
+#include <optional>
+#include <vector>
 
 namespace twintex {
 
 GrazingFillReport FillFromGrazingViews(PlaneTexture* t, const PlaneCandidates& c, int margin) {
   GrazingFillReport report;
   const cv::Rect inner(margin, margin, t->image.cols, t->image.rows);
-  const cv::Mat todo = t->region & ~t->observed;
   const int region = cv::countNonZero(t->region);
-  if (region == 0 || cv::countNonZero(todo) == 0) return report;
-  // Per texel, the best-resolving candidate; in bands of texture rows, in parallel (each texel's
-  // choice is its own), so that the best resolution so far is a band's (4 bytes a texel of a
-  // large wall otherwise).
-  cv::Mat best(todo.size(), CV_16S, cv::Scalar(-1));
+  if (region == 0 || cv::countNonZero(t->region & ~t->observed) == 0) return report;
+  // A candidate's part of the texture: the raster rect `part`, in the candidate's matrices at
+  // in_p = part - offset, in the texture's at in_t = part - inner.tl().
+  struct Part {
+    cv::Rect in_p, in_t;
+  };
+  auto part_of = [&](const ProjectedImage& p, const cv::Rect& within) -> std::optional<Part> {
+    const cv::Rect part = p.Roi() & within & inner;
+    if (part.area() == 0) return std::nullopt;
+    return Part{part - p.offset, part - inner.tl()};
+  };
+  // Whether candidate `p` sees texel x of row y of its part unoccluded at up to the grazing
+  // angle.
+  auto sees = [](const ProjectedImage& p, const Part& q, int y, int x) {
+    return p.Grazing().at<uchar>(q.in_p.y + y, q.in_p.x + x) &&
+           (p.occluded.empty() || !p.occluded.at<uchar>(q.in_p.y + y, q.in_p.x + x));
+  };
+  // Per texel to fill (in the region, not observed), the best-resolving candidate; in bands of
+  // texture rows, in parallel (each texel's choice is its own), so that the best resolution so
+  // far is a band's (4 bytes a texel of a large wall otherwise). Row loops throughout: the
+  // masks of a candidate's whole part were most of this fill's memory, at a large plane's peak.
+  cv::Mat best(t->image.size(), CV_16S, cv::Scalar(-1));
   constexpr int kBand = 64;
-  tbb::parallel_for(0, (todo.rows + kBand - 1) / kBand, [&](int band) {
-    const cv::Rect rows(0, band * kBand, todo.cols, std::min(kBand, todo.rows - band * kBand));
+  tbb::parallel_for(0, (best.rows + kBand - 1) / kBand, [&](int band) {
+    const cv::Rect rows(0, band * kBand, best.cols, std::min(kBand, best.rows - band * kBand));
     cv::Mat best_resolution(rows.size(), CV_32F, cv::Scalar(0));
     for (size_t j = 0; j < c.images.size(); ++j) {
       const ProjectedImage& p = c.images[j];
-      if (p.grazing.empty() || p.resolution.empty()) continue;
-      // Raster rect `part`: in the candidate's matrices at part - offset, in the texture's at
-      // part - inner.tl().
-      const cv::Rect part = p.Roi() & (rows + inner.tl()) & inner;
-      if (part.area() == 0) continue;
-      const cv::Rect in_p = part - p.offset, in_t = part - inner.tl();
-      cv::Mat usable = p.grazing(in_p) & todo(in_t);
-      if (!p.occluded.empty()) usable &= ~p.occluded(in_p);
+      if (p.resolution.empty() || p.Grazing().empty()) continue;
+      const std::optional<Part> q = part_of(p, rows + inner.tl());
+      if (!q) continue;
       const int cell = std::max(1, p.resolution_cell);
-      for (int y = 0; y < usable.rows; ++y) {
-        const uchar* u = usable.ptr<uchar>(y);
-        const float* res = p.resolution.ptr<float>((y + part.y) / cell);
-        float* br = best_resolution.ptr<float>(y + in_t.y - rows.y);
-        int16_t* b = best.ptr<int16_t>(y + in_t.y);
-        for (int x = 0; x < usable.cols; ++x) {
-          const int xr = x + part.x, xt = x + in_t.x;  // raster, texture
-          if (u[x] && res[xr / cell] > br[xt])
+      for (int y = 0; y < q->in_t.height; ++y) {
+        const int yt = y + q->in_t.y, yr = yt + margin;  // texture, raster
+        const uchar* region_row = t->region.ptr<uchar>(yt);
+        const uchar* observed_row = t->observed.ptr<uchar>(yt);
+        const float* res = p.resolution.ptr<float>(yr / cell);
+        float* br = best_resolution.ptr<float>(yt - rows.y);
+        int16_t* b = best.ptr<int16_t>(yt);
+        for (int x = 0; x < q->in_t.width; ++x) {
+          const int xt = x + q->in_t.x, xr = xt + margin;
+          if (region_row[xt] && !observed_row[xt] && sees(p, *q, y, x) && res[xr / cell] > br[xt])
             br[xt] = res[xr / cell], b[xt] = static_cast<int16_t>(j);
         }
       }
     }
   });
-  if (t->source.empty()) t->source = cv::Mat(todo.size(), CV_16S, cv::Scalar(-1));
-  const cv::Mat textured = t->observed.clone();
+  // Per candidate that gives texels, the gain that brings it to the texture's colours where
+  // both exist (exposure and white balance differ between photos; §5.3's adjustment ran on the
+  // selected ones only): over the texels it sees that were textured before this fill (observed,
+  // and not given a candidate here).
+  std::vector<cv::Vec3f> gains(c.images.size(), cv::Vec3f(1, 1, 1));
+  std::vector<int> given(c.images.size(), 0);
+  tbb::parallel_for(size_t{0}, c.images.size(), [&](size_t j) {
+    const ProjectedImage& p = c.images[j];
+    const std::optional<Part> q = part_of(p, inner);
+    if (!q) return;
+    int64_t overlap = 0;
+    cv::Vec<int64_t, 3> sum_texture(0, 0, 0), sum_photo(0, 0, 0);
+    for (int y = 0; y < q->in_t.height; ++y) {
+      const int yt = y + q->in_t.y;
+      const int16_t* b = best.ptr<int16_t>(yt);
+      const uchar* observed_row = t->observed.ptr<uchar>(yt);
+      const cv::Vec3b* texture_row = t->image.ptr<cv::Vec3b>(yt);
+      const cv::Vec3b* photo_row = p.image.ptr<cv::Vec3b>(y + q->in_p.y);
+      for (int x = 0; x < q->in_t.width; ++x) {
+        const int xt = x + q->in_t.x;
+        if (b[xt] == static_cast<int>(j)) {
+          ++given[j];
+        } else if (b[xt] < 0 && observed_row[xt] && sees(p, *q, y, x)) {
+          ++overlap;
+          for (int k = 0; k < 3; ++k)
+            sum_texture[k] += texture_row[xt][k], sum_photo[k] += photo_row[x + q->in_p.x][k];
+        }
+      }
+    }
+    if (given[j] == 0 || overlap < 64) return;
+    const double scale = 1.0 / double(overlap);  // as cv::mean: the sums times 1 / count
+    for (int k = 0; k < 3; ++k) {
+      const double a = double(sum_texture[k]) * scale, b = double(sum_photo[k]) * scale;
+      gains[j][k] = static_cast<float>(std::clamp(b > 1 ? a / b : 1.0, 2 / 3.0, 1.5));
+    }
+  });
+  if (t->source.empty()) t->source = cv::Mat(t->image.size(), CV_16S, cv::Scalar(-1));
   int filled = 0;
   for (size_t j = 0; j < c.images.size(); ++j) {
-    const ProjectedImage& p = c.images[j];
-    const cv::Rect part = p.Roi() & inner;  // as above
-    if (part.area() == 0) continue;
-    const cv::Rect in_p = part - p.offset, in_t = part - inner.tl();
-    const cv::Mat take = best(in_t) == static_cast<int>(j);
-    const int n = cv::countNonZero(take);
-    if (n == 0) continue;
-    const cv::Mat photo = p.image(in_p);
-    // The gain that brings this photo to the texture's colours where both exist (exposure and
-    // white balance differ between photos; §5.3's adjustment ran on the selected ones only).
-    cv::Mat overlap = p.grazing(in_p) & textured(in_t);
-    if (!p.occluded.empty()) overlap &= ~p.occluded(in_p);
-    cv::Vec3d gain(1, 1, 1);
-    if (cv::countNonZero(overlap) >= 64) {
-      const cv::Scalar a = cv::mean(t->image(in_t), overlap), b = cv::mean(photo, overlap);
-      for (int k = 0; k < 3; ++k) gain[k] = std::clamp(b[k] > 1 ? a[k] / b[k] : 1.0, 2 / 3.0, 1.5);
-    }
-    // Over the box of the texels taken only: a candidate's whole rect in floats was 12 bytes a
-    // texel of a large wall (herz-jesu-P8's peak held 48 MB of it).
-    const cv::Rect box = cv::boundingRect(take);
-    cv::Mat adjusted;
-    photo(box).convertTo(adjusted, CV_32FC3);
-    cv::multiply(adjusted, cv::Scalar(gain[0], gain[1], gain[2]), adjusted);
-    adjusted.convertTo(adjusted, CV_8UC3);
-    adjusted.copyTo(t->image(in_t)(box), take(box));
-    t->source(in_t).setTo(static_cast<int>(j), take);
-    t->observed(in_t) |= take;
-    filled += n;
+    if (given[j] == 0) continue;
+    filled += given[j];
     ++report.photos;
+    const ProjectedImage& p = c.images[j];
+    const Part q = *part_of(p, inner);
+    tbb::parallel_for(0, q.in_t.height, [&](int y) {
+      const int yt = y + q.in_t.y;
+      const int16_t* b = best.ptr<int16_t>(yt);
+      const cv::Vec3b* photo_row = p.image.ptr<cv::Vec3b>(y + q.in_p.y);
+      for (int x = 0; x < q.in_t.width; ++x) {
+        const int xt = x + q.in_t.x;
+        if (b[xt] != static_cast<int>(j)) continue;
+        const cv::Vec3b& from = photo_row[x + q.in_p.x];
+        cv::Vec3b& to = t->image.at<cv::Vec3b>(yt, xt);
+        for (int k = 0; k < 3; ++k)
+          to[k] = cv::saturate_cast<uchar>(static_cast<float>(from[k]) * gains[j][k]);
+        t->source.at<int16_t>(yt, xt) = static_cast<int16_t>(j);
+        t->observed.at<uchar>(yt, xt) = 255;
+      }
+    });
   }
   report.filled_fraction = double(filled) / region;
   return report;

@@ -17,7 +17,7 @@ struct GrazingFillReport {
 
 // Fills the texels of `texture` inside its region that it has not observed. `texture` may have
 // had `margin` texels cropped from each side of the candidates' raster (CropMargin). Per texel,
-// the candidate with the highest ProjectedImage::resolution there whose `grazing` mask holds it
+// the candidate with the highest ProjectedImage::resolution there whose Grazing() mask holds it
 // (and no occluder hides it) gives the colour, scaled per channel by the gain that matches the
 // candidate to the texture where it sees already textured texels.
 GrazingFillReport FillFromGrazingViews(PlaneTexture* texture, const PlaneCandidates& candidates,

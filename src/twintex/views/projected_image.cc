@@ -231,7 +231,7 @@ void ProjectOverRaster(ProjectedImage* p, const PlaneCandidates& c, PhotoCache* 
   cv::Mat image;
   Warp(*photo, *p, whole, &image, &p->frame);
   p->mask = PlacedOn(p->mask, p->offset, whole);
-  p->grazing = PlacedOn(p->grazing, p->offset, whole);
+  if (!p->grazing.empty()) p->grazing = PlacedOn(p->grazing, p->offset, whole);
   if (!p->occluded.empty()) p->occluded = PlacedOn(p->occluded, p->offset, whole);
   p->image = image;
   p->offset = {0, 0};
@@ -658,7 +658,7 @@ PlaneCandidates FindCandidates(const Plane& plane, const Scene& scene,
     p.name = v.name;
     p.offset = roi.tl();
     p.mask = mask;
-    p.grazing = wide;
+    if (cv::norm(wide, mask, cv::NORM_INF) > 0) p.grazing = wide;
     p.resolution = resolution;
     p.cos_angle = cos_angle;
     p.resolution_cell = cell;

@@ -72,7 +72,12 @@ struct ProjectedImage {
   cv::Mat frame;
   // CV_8UC1, taken from `mask`: an occluder hides the plane (MaskOccluders); empty: none.
   cv::Mat occluded;
-  cv::Mat grazing;  // CV_8UC1, 255 where visible at up to max_grazing_angle_deg (mask's superset)
+  // CV_8UC1, 255 where visible at up to max_grazing_angle_deg (mask's superset before the
+  // occluders); empty where that is `mask` (a view that sees no texel of the plane beyond
+  // max_texel_angle_deg; one byte a texel of each of a wall's candidates): read it by
+  // Grazing(), without `occluded`'s texels.
+  cv::Mat grazing;
+  const cv::Mat& Grazing() const { return grazing.empty() ? mask : grazing; }
   cv::Rect Roi() const { return {offset, mask.size()}; }
   // How the photo was projected, for ProjectOverRaster: its reduction (PhotoCache), the blur
   // before sampling, and the raster texel index -> photo pixel index homography of the warp.

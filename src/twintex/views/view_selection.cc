@@ -2,6 +2,8 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <opencv2/imgproc.hpp>
 
 namespace twintex {
@@ -92,14 +94,38 @@ std::vector<double> PhotoConsistency(const PlaneCandidates& c, int cell) {
 }
 
 // D_c: mean normalised colour difference on the overlap with the selected views' composite.
+// Row loops, no masks or differences of the candidate's size: on a large wall those were most
+// of view selection's memory, at the plane's peak (every candidate held).
 double ColourDifference(const ProjectedImage& p, const cv::Mat& composite,
                         const cv::Mat& composite_mask) {
-  const cv::Mat overlap = p.mask & composite_mask(p.Roi());
-  if (cv::countNonZero(overlap) == 0) return -1;  // no overlap
-  cv::Mat diff;
-  cv::absdiff(p.image, composite(p.Roi()), diff);
-  const cv::Scalar m = cv::mean(diff, overlap);
-  return (m[0] + m[1] + m[2]) / (3 * 255.0);
+  const cv::Rect roi = p.Roi();
+  int64_t overlap = 0, sum[3] = {0, 0, 0};
+  for (int y = 0; y < roi.height; ++y) {
+    const uchar* m = p.mask.ptr<uchar>(y);
+    const uchar* cm = composite_mask.ptr<uchar>(y + roi.y) + roi.x;
+    const cv::Vec3b* a = p.image.ptr<cv::Vec3b>(y);
+    const cv::Vec3b* b = composite.ptr<cv::Vec3b>(y + roi.y) + roi.x;
+    for (int x = 0; x < roi.width; ++x) {
+      if (!m[x] || !cm[x]) continue;
+      ++overlap;
+      for (int k = 0; k < 3; ++k) sum[k] += std::abs(int(a[x][k]) - int(b[x][k]));
+    }
+  }
+  if (overlap == 0) return -1;                 // no overlap
+  const double scale = 1.0 / double(overlap);  // as cv::mean: the sums times 1 / count
+  return (double(sum[0]) * scale + double(sum[1]) * scale + double(sum[2]) * scale) / (3 * 255.0);
+}
+
+// Texels of `mask` (a candidate's, over `roi` of the raster) that `observed` (the raster's) has
+// not: counted in place, without the masks of the candidate's size.
+int CountUnobserved(const cv::Mat& mask, const cv::Rect& roi, const cv::Mat& observed) {
+  int n = 0;
+  for (int y = 0; y < roi.height; ++y) {
+    const uchar* m = mask.ptr<uchar>(y);
+    const uchar* o = observed.ptr<uchar>(y + roi.y) + roi.x;
+    for (int x = 0; x < roi.width; ++x) n += m[x] && !o[x];
+  }
+  return n;
 }
 
 }  // namespace
@@ -134,15 +160,16 @@ Selection SelectViews(const PlaneCandidates& c, const SelectOptions& o) {
   std::vector<bool> used(n, false);
   std::vector<Eigen::Vector3d> selected_dirs;
   const double seen = cv::countNonZero(any);
+  const cv::Rect whole(0, 0, any.cols, any.rows);
   while (true) {
-    const double unobserved = seen - cv::countNonZero(observed & any);
+    const double unobserved = CountUnobserved(any, whole, observed);
     if (unobserved <= o.tau * seen) break;
     int best = -1;
     SelectionStep best_step;
     for (size_t i = 0; i < n; ++i) {
       if (used[i]) continue;
       const ProjectedImage& p = c.images[i];
-      const double inc = cv::countNonZero(p.mask & ~observed(p.Roi()));
+      const double inc = CountUnobserved(p.mask, p.Roi(), observed);
       if (inc <= 0) continue;
       SelectionStep st;
       st.candidate = i;
