@@ -23,9 +23,12 @@
 // One arena for all threads: with one per thread, what one thread freed the others could not
 // reuse, and the peak was the sum of the threads' own peaks (synthetic block, --memory 1:
 // 1.67 GB with an arena per thread, 1.83 GB with two, 1.05 GB with one; castle-P19 12.5 s
-// against 13.1 s).
+// against 13.1 s). Buffers of 4 MB and more (a large plane's images and masks, a decoded photo)
+// are still mapped and unmapped on their own: kept in the one heap, their holes were what the
+// next plane's differently sized buffers could not reuse (herz-jesu-P8 peak RSS 412-433 MB
+// with a 32 MB threshold, 410-420 MB with 4 MB, alternating, 5 runs each; same times).
 void KeepFreedMemory() {
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest allowed value
+  mallopt(M_MMAP_THRESHOLD, 4 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   mallopt(M_TOP_PAD, 256 << 20);
   mallopt(M_ARENA_MAX, 1);
