@@ -150,7 +150,6 @@ PreparedScene PrepareScene(const Scene& scene, const PolygonMesh* occluder_mesh,
 void RefineScenePoses(Scene* scene, PreparedScene* prepared, PhotoCache* photos,
                       const TextureConfig& config) {
   if (!config.stitch.enabled || !config.poses.enabled) return;
-  const bool kept = photos->HoldsEveryPhoto(prepared->excluded);
   prepared->poses = RefinePoses(scene, prepared->planes, *prepared->occluders, prepared->excluded,
                                 photos, config.stitch.edges, config.poses);
   std::vector<double> informative(prepared->planes.size(), 0), agreeing(informative);
@@ -161,9 +160,6 @@ void RefineScenePoses(Scene* scene, PreparedScene* prepared, PhotoCache* photos,
   }
   for (size_t i = 0; i < informative.size(); ++i)
     if (informative[i] > 0) prepared->boundary_agreement[i] = agreeing[i] / informative[i];
-  // Photos decoded at the refinement's reduction: the planes ask for their own (castle-P19
-  // reused none of its 16), and held on, these would only add to the plane stage's peak.
-  if (!kept) photos->Clear();
 }
 
 std::vector<size_t> PhotoSharingOrder(const PreparedScene& prepared,

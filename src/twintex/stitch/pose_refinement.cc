@@ -495,6 +495,9 @@ std::vector<PoseRefinement> RefinePoses(Scene* scene, const std::vector<Plane>& 
     out[k].t = scene->WorldTranslation(view);
     progress.Step();
   });
+  // Photos decoded at the refinement's own reduction: the planes ask for theirs (castle-P19
+  // reused none of its 16), and held on, these would only add to the plane stage's peak.
+  if (!from_full) photos->Clear();
   return out;
 }
 

@@ -89,7 +89,9 @@ struct PoseRefinement {
 };
 
 // Rotates the views not `excluded` about their centres. `planes` give the edges (their loops
-// B_i); `occluders` decides which parts of an edge a photo sees.
+// B_i); `occluders` decides which parts of an edge a photo sees. Where `photos` holds every
+// photo at full size it takes them from there and leaves them for the planes; else it decodes
+// them at its own reduction and clears the cache when done.
 std::vector<PoseRefinement> RefinePoses(Scene* scene, const std::vector<Plane>& planes,
                                         const RayCaster& occluders,
                                         const std::vector<bool>& excluded, PhotoCache* photos,
