@@ -140,6 +140,38 @@ TEST(SynthSceneTest, WritesEverythingTheIssueLists) {
   EXPECT_EQ(std::count(holdout.begin(), holdout.end(), '\n'), 1);
 }
 
+// With a proxy that is off, a plane's gt mask still keeps the wall it models (seen
+// orthographically), not just the strip where the true and the written plane cross: about what
+// the exact proxy's mask keeps, so that the truth's lines can be measured there.
+TEST(SynthSceneTest, ProxyErrorKeepsTheModelledWallInTheMask) {
+  test::TempDir tmp;
+  synth::SynthOptions o = test::SmallPreset("building", 160, 120, 6);
+  WriteSynthScene(o, tmp / "exact");
+  o.proxy_error = 0.15;
+  o.proxy_tilt_deg = 1;
+  WriteSynthScene(o, tmp / "off");
+  const auto read = [&](const char* name) {
+    return nlohmann::json::parse(test::ReadText(tmp / name / "gt" / "planes.json"))["planes"];
+  };
+  const auto exact = read("exact"), off = read("off");
+  ASSERT_EQ(exact.size(), off.size());
+  EXPECT_NE(test::ReadText(tmp / "exact" / "proxy.ply"), test::ReadText(tmp / "off" / "proxy.ply"));
+  int walls = 0;
+  for (size_t k = 0; k < exact.size(); ++k) {
+    const double e = exact[k]["coincident_fraction"], f = off[k]["coincident_fraction"];
+    if (std::string(exact[k]["name"]).find("wall") == std::string::npos || e < 0.3) continue;
+    ++walls;
+    EXPECT_GT(f, 0.8 * e) << exact[k]["name"];
+    const cv::Mat mask = cv::imread((tmp / "off" / "gt" / std::string(off[k]["mask"])).string(),
+                                    cv::IMREAD_GRAYSCALE),
+                  seen = cv::imread((tmp / "off" / "gt" / std::string(off[k]["seen"])).string(),
+                                    cv::IMREAD_GRAYSCALE);
+    EXPECT_EQ(cv::countNonZero(seen & ~mask), 0);
+    EXPECT_GT(cv::countNonZero(seen), 0) << exact[k]["name"];
+  }
+  EXPECT_GE(walls, 8);
+}
+
 TEST(SynthSceneTest, SameSeedSameBytes) {
   test::TempDir tmp;
   synth::SynthOptions o = test::SmallPreset("facade", 160, 120, 3);

@@ -231,11 +231,23 @@ PlaneFrame MakePlaneFrame(const PolygonMesh& proxy, size_t f, double texel,
   return p;
 }
 
+// The plane of face `f` of the true proxy: the plane that the written proxy's face `f` models.
+Eigen::Hyperplane<double, 3> ModelledPlane(const PolygonMesh& true_proxy, size_t f) {
+  return Eigen::Hyperplane<double, 3>(true_proxy.FaceAreaNormal(f).normalized(),
+                                      true_proxy.vertices[true_proxy.Face(f)[0]]);
+}
+
 // Ground-truth rectified texture of a proxy plane: an orthographic view of the true buildings
-// (no occluders) along the plane normal; mask = where the true surface coincides with the plane
-// (within 1 cm) and is not inside a solid. Returns the number of texels inside the polygon.
-size_t RenderPlaneTruth(const Renderer& buildings, const PlaneFrame& p, cv::Mat* texture,
-                        cv::Mat* mask) {
+// (no occluders) along the plane normal. Mask: where that view meets the true surface on the
+// plane this proxy plane models (`modelled`, within 1 cm) and not inside a solid (ground under a
+// house); with an exact proxy the modelled plane is the plane itself. With a proxy that is off,
+// this keeps the whole wall (what its texture should show, seen orthographically) instead of
+// the strip where the true and the written plane cross, so that its lines can be measured.
+// `height`: how far in front of the plane the true surface lies (CV_32F). Returns the number of
+// texels inside the polygon.
+size_t RenderPlaneTruth(const Renderer& buildings, const PlaneFrame& p,
+                        const Eigen::Hyperplane<double, 3>& modelled, cv::Mat* texture,
+                        cv::Mat* mask, cv::Mat* height) {
   cv::Mat inside(p.height, p.width, CV_8UC1, cv::Scalar(0));
   for (int r = 0; r < p.height; ++r)
     for (int c = 0; c < p.width; ++c)
@@ -245,14 +257,15 @@ size_t RenderPlaneTruth(const Renderer& buildings, const PlaneFrame& p, cv::Mat*
   const OrthographicResult ortho = RenderOrthographic(buildings, p, D, inside);
   *texture = ortho.color;
   *mask = cv::Mat(p.height, p.width, CV_8UC1, cv::Scalar(0));
+  *height = D - ortho.distance;
   const Eigen::Vector3f n = p.normal.cast<float>();
   tbb::parallel_for(0, p.height, [&](int r) {
     for (int c = 0; c < p.width; ++c) {
-      if (!ortho.hit.at<uchar>(r, c) || std::abs(ortho.distance.at<float>(r, c) - D) > tol)
-        continue;
-      const Vec3 X = p.TexelCenter(c, r);
-      const RayHit out = buildings.Trace((X + 1e-3 * p.normal).cast<float>(), n, 0, 0, 1e4f);
-      if (out.hit && out.normal.dot(n) > 0) continue;  // inside a solid (ground under a house)
+      if (!ortho.hit.at<uchar>(r, c)) continue;
+      const Vec3 surface = p.TexelCenter(c, r) + height->at<float>(r, c) * p.normal;
+      if (std::abs(modelled.signedDistance(surface)) > tol) continue;
+      const RayHit out = buildings.Trace((surface + 1e-3 * p.normal).cast<float>(), n, 0, 0, 1e4f);
+      if (out.hit && out.normal.dot(n) > 0) continue;  // inside a solid
       mask->at<uchar>(r, c) = 255;
     }
   });
@@ -263,13 +276,14 @@ size_t RenderPlaneTruth(const Renderer& buildings, const PlaneFrame& p, cv::Mat*
 // front of the plane, and no static geometry (trees, parked cars, other walls, balconies) on
 // the way to the camera. Where none does, no texturing method can show the truth's edges.
 cv::Mat SeenMask(const Renderer& world, const PlaneFrame& p, const cv::Mat& mask,
-                 const Camera& camera, const std::vector<const View*>& views) {
+                 const cv::Mat& height, const Camera& camera,
+                 const std::vector<const View*>& views) {
   cv::Mat seen(mask.size(), CV_8UC1, cv::Scalar(0));
   tbb::parallel_for(0, mask.rows, [&](int r) {
     for (int c = 0; c < mask.cols; ++c) {
       if (!mask.at<uchar>(r, c)) continue;
-      // Just outside the true surface, which lies within 1 cm of the plane where it coincides.
-      const Vec3 X = p.TexelCenter(c, r) + 0.015 * p.normal;
+      // Just outside the true surface.
+      const Vec3 X = p.TexelCenter(c, r) + (height.at<float>(r, c) + 0.015) * p.normal;
       for (const View* v : views) {
         const Vec3 to_camera = v->Center() - X;
         if (to_camera.dot(p.normal) <= 0) continue;
@@ -590,12 +604,13 @@ void WriteSynthScene(const SynthOptions& o, const fs::path& dir) {
       const std::string name = written_proxy.group_names[written_proxy.face_group[k]];
       const bool ground = name == "ground";
       const PlaneFrame p = MakePlaneFrame(written_proxy, k, ground ? 0.1 : o.facade_texel, name);
-      cv::Mat texture, mask;
-      const size_t inside = RenderPlaneTruth(buildings_only, p, &texture, &mask);
+      cv::Mat texture, mask, height;
+      const size_t inside = RenderPlaneTruth(buildings_only, p, ModelledPlane(world.proxy, k),
+                                             &texture, &mask, &height);
       const std::string file = fmt::format("{:03d}", k);
       cv::imwrite((dir / "gt" / "planes" / (file + ".png")).string(), texture);
       cv::imwrite((dir / "gt" / "planes" / (file + "_mask.png")).string(), mask);
-      const cv::Mat seen = SeenMask(static_renderer, p, mask, camera, input_views);
+      const cv::Mat seen = SeenMask(static_renderer, p, mask, height, camera, input_views);
       cv::imwrite((dir / "gt" / "planes" / (file + "_seen.png")).string(), seen);
       const double coincident = cv::countNonZero(mask);
       planes.push_back({{"face", k},
