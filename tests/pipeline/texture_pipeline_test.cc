@@ -91,6 +91,47 @@ TEST_F(TexturePipelineTest, APlaneTexturedAloneIsDeterministic) {
   EXPECT_TRUE(SameBytes(first.texture.observed, after.texture.observed));
 }
 
+// A stitched plane replaces the blend that it would otherwise get: it is kept only where it
+// also agrees better than that blend with the photos that did not give its texels, not only
+// better than the frontal composition the guard first holds it against. herz-jesu-P8 without
+// 0000 and 0004: a pillar seen by one selected photo passes the first guard (0.51 against 0.42)
+// and scored 0.0012 under the blend on those two held-out photos.
+TEST(TexturePipelineRealTest, AStitchedPlaneIsKeptOnlyWhereItBeatsTheBlend) {
+  const fs::path root = test::Dataset("herz-jesu-P8");
+  if (root.empty()) GTEST_SKIP() << "../shared/datasets not present";
+  Scene scene = LoadScene(ResolveSceneFolder(root));
+  const TextureConfig config;
+  ASSERT_EQ(config.select.compose, SelectOptions::Compose::kBlend);
+  std::vector<bool> excluded(scene.views.size(), false);
+  for (size_t i = 0; i < scene.views.size(); ++i)
+    excluded[i] = scene.views[i].name == "0000.jpg" || scene.views[i].name == "0004.jpg";
+  ASSERT_EQ(std::count(excluded.begin(), excluded.end(), true), 2);
+  PreparedScene prepared = PrepareScene(scene, nullptr, excluded, config);
+  PhotoCache photos(scene, size_t(1) << 30);
+  RefineScenePoses(&scene, &prepared, &photos, config);
+  int judged = 0, kept = 0;
+  for (size_t i = 0; i < prepared.planes.size(); ++i) {
+    const nlohmann::json r = TexturePlane(prepared, i, config, &photos).report;
+    if (!r.contains("stitch") || !r["stitch"].contains("guard")) continue;
+    if (r["stitch"]["guard"]["kept"] != "stitched") {
+      EXPECT_FALSE(r["stitched"].get<bool>()) << "plane " << i;
+      continue;
+    }
+    ++judged;
+    ASSERT_TRUE(r["stitch"].contains("guard_on_blend")) << "plane " << i;
+    const nlohmann::json& blend = r["stitch"]["guard_on_blend"];
+    const bool beats_blend =
+        blend["ncc_stitched"].get<double>() >
+            blend["ncc_overlay"].get<double>() + config.stitch.guard.min_gain &&
+        blend["texels"].get<int>() >= config.stitch.guard.min_texels;
+    EXPECT_EQ(r["stitched"].get<bool>(), beats_blend) << "plane " << i;
+    kept += r["stitched"].get<bool>();
+  }
+  std::printf("%d planes passed the first guard, %d kept against the blend\n", judged, kept);
+  EXPECT_GT(judged, 0);
+  EXPECT_LT(kept, judged);
+}
+
 // Under a memory cap that holds the plane's overlay but not stitching's buffers, the plane is
 // left unstitched at its own texel (not coarsened), and its texture is then exactly the one
 // stitching off gives.

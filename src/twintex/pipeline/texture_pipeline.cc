@@ -351,25 +351,39 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, size_t plane_in
     r["stitch"] = stitch_report.ToJson();
     if (warps_guard) r["stitch"]["guard_on_warps"] = warps_guard->ToJson();
     clock.Lap("stitch");
+    // Where stitching is not kept the plane takes the blend. With two or more selected views
+    // the frontal composition holds the blend's texel sources and what it observes
+    // (ComposeOverlay): only the colours are blended. With one, the frontal composition is that
+    // view alone; the blend takes every candidate.
+    const bool blend = config.select.compose == SelectOptions::Compose::kBlend;
+    auto make_blend = [&] {
+      if (selection.steps.size() < 2)
+        return CropMargin(ComposeOverlay(plane, candidates, selection, config.select),
+                          candidates.margin);
+      PlaneTexture t = texture;
+      t.image = texture.image.clone();
+      BlendTexelSources(candidates, config.select.compose_min_resolution,
+                        config.select.blend_feather, &t.image, candidates.margin);
+      return t;
+    };
     if (stitched && config.stitch.guard.enabled) {
       const StitchGuardResult guard =
           GuardStitching(candidates, candidates.margin, *stitched, texture, config.stitch.guard);
       r["stitch"]["guard"] = guard.ToJson();
       if (!guard.keep_stitched) stitched.reset();
     }
-    if (stitched) {
-      texture = std::move(*stitched), stitched_kept = true;
-    } else if (config.select.compose == SelectOptions::Compose::kBlend) {
-      // With two or more selected views the frontal composition holds the blend's texel
-      // sources and what it observes (ComposeOverlay): only the colours are blended. With one,
-      // the frontal composition is that view alone; the blend takes every candidate.
-      if (selection.steps.size() >= 2)
-        BlendTexelSources(candidates, config.select.compose_min_resolution,
-                          config.select.blend_feather, &texture.image, candidates.margin);
-      else
-        texture = CropMargin(ComposeOverlay(plane, candidates, selection, config.select),
-                             candidates.margin);
+    if (blend && (!stitched || config.stitch.guard.enabled)) {
+      texture = make_blend();
+      // A stitched plane replaces the blend, not the frontal composition: it must beat that
+      // too (its witnesses took part in the blend, which favours the blend).
+      if (stitched) {
+        const StitchGuardResult against_blend =
+            GuardStitching(candidates, candidates.margin, *stitched, texture, config.stitch.guard);
+        r["stitch"]["guard_on_blend"] = against_blend.ToJson();
+        if (!against_blend.keep_stitched) stitched.reset();
+      }
     }
+    if (stitched) texture = std::move(*stitched), stitched_kept = true;
     clock.Lap("stitch_guard");
     // Stitching's buffers are gone: a plane waiting at the memory gate may start beside this
     // one's blend and inpainting.
