@@ -353,18 +353,17 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, size_t plane_in
     clock.Lap("stitch");
     // Where stitching is not kept the plane takes the blend. With two or more selected views
     // the frontal composition holds the blend's texel sources and what it observes
-    // (ComposeOverlay): only the colours are blended. With one, the frontal composition is that
-    // view alone; the blend takes every candidate.
+    // (ComposeOverlay): only the colours are blended, in place (nothing reads the frontal
+    // colours after the first guard). With one, the frontal composition is that view alone; the
+    // blend takes every candidate.
     const bool blend = config.select.compose == SelectOptions::Compose::kBlend;
-    auto make_blend = [&] {
-      if (selection.steps.size() < 2)
-        return CropMargin(ComposeOverlay(plane, candidates, selection, config.select),
-                          candidates.margin);
-      PlaneTexture t = texture;
-      t.image = texture.image.clone();
-      BlendTexelSources(candidates, config.select.compose_min_resolution,
-                        config.select.blend_feather, &t.image, candidates.margin);
-      return t;
+    auto blend_texture = [&] {
+      if (selection.steps.size() >= 2)
+        BlendTexelSources(candidates, config.select.compose_min_resolution,
+                          config.select.blend_feather, &texture.image, candidates.margin);
+      else
+        texture = CropMargin(ComposeOverlay(plane, candidates, selection, config.select),
+                             candidates.margin);
     };
     if (stitched && config.stitch.guard.enabled) {
       const StitchGuardResult guard =
@@ -373,7 +372,7 @@ PlaneResult TextureFromCandidates(const PreparedScene& prepared, size_t plane_in
       if (!guard.keep_stitched) stitched.reset();
     }
     if (blend && (!stitched || config.stitch.guard.enabled)) {
-      texture = make_blend();
+      blend_texture();
       // A stitched plane replaces the blend, not the frontal composition: it must beat that
       // too (its witnesses took part in the blend, which favours the blend).
       if (stitched) {
